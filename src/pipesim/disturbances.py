@@ -1,0 +1,167 @@
+"""External loads on the robot: fluid drag (Eq. 60, Eq. 14's form) and generic disturbances (Eq. 59).
+
+One definition of each law, used by the analytic plant, the MuJoCo drag plugin and the
+controllers that compensate a load. Every load answers, for a batch of states, with
+
+* :meth:`Load.axial_force` ``(t, x, z_dot) -> (...)``: a force along the pipe axis [N, +z up], and
+* :meth:`Load.generalized_force` ``(t, x, z_dot, model) -> (..., 2)``: ``(Q_phi, Q_alpha)`` [N m]
+  applied directly to the rotor and the steering.
+
+An analytic plant applies ``R tan(alpha) F_axial + Q_phi`` to the phi equation; the MuJoCo plant
+applies ``F_axial`` through ``xfrc_applied`` on the stator and ``Q`` on the joints, so the
+screw contact carries the axial load as it would in the pipe.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+from .params import RobotParams
+
+__all__ = ["Load", "NoLoad", "Eq60Drag", "Eq14Drag", "SinDisturbance", "make_drag", "make_disturbance", "DRAG_NAMES", "DISTURBANCE_NAMES"]
+
+
+class Load:
+    """A load on the robot; subclasses override one or both methods."""
+
+    name = "none"
+
+    def axial_force(self, t: float, x: np.ndarray, z_dot: np.ndarray) -> np.ndarray:
+        """Force along +z [N], shape ``x.shape[:-1]``."""
+        return np.zeros(np.shape(x)[:-1])
+
+    def generalized_force(self, t: float, x: np.ndarray, z_dot: np.ndarray, model) -> np.ndarray:
+        """Direct generalized forces ``(Q_phi, Q_alpha)`` [N m], shape ``x.shape[:-1] + (2,)``."""
+        return np.zeros(np.shape(x)[:-1] + (2,))
+
+    def describe(self) -> dict:
+        return {"name": self.name}
+
+
+class NoLoad(Load):
+    """No load."""
+
+
+@dataclass(frozen=True)
+class _FluidSpec:
+    density: float
+    drag_coefficient: float
+    area: float
+    flow_speed: float  # speed of the fluid towards -z (downward), m/s; negative means upward flow
+
+
+class Eq60Drag(Load):
+    """Eq. 60 drag along the pipe axis, sign-aware.
+
+    ``F = -A C_D rho u |u|`` with ``u = z_dot - v_fluid`` the robot's axial velocity relative to
+    the fluid; the fluid moves towards -z at ``flow_speed``, so ``u = z_dot + flow_speed``. For the
+    paper's case (robot climbing, fluid flowing down) ``|F| = A C_D rho (R phi' tan(a) + v)^2`` as
+    printed (no factor 1/2). ``half=True`` gives the textbook ``rho u^2 / 2`` form.
+    """
+
+    name = "eq60"
+
+    def __init__(self, params: RobotParams, *, flow_speed: float | None = None, half: bool = False,
+                 density: float | None = None):
+        v = params.flow_speed if flow_speed is None else float(flow_speed)
+        rho = params.fluid_density if density is None else float(density)
+        for key, val in (("flow_speed", v), ("density", rho)):
+            if not math.isfinite(val):
+                raise ConfigError(f"{key} must be finite, got {val}")
+        if rho < 0:
+            raise ConfigError(f"density must be >= 0 kg/m^3, got {rho}")
+        self.spec = _FluidSpec(rho, params.drag_coefficient, params.drag_area, v)
+        self.half = bool(half)
+        self._k = (0.5 if half else 1.0) * params.drag_area * params.drag_coefficient * rho
+
+    def relative_velocity(self, z_dot: np.ndarray) -> np.ndarray:
+        """Axial velocity of the robot relative to the fluid [m/s]."""
+        return np.asarray(z_dot, dtype=float) + self.spec.flow_speed
+
+    def axial_force(self, t, x, z_dot):
+        u = self.relative_velocity(z_dot)
+        return -self._k * u * np.abs(u)
+
+    def describe(self) -> dict:
+        return {"name": self.name, "density": self.spec.density, "drag_coefficient": self.spec.drag_coefficient,
+                "area": self.spec.area, "flow_speed_down": self.spec.flow_speed, "half": self.half}
+
+
+class Eq14Drag(Load):
+    """The drag torque printed in Eq. 14: ``-A C_D b rho sin(a) (R phi' sin(a) + v)^2 / 2`` on phi.
+
+    Kept as printed (``b`` and ``sin`` where the kinematics give ``R`` and ``tan``; no sign
+    awareness) so the paper's model can be run as the paper ran it.
+    """
+
+    name = "eq14"
+
+    def __init__(self, params: RobotParams, *, flow_speed: float | None = None):
+        self.params = params
+        self.flow_speed = params.flow_speed if flow_speed is None else float(flow_speed)
+
+    def generalized_force(self, t, x, z_dot, model):
+        x = np.asarray(x, dtype=float)
+        p = self.params
+        s = np.sin(x[..., 2])
+        tau = -p.drag_area * p.drag_coefficient * p.leg_length * p.fluid_density * s * (
+            p.pipe_radius * x[..., 1] * s + self.flow_speed) ** 2 / 2.0
+        return np.stack([tau, np.zeros_like(tau)], axis=-1)
+
+    def describe(self) -> dict:
+        return {"name": self.name, "flow_speed_down": self.flow_speed}
+
+
+class SinDisturbance(Load):
+    """Eq. 59: ``d(t) = amplitude sin(omega t)`` added to ``phi_ddot`` [rad/s^2], as in Eq. 17.
+
+    Returned as the generalized force ``m_phi(x) d(t)`` of the given ``model`` (the plant's own
+    model for an analytic plant, the corrected model for MuJoCo), so the acceleration it adds is
+    exactly ``d(t)`` on an analytic plant.
+    """
+
+    name = "sin"
+
+    def __init__(self, *, amplitude: float = 1.0, omega: float = 1.0):
+        self.amplitude = float(amplitude)
+        self.omega = float(omega)
+
+    def acceleration(self, t: float) -> float:
+        return self.amplitude * math.sin(self.omega * t)
+
+    def generalized_force(self, t, x, z_dot, model):
+        m = model.mass(x)
+        q = np.zeros_like(m)
+        q[..., 0] = m[..., 0] * self.acceleration(t)
+        return q
+
+    def describe(self) -> dict:
+        return {"name": self.name, "amplitude": self.amplitude, "omega": self.omega}
+
+
+DRAG_NAMES = ("none", "eq60", "eq14")
+DISTURBANCE_NAMES = ("none", "sin")
+
+
+def make_drag(name: str, params: RobotParams, *, flow_speed: float | None = None) -> Load:
+    """Drag law by name: ``none``, ``eq60`` (the ADAMS study's) or ``eq14`` (Eq. 14's printed torque)."""
+    if name == "none":
+        return NoLoad()
+    if name == "eq60":
+        return Eq60Drag(params, flow_speed=flow_speed)
+    if name == "eq14":
+        return Eq14Drag(params, flow_speed=flow_speed)
+    raise ConfigError(f"drag must be one of {', '.join(DRAG_NAMES)}, got {name!r}")
+
+
+def make_disturbance(name: str) -> Load:
+    """Disturbance by name: ``none`` or ``sin`` (Eq. 59, ``d(t) = sin(t)``)."""
+    if name == "none":
+        return NoLoad()
+    if name == "sin":
+        return SinDisturbance()
+    raise ConfigError(f"disturbance must be one of {', '.join(DISTURBANCE_NAMES)}, got {name!r}")

@@ -1,0 +1,25 @@
+"""Analytic models of the robot: the paper's (Eqs. 14-16 as printed) and the corrected one."""
+
+from __future__ import annotations
+
+from ..errors import ConfigError
+from ..params import RobotParams
+from .base import AnalyticModel, axial_generalized_force, pipe_inclination
+from .corrected import CorrectedModel
+from .paper import PaperModel
+
+__all__ = [
+    "AnalyticModel", "CorrectedModel", "PaperModel", "make_model", "MODEL_NAMES",
+    "axial_generalized_force", "pipe_inclination",
+]
+
+MODEL_NAMES = ("corrected", "paper")
+
+
+def make_model(name: str, params: RobotParams, *, pipe: str | float = "vertical", gravity: bool = True) -> AnalyticModel:
+    """Build the analytic model called ``name`` (``"corrected"`` or ``"paper"``)."""
+    if name == "corrected":
+        return CorrectedModel(params, pipe=pipe, gravity=gravity)
+    if name == "paper":
+        return PaperModel(params, pipe=pipe, gravity=gravity)
+    raise ConfigError(f"model must be one of {', '.join(MODEL_NAMES)}, got {name!r}")

@@ -1,0 +1,142 @@
+"""Common interface of the analytic models: control-affine form ``xdot = f(x) + g(x) u + w``.
+
+State ``x = (phi, phi_dot, alpha, alpha_dot)`` [rad, rad/s, rad, rad/s]; input
+``u = (T_m, T_s)`` [N m]. Both models have a diagonal mass matrix in ``(phi, alpha)``::
+
+    m_phi(alpha) * phi_ddot   = T_m - h_phi(x) + Q_phi
+    m_alpha      * alpha_ddot = T_s - h_alpha(x) + Q_alpha
+
+``h`` collects velocity-product, gravity, friction and damping terms (the *bias*), ``Q`` the
+external generalized forces (drag, disturbances). Every method broadcasts over leading
+dimensions: ``x`` of shape ``(..., 4)`` gives ``mass`` and ``bias`` of shape ``(..., 2)``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..params import RobotParams
+
+__all__ = ["AnalyticModel", "axial_generalized_force", "pipe_inclination"]
+
+PIPE_INCLINATIONS = {"vertical": math.pi / 2, "horizontal": 0.0}
+
+
+def pipe_inclination(pipe: str | float) -> float:
+    """Angle of the pipe axis above the horizontal [rad] from ``"vertical"``, ``"horizontal"`` or a number.
+
+    ``vertical`` (pi/2) is the paper's case: the robot climbs along +z against gravity.
+    """
+    if isinstance(pipe, str):
+        if pipe in PIPE_INCLINATIONS:
+            return PIPE_INCLINATIONS[pipe]
+        try:
+            value = float(pipe)
+        except ValueError:
+            raise ConfigError(
+                f"pipe must be 'vertical', 'horizontal' or an inclination in rad, got {pipe!r}"
+            ) from None
+    else:
+        value = float(pipe)
+    if not (-math.pi / 2 <= value <= math.pi / 2):
+        raise ConfigError(f"pipe inclination must lie in [-pi/2, pi/2] rad, got {value}")
+    return value
+
+
+def axial_generalized_force(params: RobotParams, x: np.ndarray, force: np.ndarray | float) -> np.ndarray:
+    """Generalized forces ``(Q_phi, Q_alpha)`` of an axial force ``force`` [N, along +z] on the robot.
+
+    By virtual work through the screw constraint ``dz = R tan(alpha) dphi`` (Eq. 1):
+    ``Q_phi = R tan(alpha) F``, ``Q_alpha = 0``. Shape ``(..., 2)``.
+    """
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(force, dtype=float)
+    q_phi = params.pipe_radius * np.tan(x[..., 2]) * f
+    return np.stack([q_phi, np.zeros_like(q_phi)], axis=-1)
+
+
+class AnalyticModel(ABC):
+    """Abstract analytic model of the robot in control-affine form.
+
+    Parameters
+    ----------
+    params : RobotParams
+        The parameter set.
+    pipe : str or float
+        ``"vertical"`` (default, the paper's climbing case), ``"horizontal"`` or the inclination of
+        the pipe axis above the horizontal in rad. Only the axial component of gravity,
+        ``g sin(inclination)``, enters the 4-state model.
+    gravity : bool
+        Set False to switch gravity off (zero-g comparisons).
+    """
+
+    name: str = "abstract"
+
+    def __init__(self, params: RobotParams, *, pipe: str | float = "vertical", gravity: bool = True):
+        self.params = params
+        self.inclination = pipe_inclination(pipe)
+        self.axial_gravity = params.gravity * math.sin(self.inclination) if gravity else 0.0
+
+    # --- to implement -------------------------------------------------------------------------
+    @abstractmethod
+    def mass(self, x: np.ndarray) -> np.ndarray:
+        """Diagonal of the mass matrix ``(m_phi, m_alpha)`` [kg m^2], shape ``(..., 2)``."""
+
+    @abstractmethod
+    def bias(self, x: np.ndarray) -> np.ndarray:
+        """Bias generalized forces ``(h_phi, h_alpha)`` [N m], shape ``(..., 2)``."""
+
+    # --- derived ------------------------------------------------------------------------------
+    def accel(self, x: np.ndarray, u: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
+        """``(phi_ddot, alpha_ddot)`` [rad/s^2] for input ``u`` (..., 2) and external forces ``q_ext``."""
+        x = np.asarray(x, dtype=float)
+        rhs = np.asarray(u, dtype=float) - self.bias(x)
+        if q_ext is not None:
+            rhs = rhs + q_ext
+        return rhs / self.mass(x)
+
+    def f(self, x: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
+        """Drift ``f(x)`` of ``xdot = f(x) + g(x) u``, shape ``(..., 4)``."""
+        x = np.asarray(x, dtype=float)
+        a = self.accel(x, np.zeros(x.shape[:-1] + (2,)), q_ext)
+        return np.stack([x[..., 1], a[..., 0], x[..., 3], a[..., 1]], axis=-1)
+
+    def g(self, x: np.ndarray) -> np.ndarray:
+        """Input matrix ``g(x)``, shape ``(..., 4, 2)``."""
+        x = np.asarray(x, dtype=float)
+        m = self.mass(x)
+        out = np.zeros(x.shape[:-1] + (4, 2))
+        out[..., 1, 0] = 1.0 / m[..., 0]
+        out[..., 3, 1] = 1.0 / m[..., 1]
+        return out
+
+    def xdot(self, x: np.ndarray, u: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
+        """State derivative, shape ``(..., 4)``."""
+        x = np.asarray(x, dtype=float)
+        a = self.accel(x, u, q_ext)
+        return np.stack([x[..., 1], a[..., 0], x[..., 3], a[..., 1]], axis=-1)
+
+    def inverse_dynamics(self, x: np.ndarray, accel: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
+        """Input ``(T_m, T_s)`` that produces ``accel`` (..., 2) at state ``x`` [N m]."""
+        x = np.asarray(x, dtype=float)
+        u = self.mass(x) * np.asarray(accel, dtype=float) + self.bias(x)
+        if q_ext is not None:
+            u = u - q_ext
+        return u
+
+    def axial_velocity(self, x: np.ndarray) -> np.ndarray:
+        """``z_dot = R tan(alpha) phi_dot`` [m/s] (Eq. 1), shape ``(...)``."""
+        x = np.asarray(x, dtype=float)
+        return self.params.pipe_radius * np.tan(x[..., 2]) * x[..., 1]
+
+    def axial_force_to_generalized(self, x: np.ndarray, force: np.ndarray | float) -> np.ndarray:
+        """See :func:`axial_generalized_force`."""
+        return axial_generalized_force(self.params, x, force)
+
+    def describe(self) -> dict:
+        """Options of this model, for manifests."""
+        return {"model": self.name, "inclination_rad": self.inclination, "axial_gravity": self.axial_gravity}

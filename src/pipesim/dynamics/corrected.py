@@ -1,0 +1,151 @@
+"""The corrected analytic model: Lagrange-d'Alembert with the screw constraint kept nonholonomic.
+
+Derivation (checked symbolically by ``tests/test_derivation.py`` against
+:mod:`pipesim.dynamics.derivation`, which builds the same system with
+``sympy.physics.mechanics.KanesMethod``).
+
+Coordinates ``phi`` (rotor about the pipe axis), ``alpha`` (steering), ``z`` (axial position),
+``theta_k`` (spin of rotor wheel k about its axle, relative to its fork), ``sigma_k`` (spin of
+stator wheel k). Rolling without slip of rotor wheel k at the wall, contact at radius ``R = b + r``
+on the leg axis, gives two velocity constraints that cannot be integrated while ``alpha`` varies::
+
+    z_dot     = R tan(alpha) phi_dot                 (lateral no-slip, Eq. 1)
+    theta_dot = -(R / r) phi_dot / cos(alpha)         (rolling, Eq. 2)
+    sigma_dot = z_dot / r_s                           (stator wheels roll along z)
+
+The wheel's angular velocity has components ``theta_dot + phi_dot cos(alpha)`` (axle),
+``alpha_dot`` (leg) and ``phi_dot sin(alpha)`` (rolling direction). Projecting the unconstrained
+Lagrange equations onto the admissible velocities (d'Alembert) gives, with
+``c(alpha) = cos(alpha) - (R/r) sec(alpha)`` (axle rate per unit ``phi_dot``)::
+
+    m_phi(a) phi''  = T_m - C(a) a' phi' - R tan(a) (M g_ax - F_ax) - K_f phi' - T_f(a, phi')
+    m_alpha  a''    = T_s + Gamma phi'^2 sin(a) (I_d cos(a) - I_s c(a)) - c_s a'
+
+    m_phi(a) = I_0 + Gamma I_d sin^2 a + Gamma I_s c^2 + M_e R^2 tan^2 a
+    C(a)     = Gamma I_s c (c' - sin a) + 2 Gamma I_d sin a cos a + M_e R^2 tan a sec^2 a
+    m_alpha  = Gamma I_wheel + I_input
+
+``I_0`` is :attr:`RobotParams.rotor_base_inertia`, ``M_e`` the translating mass plus stator-wheel
+spin inertia over ``r_s^2``, ``M`` the translating mass (gravity acts on mass only), ``I_s`` and
+``I_d`` the wheel's spin and diametral inertias. ``C = m_phi'(a)/2 + Gamma(I_d s c - I_s c s)``:
+the coefficient of ``M_e R^2 tan sec^2`` is 1, where the paper's substitution into the
+Lagrangian gives 2. The steering equation has no gravity and no ``phi_dot`` term: the wall's
+forces act on the leg axis. With ``T_f = K_f = c_s = 0`` the energy
+``m_phi phi'^2 / 2 + m_alpha a'^2 / 2 + M g_ax z`` is conserved.
+
+Axle friction follows Eq. 13 in magnitude, ``T_f = Gamma b mu F_N |sin(alpha)|``, but opposes
+the rotor's motion, ``T_f tanh(phi_dot / omega_f)``; the paper's constant-sign torque would
+turn a resting rotor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import RobotParams
+from .base import AnalyticModel
+
+__all__ = ["CorrectedModel"]
+
+
+class CorrectedModel(AnalyticModel):
+    """Corrected model of the robot (see module docstring for the equations).
+
+    Parameters
+    ----------
+    params, pipe, gravity
+        See :class:`~pipesim.dynamics.base.AnalyticModel`.
+    friction_velocity : float
+        ``omega_f`` [rad/s] of the smooth sign ``tanh(phi_dot / omega_f)`` in the axle friction.
+        Below it the friction torque falls linearly to zero.
+    """
+
+    name = "corrected"
+
+    def __init__(
+        self,
+        params: RobotParams,
+        *,
+        pipe: str | float = "vertical",
+        gravity: bool = True,
+        friction_velocity: float = 1e-2,
+    ):
+        super().__init__(params, pipe=pipe, gravity=gravity)
+        if not friction_velocity > 0:
+            raise ValueError(f"friction_velocity must be > 0 rad/s, got {friction_velocity}")
+        self.friction_velocity = float(friction_velocity)
+        p = params
+        self._gamma = p.n_wheels
+        self._R = p.pipe_radius
+        self._rho = p.radius_ratio
+        self._I0 = p.rotor_base_inertia
+        self._Is = p.wheel_spin_inertia
+        self._Id = p.wheel_diametral_inertia
+        self._Me = p.effective_translating_mass
+        self._M = p.translating_mass
+        self._m_alpha = p.steer_total_inertia
+        self._Tf_max = p.axle_friction_torque_max
+
+    # -- pieces, each (...,) ----------------------------------------------------------------
+    def axle_rate_factor(self, alpha: np.ndarray) -> np.ndarray:
+        """``c(alpha) = cos(alpha) - (R/r) / cos(alpha)``: wheel axle angular rate per unit ``phi_dot``."""
+        return np.cos(alpha) - self._rho / np.cos(alpha)
+
+    def mass_phi(self, alpha: np.ndarray) -> np.ndarray:
+        """``m_phi(alpha)`` [kg m^2]."""
+        s, t = np.sin(alpha), np.tan(alpha)
+        c = self.axle_rate_factor(alpha)
+        g = self._gamma
+        return self._I0 + g * self._Id * s**2 + g * self._Is * c**2 + self._Me * self._R**2 * t**2
+
+    def coriolis_coefficient(self, alpha: np.ndarray) -> np.ndarray:
+        """``C(alpha)`` of the ``alpha_dot phi_dot`` term in the phi equation [kg m^2]."""
+        s, co, t = np.sin(alpha), np.cos(alpha), np.tan(alpha)
+        sec = 1.0 / co
+        c = co - self._rho * sec
+        dc = -s - self._rho * sec * t
+        g = self._gamma
+        return (
+            g * self._Is * c * (dc - s)
+            + 2.0 * g * self._Id * s * co
+            + self._Me * self._R**2 * t * sec**2
+        )
+
+    def axle_friction(self, x: np.ndarray) -> np.ndarray:
+        """Eq. 13 friction torque on the rotor, opposing ``phi_dot`` [N m], shape ``(...)``."""
+        return self._Tf_max * np.abs(np.sin(x[..., 2])) * np.tanh(x[..., 1] / self.friction_velocity)
+
+    # -- interface ----------------------------------------------------------------------------
+    def mass(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        m_phi = self.mass_phi(x[..., 2])
+        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
+
+    def bias(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        phid, a, ad = x[..., 1], x[..., 2], x[..., 3]
+        p = self.params
+        h_phi = (
+            self.coriolis_coefficient(a) * ad * phid
+            + self._R * np.tan(a) * self._M * self.axial_gravity
+            + p.rotor_damping * phid
+            + self.axle_friction(x)
+        )
+        c = self.axle_rate_factor(a)
+        h_alpha = (
+            -self._gamma * phid**2 * np.sin(a) * (self._Id * np.cos(a) - self._Is * c)
+            + p.steer_damping * ad
+        )
+        return np.stack([h_phi, h_alpha], axis=-1)
+
+    def energy(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Kinetic plus gravitational energy [J] at state ``x`` (..., 4) and axial position ``z`` (...)."""
+        x = np.asarray(x, dtype=float)
+        m = self.mass(x)
+        kin = 0.5 * m[..., 0] * x[..., 1] ** 2 + 0.5 * m[..., 1] * x[..., 3] ** 2
+        return kin + self._M * self.axial_gravity * np.asarray(z, dtype=float)
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d["friction_velocity"] = self.friction_velocity
+        return d

@@ -1,0 +1,30 @@
+"""Exception types of pipesim. Every user-facing error is a :class:`PipesimError`."""
+
+__all__ = [
+    "PipesimError", "ParameterError", "ReferenceError_", "ConfigError", "SimulationFailure",
+]
+
+
+class PipesimError(Exception):
+    """Base class: the command line turns these into a one-line message and exit status 2."""
+
+
+class ParameterError(PipesimError, ValueError):
+    """A parameter set is invalid (non-positive mass, r >= R, unknown key, ...)."""
+
+
+class ConfigError(PipesimError, ValueError):
+    """An option of a run, controller, reference or plant is invalid."""
+
+
+class ReferenceError_(ConfigError):
+    """A reference trajectory is invalid (e.g. it reaches |alpha| >= the singular margin)."""
+
+
+class SimulationFailure(PipesimError, RuntimeError):
+    """A run stopped midway (divergence, loss of wall contact, slip); partial results are kept."""
+
+    def __init__(self, message: str, *, time: float | None = None, cause: str = ""):
+        super().__init__(message)
+        self.time = time
+        self.cause = cause

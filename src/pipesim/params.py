@@ -1,0 +1,302 @@
+"""Parameter sets of the robot, pipe and fluid: one source of truth for every model.
+
+A :class:`RobotParams` is a frozen, validated dataclass of SI values. It is loaded from a TOML
+file (``table1`` and ``table3`` ship with the package) and feeds the analytic models
+(:mod:`pipesim.dynamics`) and the MJCF builder (:mod:`pipesim.mujoco_model`) alike.
+Derived quantities, both the paper's lumped ones and the exact ones of the corrected model,
+are computed here and nowhere else.
+
+Examples
+--------
+>>> p = load_params("table1")
+>>> round(p.pipe_radius, 3)
+0.12
+>>> p2 = with_overrides(p, {"normal_force": "20"})
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ParameterError
+
+__all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets"]
+
+_INT_FIELDS = {"n_wheels"}
+_STRICTLY_POSITIVE = {
+    "n_wheels", "leg_length", "wheel_radius", "stator_wheel_radius", "ring_spacing",
+    "wheel_mass", "rotor_mass", "stator_mass", "leg_mass", "stator_leg_mass", "stator_wheel_mass",
+    "rotor_polar_inertia", "wheel_spin_inertia", "wheel_diametral_inertia", "steer_inertia",
+    "steer_input_inertia", "steer_input_mass", "stator_wheel_spin_inertia", "spring_stiffness",
+}
+_NON_NEGATIVE = {
+    "normal_force", "axle_friction", "wall_friction", "rotor_damping", "steer_damping",
+    "gravity", "fluid_density", "drag_coefficient", "drag_area",
+}
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of robot, pipe and fluid (SI units throughout).
+
+    Naming follows the paper where it has a symbol: ``leg_length`` is ``b``, ``wheel_radius`` is
+    ``r``, ``n_wheels`` is ``Gamma``, ``normal_force`` is ``F_N``, ``axle_friction`` is the ``mu``
+    of Eq. 13, ``rotor_damping`` is ``K_f``, ``steer_inertia`` is ``I_wheel``.
+    ``flow_speed`` is the speed of the fluid *downward* (towards -z, against climbing).
+    """
+
+    name: str
+    description: str
+    n_wheels: int
+    leg_length: float
+    wheel_radius: float
+    stator_wheel_radius: float
+    ring_spacing: float
+    wheel_mass: float
+    rotor_mass: float
+    stator_mass: float
+    leg_mass: float
+    stator_leg_mass: float
+    stator_wheel_mass: float
+    rotor_polar_inertia: float
+    wheel_spin_inertia: float
+    wheel_diametral_inertia: float
+    steer_inertia: float
+    steer_input_inertia: float
+    steer_input_mass: float
+    stator_wheel_spin_inertia: float
+    normal_force: float
+    spring_stiffness: float
+    axle_friction: float
+    wall_friction: float
+    rotor_damping: float
+    steer_damping: float
+    gravity: float
+    fluid_density: float
+    drag_coefficient: float
+    drag_area: float
+    flow_speed: float
+    source: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if f.name in ("name", "description", "source"):
+                continue
+            value = getattr(self, f.name)
+            if f.name in _INT_FIELDS:
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise ParameterError(
+                        f"parameter {f.name} must be an integer, got {value!r}{self._where()}"
+                    )
+            elif isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(
+                    f"parameter {f.name} must be a number, got {value!r}{self._where()}"
+                )
+            if not math.isfinite(value):
+                raise ParameterError(
+                    f"parameter {f.name} must be finite, got {value!r}{self._where()}"
+                )
+            if f.name in _STRICTLY_POSITIVE and not value > 0:
+                raise ParameterError(
+                    f"parameter {f.name} must be > 0, got {value!r}{self._where()}"
+                )
+            if f.name in _NON_NEGATIVE and value < 0:
+                raise ParameterError(
+                    f"parameter {f.name} must be >= 0, got {value!r}{self._where()}"
+                )
+        if self.n_wheels < 2:
+            raise ParameterError(f"parameter n_wheels must be >= 2, got {self.n_wheels}{self._where()}")
+        if self.wheel_radius >= self.pipe_radius:
+            raise ParameterError(
+                f"wheel_radius r = {self.wheel_radius} must be smaller than the pipe radius "
+                f"R = b + r = {self.pipe_radius}{self._where()}"
+            )
+        if self.steer_inertia <= self.wheel_diametral_inertia:
+            raise ParameterError(
+                "steer_inertia (wheel plus fork about the leg axis) must exceed "
+                f"wheel_diametral_inertia (wheel alone), got {self.steer_inertia} <= "
+                f"{self.wheel_diametral_inertia}{self._where()}"
+            )
+        # A rigid body's principal moments obey the triangle inequality; the wheel has
+        # (spin, diametral, diametral).
+        if self.wheel_spin_inertia > 2 * self.wheel_diametral_inertia:
+            raise ParameterError(
+                "wheel inertia violates the triangle inequality: wheel_spin_inertia "
+                f"{self.wheel_spin_inertia} > 2 * wheel_diametral_inertia{self._where()}"
+            )
+
+    def _where(self) -> str:
+        return f" (in parameter set {self.name!r})" if self.name else ""
+
+    # ---- derived quantities: geometry -----------------------------------------------------
+    @property
+    def pipe_radius(self) -> float:
+        """``R = b + r`` [m]."""
+        return self.leg_length + self.wheel_radius
+
+    @property
+    def radius_ratio(self) -> float:
+        """``R / r``: wheel spin rate per unit ``phidot / cos(alpha)`` (Eq. 2)."""
+        return self.pipe_radius / self.wheel_radius
+
+    # ---- derived quantities of the paper (Eq. 9 and the text after Eq. 15) ----------------
+    @property
+    def paper_lambda(self) -> float:
+        """``lambda``: "the summation of all masses" as the paper counts them, M_m + M_h + Gamma m [kg]."""
+        return self.stator_mass + self.rotor_mass + self.n_wheels * self.wheel_mass
+
+    @property
+    def paper_alpha_M(self) -> float:
+        """Eq. 9: ``alpha_M = M_m + M_h + Gamma m + Gamma I_WX / r^2`` [kg]."""
+        return self.paper_lambda + self.n_wheels * self.wheel_spin_inertia / self.wheel_radius**2
+
+    @property
+    def paper_alpha_m(self) -> float:
+        """Eq. 9: ``alpha_m = m + I_WZ / r^2`` [kg]."""
+        return self.wheel_mass + self.wheel_diametral_inertia / self.wheel_radius**2
+
+    # ---- derived quantities of the corrected model ----------------------------------------
+    @property
+    def leg_transverse_inertia(self) -> float:
+        """Fork/slider inertia about any axis normal to the leg, taken equal to its axial one [kg m^2]."""
+        return self.leg_axial_inertia
+
+    @property
+    def leg_axial_inertia(self) -> float:
+        """Fork inertia about the leg axis: ``I_wheel`` less the wheel's own diametral part [kg m^2]."""
+        return self.steer_inertia - self.wheel_diametral_inertia
+
+    @property
+    def translating_mass(self) -> float:
+        """Every mass of the robot: it all moves along the pipe axis together [kg]."""
+        g = self.n_wheels
+        return (
+            self.rotor_mass + self.stator_mass + self.steer_input_mass
+            + g * (self.wheel_mass + self.leg_mass)
+            + g * (self.stator_wheel_mass + self.stator_leg_mass)
+        )
+
+    @property
+    def effective_translating_mass(self) -> float:
+        """Translating mass plus the stator wheels' spin inertia seen along z, ``Gamma I_sw / r_s^2`` [kg]."""
+        return self.translating_mass + (
+            self.n_wheels * self.stator_wheel_spin_inertia / self.stator_wheel_radius**2
+        )
+
+    @property
+    def rotor_base_inertia(self) -> float:
+        """Rotor inertia about the pipe axis at ``alpha`` = 0 without the wheels' spin and tilt terms.
+
+        ``I_B + I_input + Gamma [(m + m_leg) b^2 + J_leg_transverse]``: the wheel and leg centres
+        are at radius b; the differential's input gear sits on the axis with an isotropic inertia,
+        so it turns with the rotor.
+        """
+        g = self.n_wheels
+        return self.rotor_polar_inertia + self.steer_input_inertia + g * (
+            (self.wheel_mass + self.leg_mass) * self.leg_length**2 + self.leg_transverse_inertia
+        )
+
+    @property
+    def steer_total_inertia(self) -> float:
+        """Inertia of the steering degree of freedom: ``Gamma I_wheel + I_input`` [kg m^2]."""
+        return self.n_wheels * self.steer_inertia + self.steer_input_inertia
+
+    @property
+    def axle_friction_torque_max(self) -> float:
+        """``Gamma b mu F_N``: Eq. 13's friction torque at ``sin(alpha) = 1`` [N m]."""
+        return self.n_wheels * self.leg_length * self.axle_friction * self.normal_force
+
+    def as_dict(self) -> dict[str, Any]:
+        """All fields as a plain dict (for manifests)."""
+        return dataclasses.asdict(self)
+
+
+_BUILTIN_DIR = "data/params"
+
+
+def builtin_param_sets() -> list[str]:
+    """Names of the parameter sets shipped with the package."""
+    base = resources.files("pipesim") / _BUILTIN_DIR
+    return sorted(p.name[:-5] for p in base.iterdir() if p.name.endswith(".toml"))
+
+
+def _field_names() -> set[str]:
+    return {f.name for f in dataclasses.fields(RobotParams)}
+
+
+def params_from_mapping(data: Mapping[str, Any], *, source: str = "") -> RobotParams:
+    """Build a :class:`RobotParams` from a flat mapping, refusing unknown or missing keys."""
+    names = _field_names() - {"source"}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {', '.join(unknown)} in {source or 'parameter mapping'}; "
+            f"known: {', '.join(sorted(names))}"
+        )
+    missing = sorted(names - set(data) - {"description"})
+    if missing:
+        raise ParameterError(f"missing parameter(s) {', '.join(missing)} in {source or 'parameter mapping'}")
+    values = dict(data)
+    values.setdefault("description", "")
+    for key in names:
+        v = values[key]
+        if key not in _INT_FIELDS and key not in ("name", "description") and isinstance(v, int) and not isinstance(v, bool):
+            values[key] = float(v)
+    return RobotParams(**values, source=source)
+
+
+def load_params(name_or_path: str | Path) -> RobotParams:
+    """Load a parameter set by built-in name (``"table1"``, ``"table3"``) or from a TOML file."""
+    text_source: str
+    s = str(name_or_path)
+    if s in builtin_param_sets():
+        res = resources.files("pipesim") / _BUILTIN_DIR / f"{s}.toml"
+        text = res.read_text(encoding="utf-8")
+        text_source = f"built-in {s}"
+    else:
+        path = Path(s)
+        if not path.is_file():
+            raise ParameterError(
+                f"params must be one of {', '.join(builtin_param_sets())} or a TOML file, "
+                f"got {s!r} (no such file)"
+            )
+        text = path.read_text(encoding="utf-8")
+        text_source = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"cannot parse parameter file {text_source}: {exc}") from None
+    return params_from_mapping(data, source=text_source)
+
+
+def _parse_value(key: str, text: str) -> Any:
+    if key in ("name", "description"):
+        return text
+    try:
+        if key in _INT_FIELDS:
+            return int(text)
+        return float(text)
+    except ValueError:
+        kind = "an integer" if key in _INT_FIELDS else "a number"
+        raise ParameterError(f"--set {key}=... expects {kind}, got {text!r}") from None
+
+
+def with_overrides(params: RobotParams, overrides: Mapping[str, Any]) -> RobotParams:
+    """Return a copy with some fields replaced; string values are parsed (for ``--set KEY=VALUE``)."""
+    names = _field_names() - {"source"}
+    changes: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if key not in names:
+            raise ParameterError(
+                f"unknown parameter {key!r} in override; known: {', '.join(sorted(names))}"
+            )
+        changes[key] = _parse_value(key, value) if isinstance(value, str) else value
+        if key not in _INT_FIELDS and isinstance(changes[key], int) and not isinstance(changes[key], bool):
+            changes[key] = float(changes[key])
+    return dataclasses.replace(params, **changes)
