@@ -90,6 +90,10 @@ class AnalyticModel(ABC):
     def bias(self, x: np.ndarray) -> np.ndarray:
         """Bias generalized forces ``(h_phi, h_alpha)`` [N m], shape ``(..., 2)``."""
 
+    @abstractmethod
+    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats (fast path of single runs)."""
+
     # --- derived ------------------------------------------------------------------------------
     def accel(self, x: np.ndarray, u: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
         """``(phi_ddot, alpha_ddot)`` [rad/s^2] for input ``u`` (..., 2) and external forces ``q_ext``."""

@@ -40,6 +40,8 @@ turn a resting rotor.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..params import RobotParams
@@ -86,6 +88,23 @@ class CorrectedModel(AnalyticModel):
         self._m_alpha = p.steer_total_inertia
         self._Tf_max = p.axle_friction_torque_max
 
+    # -- the equations, once, for any math namespace (numpy arrays or Python floats) -------
+    def _terms(self, ops, phid, a, ad):
+        """``(m_phi, h_phi, h_alpha)`` of the module docstring; ``ops`` is numpy or :mod:`math`."""
+        p = self.params
+        s, co = ops.sin(a), ops.cos(a)
+        sec = 1.0 / co
+        t = s * sec
+        g = self._gamma
+        c = co - self._rho * sec                 # axle rate per unit phi_dot
+        dc = -s - self._rho * sec * t            # dc/dalpha
+        m_phi = self._I0 + g * self._Id * s * s + g * self._Is * c * c + self._Me * self._R**2 * t * t
+        coriolis = g * self._Is * c * (dc - s) + 2.0 * g * self._Id * s * co + self._Me * self._R**2 * t * sec * sec
+        friction = self._Tf_max * abs(s) * ops.tanh(phid / self.friction_velocity)
+        h_phi = coriolis * ad * phid + self._R * t * self._M * self.axial_gravity + p.rotor_damping * phid + friction
+        h_alpha = -g * phid * phid * s * (self._Id * co - self._Is * c) + p.steer_damping * ad
+        return m_phi, h_phi, h_alpha
+
     # -- pieces, each (...,) ----------------------------------------------------------------
     def axle_rate_factor(self, alpha: np.ndarray) -> np.ndarray:
         """``c(alpha) = cos(alpha) - (R/r) / cos(alpha)``: wheel axle angular rate per unit ``phi_dot``."""
@@ -93,50 +112,30 @@ class CorrectedModel(AnalyticModel):
 
     def mass_phi(self, alpha: np.ndarray) -> np.ndarray:
         """``m_phi(alpha)`` [kg m^2]."""
-        s, t = np.sin(alpha), np.tan(alpha)
-        c = self.axle_rate_factor(alpha)
-        g = self._gamma
-        return self._I0 + g * self._Id * s**2 + g * self._Is * c**2 + self._Me * self._R**2 * t**2
-
-    def coriolis_coefficient(self, alpha: np.ndarray) -> np.ndarray:
-        """``C(alpha)`` of the ``alpha_dot phi_dot`` term in the phi equation [kg m^2]."""
-        s, co, t = np.sin(alpha), np.cos(alpha), np.tan(alpha)
-        sec = 1.0 / co
-        c = co - self._rho * sec
-        dc = -s - self._rho * sec * t
-        g = self._gamma
-        return (
-            g * self._Is * c * (dc - s)
-            + 2.0 * g * self._Id * s * co
-            + self._Me * self._R**2 * t * sec**2
-        )
+        alpha = np.asarray(alpha, dtype=float)
+        z = np.zeros_like(alpha)
+        return self._terms(np, z, alpha, z)[0]
 
     def axle_friction(self, x: np.ndarray) -> np.ndarray:
         """Eq. 13 friction torque on the rotor, opposing ``phi_dot`` [N m], shape ``(...)``."""
+        x = np.asarray(x, dtype=float)
         return self._Tf_max * np.abs(np.sin(x[..., 2])) * np.tanh(x[..., 1] / self.friction_velocity)
 
     # -- interface ----------------------------------------------------------------------------
     def mass(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        m_phi = self.mass_phi(x[..., 2])
+        m_phi, _, _ = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
         return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
 
     def bias(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        phid, a, ad = x[..., 1], x[..., 2], x[..., 3]
-        p = self.params
-        h_phi = (
-            self.coriolis_coefficient(a) * ad * phid
-            + self._R * np.tan(a) * self._M * self.axial_gravity
-            + p.rotor_damping * phid
-            + self.axle_friction(x)
-        )
-        c = self.axle_rate_factor(a)
-        h_alpha = (
-            -self._gamma * phid**2 * np.sin(a) * (self._Id * np.cos(a) - self._Is * c)
-            + p.steer_damping * ad
-        )
+        _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
         return np.stack([h_phi, h_alpha], axis=-1)
+
+    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats, without numpy overhead."""
+        m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)
+        return m_phi, self._m_alpha, h_phi, h_alpha
 
     def energy(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Kinetic plus gravitational energy [J] at state ``x`` (..., 4) and axial position ``z`` (...)."""

@@ -20,6 +20,8 @@ The mass "matrix" is ``diag(Gamma alpha_m b^2 + I_B + R^2 alpha_M tan^2 a, Gamma
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..params import RobotParams
@@ -44,25 +46,34 @@ class PaperModel(AnalyticModel):
         self._m_alpha = p.n_wheels * p.steer_inertia
         self._Tf_max = p.axle_friction_torque_max
 
-    def mass(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        t = np.tan(x[..., 2])
-        m_phi = self._den0 + self._R**2 * self._aM * t**2
-        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
-
-    def bias(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        phid, a, ad = x[..., 1], x[..., 2], x[..., 3]
-        t = np.tan(a)
-        sec2 = 1.0 + t**2
+    def _terms(self, ops, phid, a, ad):
+        """``(m_phi, h_phi, h_alpha)``; ``ops`` is numpy or :mod:`math`."""
+        t = ops.tan(a)
+        sec2 = 1.0 + t * t
         lrg = self._lam * self._R * self.axial_gravity
+        m_phi = self._den0 + self._R**2 * self._aM * t * t
         # Eq. 14 numerator N (without drag); h = -N
         h_phi = (
             -lrg * sec2 * ad
             + 2.0 * self._R**2 * self._aM * t * sec2 * ad * phid
-            + self._Tf_max * np.sin(a)
+            + self._Tf_max * ops.sin(a)
             + self.params.rotor_damping * phid
         )
         # Eq. 15: Gamma I_w a'' = R^2 alpha_M (tan + tan^3) phi'^2 - lambda R g (1 + tan^2) phi' + T_s
-        h_alpha = -self._R**2 * self._aM * t * sec2 * phid**2 + lrg * sec2 * phid
+        h_alpha = -self._R**2 * self._aM * t * sec2 * phid * phid + lrg * sec2 * phid
+        return m_phi, h_phi, h_alpha
+
+    def mass(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        m_phi, _, _ = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
+        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
+
+    def bias(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
         return np.stack([h_phi, h_alpha], axis=-1)
+
+    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats, without numpy overhead."""
+        m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)
+        return m_phi, self._m_alpha, h_phi, h_alpha

@@ -1,0 +1,56 @@
+"""The plant interface shared by the analytic and the MuJoCo plants.
+
+A plant advances over one control interval with the input held constant (zero-order hold).
+The closed-loop runner (:mod:`pipesim.simulate`) owns the loop, the control rate and the
+recording; plants own their integration between samples.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+__all__ = ["Plant", "PLANT_CHANNELS"]
+
+#: Channels every plant reports in :meth:`Plant.channels` besides the state.
+PLANT_CHANNELS = ("z", "z_dot", "drag_force")
+
+
+class Plant(ABC):
+    """Abstract plant.
+
+    State ``x = (phi, phi_dot, alpha, alpha_dot)`` [rad, rad/s, rad, rad/s], input
+    ``u = (T_m, T_s)`` [N m]. ``control_dt`` [s] is the length of one :meth:`step`.
+    """
+
+    name: str = "abstract"
+    control_dt: float
+
+    @abstractmethod
+    def reset(self, x0: np.ndarray, *, z0: float = 0.0, t0: float = 0.0) -> None:
+        """Put the plant in state ``x0`` (4,) at axial position ``z0`` [m] and time ``t0`` [s]."""
+
+    @abstractmethod
+    def step(self, u: np.ndarray) -> None:
+        """Advance one control interval with ``u`` (2,) held. Raises
+        :class:`~pipesim.errors.SimulationFailure` (with ``time`` and ``cause``) if the run fails."""
+
+    @property
+    @abstractmethod
+    def t(self) -> float:
+        """Current time [s]."""
+
+    @property
+    @abstractmethod
+    def state(self) -> np.ndarray:
+        """Current state (4,) as a new array."""
+
+    @abstractmethod
+    def channels(self) -> dict[str, float]:
+        """Other measured quantities at the current time: at least ``z`` [m], ``z_dot`` [m/s] and
+        ``drag_force`` [N, along +z]; plants may add more (e.g. wheel normal forces)."""
+
+    def describe(self) -> dict:
+        """Options of this plant, for manifests."""
+        return {"plant": self.name, "control_dt": self.control_dt}
