@@ -1,0 +1,101 @@
+"""Evaluation of loads (:mod:`pipesim.disturbances`) in the form an analytic model consumes.
+
+Two paths with one meaning, checked against each other by ``tests/test_simulate.py``:
+
+* :func:`load_terms` -- numpy, batched: ``(q_ext (..., 2), F_axial (...))`` for states ``x (..., 4)``;
+* :func:`scalar_load_fn` -- a closure over Python floats for the single-run fast path (numpy on
+  scalars costs more than the physics). It is written for the load laws pipesim ships
+  (``NoLoad``, ``Eq60Drag``, ``Eq14Drag``, ``SinDisturbance``) from their public attributes;
+  any other :class:`~pipesim.disturbances.Load` falls back to its numpy methods.
+
+``q_ext = R tan(alpha) F_axial + Q`` is the generalized force ``(Q_phi, Q_alpha)`` [N m] of the
+load on the 2-DOF model; ``F_axial`` [N, along +z] is what results record as ``drag_force``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .disturbances import Eq14Drag, Eq60Drag, Load, NoLoad, SinDisturbance
+
+__all__ = ["load_terms", "scalar_load_fn", "ScalarLoadFn"]
+
+#: ``fn(t, phi_dot, alpha, alpha_dot, m_phi) -> (Q_phi, Q_alpha, F_axial)``
+ScalarLoadFn = Callable[[float, float, float, float, float], tuple[float, float, float]]
+
+
+def load_terms(loads: Sequence[Load], model, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Total ``(q_ext, F_axial)`` of ``loads`` at time ``t`` [s] and states ``x`` (..., 4).
+
+    ``z_dot`` is taken from the screw kinematics of ``model`` (``R tan(alpha) phi_dot``).
+    Shapes ``(..., 2)`` [N m] and ``(...)`` [N].
+    """
+    x = np.asarray(x, dtype=float)
+    q = np.zeros(x.shape[:-1] + (2,))
+    f = np.zeros(x.shape[:-1])
+    if not loads:
+        return q, f
+    z_dot = model.axial_velocity(x)
+    for load in loads:
+        fa = load.axial_force(t, x, z_dot)
+        f = f + fa
+        q = q + load.generalized_force(t, x, z_dot, model)
+    q = q + model.axial_force_to_generalized(x, f)
+    return q, f
+
+
+def scalar_load_fn(loads: Sequence[Load], model) -> ScalarLoadFn | None:
+    """A float-only evaluator of the total load, or None when there is no load."""
+    R = model.params.pipe_radius
+    parts: list[ScalarLoadFn] = []
+    for load in loads:
+        if isinstance(load, NoLoad) or type(load) is Load:
+            continue
+        if isinstance(load, Eq60Drag):
+            s = load.spec
+            k = (0.5 if load.half else 1.0) * s.area * s.drag_coefficient * s.density
+            v = s.flow_speed
+
+            def fn(t, phid, a, ad, m_phi, k=k, v=v):
+                ta = math.tan(a)
+                rel = R * ta * phid + v
+                f = -k * rel * abs(rel)
+                return R * ta * f, 0.0, f
+        elif isinstance(load, Eq14Drag):
+            p = load.params
+            c = p.drag_area * p.drag_coefficient * p.leg_length * p.fluid_density / 2.0
+            v = load.flow_speed
+
+            def fn(t, phid, a, ad, m_phi, c=c, v=v):
+                s = math.sin(a)
+                w = R * phid * s + v
+                return -c * s * w * w, 0.0, 0.0
+        elif isinstance(load, SinDisturbance):
+            amp, om = load.amplitude, load.omega
+
+            def fn(t, phid, a, ad, m_phi, amp=amp, om=om):
+                return m_phi * amp * math.sin(om * t), 0.0, 0.0
+        else:
+            def fn(t, phid, a, ad, m_phi, load=load):
+                x = np.array([0.0, phid, a, ad])
+                q, f = load_terms((load,), model, t, x)
+                return float(q[0]), float(q[1]), float(f)
+        parts.append(fn)
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+
+    def total(t, phid, a, ad, m_phi):
+        qp = qa = fa = 0.0
+        for fn in parts:
+            dq = fn(t, phid, a, ad, m_phi)
+            qp += dq[0]
+            qa += dq[1]
+            fa += dq[2]
+        return qp, qa, fa
+
+    return total

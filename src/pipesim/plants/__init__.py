@@ -1,0 +1,61 @@
+"""Plants: the analytic plant here; the MuJoCo plant (:mod:`pipesim.plants.mujoco_plant`) on demand.
+
+:func:`make_plant` builds one by name. The MuJoCo plant is imported lazily, so the analytic
+plant works where MuJoCo (or the MuJoCo plant module) is unavailable.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from ..disturbances import Load
+from ..errors import ConfigError
+from ..params import RobotParams
+from .analytic import AnalyticPlant
+from .base import PLANT_CHANNELS, Plant
+
+__all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANT_NAMES", "PLANT_CHANNELS"]
+
+PLANT_NAMES = ("analytic", "mujoco")
+
+
+def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe: str | float = "vertical",
+               loads: Sequence[Load] = (), control_dt: float = 1e-3, gravity: bool = True,
+               **options) -> Plant:
+    """Plant by name.
+
+    Parameters
+    ----------
+    name : {"analytic", "mujoco"}
+    params : RobotParams
+    model : {"corrected", "paper"}
+        Equations of the analytic plant (ignored by ``mujoco``).
+    pipe, gravity
+        Pipe inclination and gravity switch.
+    loads : sequence of Load
+        Loads on the plant.
+    control_dt : float
+        Control interval [s].
+    **options
+        Further keyword options of the plant class (``integrator``, ``substeps`` for analytic;
+        ``timestep`` for mujoco).
+    """
+    if name == "analytic":
+        from ..dynamics import make_model
+
+        m = make_model(model, params, pipe=pipe, gravity=gravity)
+        try:
+            return AnalyticPlant(m, loads=loads, control_dt=control_dt, **options)
+        except TypeError as exc:
+            raise ConfigError(f"bad option for the analytic plant: {exc}") from None
+    if name == "mujoco":
+        try:
+            from .mujoco_plant import MujocoPlant
+        except ImportError as exc:
+            raise ConfigError(f"plant 'mujoco' is unavailable here: {exc}") from None
+        try:
+            return MujocoPlant(params, pipe=pipe, loads=list(loads), control_dt=control_dt, gravity=gravity,
+                               **options)
+        except TypeError as exc:
+            raise ConfigError(f"bad option for the mujoco plant: {exc}") from None
+    raise ConfigError(f"plant must be one of {', '.join(PLANT_NAMES)}, got {name!r}")

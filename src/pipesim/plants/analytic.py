@@ -1,0 +1,261 @@
+"""The analytic plant: an :class:`~pipesim.dynamics.AnalyticModel` plus loads, integrated between samples.
+
+State integrated: ``y = (phi, phi', alpha, alpha', z)`` with ``z' = R tan(alpha) phi'``. Over one
+control interval the input is held (ZOH) and the loads are evaluated at every integrator stage
+(``q_ext = R tan(alpha) F_axial + Q``, see :mod:`pipesim.loadeval`).
+
+Integrators (``integrator=``):
+
+* ``"rk4"``: classical fixed-step Runge-Kutta with ``substeps`` steps per control interval,
+  written on Python floats for a single run and on numpy arrays for a batch ``(n, 4)``.
+  Default ``substeps`` = ceil(control_dt / 2.5e-4), i.e. 4 at 1 kHz. Why 2.5e-4 s: the corrected
+  model's smoothed axle friction ``T_f tanh(phi'/omega_f)`` has, near ``phi' = 0``, the rate
+  ``T_f |sin alpha| / (omega_f m_phi)``, up to about 1e4 1/s on Table 1; RK4 is stable for
+  ``h lambda < 2.78``. The other rates of the corrected model are below 1e3 1/s.
+* ``"LSODA"``, ``"Radau"``, ``"BDF"``, ``"RK45"``, ``"DOP853"``: ``scipy.integrate.solve_ivp``
+  over each control interval (``rtol``, ``atol``), single runs only.
+
+Defaults: ``rk4`` for the corrected model (non-stiff apart from the friction, fast, meets the
+speed target); ``LSODA`` for the paper model, whose coupling between ``phi'`` and ``alpha'`` is
+extremely stiff (``alpha''`` of order 5e7 rad/s^2 at a typical state on Table 1; the
+linearisation has eigenvalues near +-1.3e5 i 1/s), which a fixed 0.25 ms step cannot follow.
+
+The run fails (:class:`~pipesim.errors.SimulationFailure`) when the state stops being finite or
+``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..disturbances import Load
+from ..errors import ConfigError, SimulationFailure
+from ..loadeval import load_terms, scalar_load_fn
+from .base import Plant
+
+__all__ = ["AnalyticPlant", "INTEGRATORS", "DEFAULT_MAX_RK4_STEP"]
+
+INTEGRATORS = ("rk4", "LSODA", "Radau", "BDF", "RK45", "DOP853")
+DEFAULT_MAX_RK4_STEP = 2.5e-4
+
+
+class AnalyticPlant(Plant):
+    """Analytic plant (see module docstring).
+
+    Parameters
+    ----------
+    model : AnalyticModel
+        The plant's equations (``corrected`` or ``paper``).
+    loads : sequence of Load
+        Loads acting on the plant (drag, disturbances).
+    control_dt : float
+        Length of one :meth:`step` [s].
+    integrator : str or None
+        One of :data:`INTEGRATORS`; None picks ``rk4`` for the corrected model and ``LSODA``
+        otherwise.
+    substeps : int or None
+        RK4 steps per control interval; None: ceil(control_dt / 2.5e-4).
+    rtol, atol : float
+        Tolerances of the ``solve_ivp`` integrators.
+    alpha_limit : float
+        ``|alpha|`` at which the run is stopped as singular [rad].
+    """
+
+    name = "analytic"
+
+    def __init__(self, model, *, loads: Sequence[Load] = (), control_dt: float = 1e-3,
+                 integrator: str | None = None, substeps: int | None = None,
+                 rtol: float = 1e-9, atol: float = 1e-11, alpha_limit: float = math.pi / 2 - 1e-3):
+        if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
+            raise ConfigError(f"control_dt must be a finite time > 0 s, got {control_dt!r}")
+        if integrator is None:
+            integrator = "rk4" if model.name == "corrected" else "LSODA"
+        if integrator not in INTEGRATORS:
+            raise ConfigError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
+        if substeps is None:
+            substeps = max(1, math.ceil(control_dt / DEFAULT_MAX_RK4_STEP - 1e-9))
+        if not (isinstance(substeps, int) and substeps >= 1):
+            raise ConfigError(f"substeps must be an integer >= 1, got {substeps!r}")
+        self.model = model
+        self.loads = tuple(ld for ld in loads if ld is not None)
+        self.control_dt = float(control_dt)
+        self.integrator = integrator
+        self.substeps = substeps
+        self.rtol, self.atol = float(rtol), float(atol)
+        self.alpha_limit = float(alpha_limit)
+        self._R = model.params.pipe_radius
+        self._terms = model.terms_scalar
+        self._sload = scalar_load_fn(self.loads, model)
+        self._y: list[float] | np.ndarray = [0.0] * 5
+        self._batch = False
+        self._t = 0.0
+        self._k = 0
+        self._t0 = 0.0
+
+    # -- interface ------------------------------------------------------------------------------
+    def reset(self, x0, *, z0=0.0, t0: float = 0.0) -> None:
+        """``x0`` (4,) for one run or (n, 4) for a batch; ``z0`` a float or (n,)."""
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape[-1:] != (4,) or x0.ndim not in (1, 2):
+            raise ConfigError(f"x0 must have shape (4,) or (n, 4), got {x0.shape}")
+        if not np.all(np.isfinite(x0)):
+            raise ConfigError(f"x0 must be finite, got {x0.tolist()}")
+        if np.any(np.abs(x0[..., 2]) >= self.alpha_limit):
+            raise ConfigError(f"x0 alpha must satisfy |alpha| < {self.alpha_limit:.4f} rad, got {x0[..., 2].tolist()}")
+        self._batch = x0.ndim == 2
+        if self._batch:
+            if self.integrator != "rk4":
+                raise ConfigError(f"a batch of states needs integrator 'rk4', got {self.integrator!r}")
+            y = np.empty((x0.shape[0], 5))
+            y[:, :4] = x0
+            y[:, 4] = np.broadcast_to(np.asarray(z0, dtype=float), (x0.shape[0],))
+            self._y = y
+        else:
+            self._y = [*map(float, x0), float(z0)]
+        self._t0 = float(t0)
+        self._k = 0
+        self._t = float(t0)
+
+    @property
+    def t(self) -> float:
+        return self._t
+
+    @property
+    def batch(self) -> bool:
+        """Whether the plant holds a batch of states."""
+        return self._batch
+
+    @property
+    def state(self) -> np.ndarray:
+        if self._batch:
+            return self._y[:, :4].copy()
+        return np.array(self._y[:4])
+
+    def state_tuple(self) -> tuple[float, float, float, float]:
+        """Current state of a single run as four floats (fast path)."""
+        y = self._y
+        return y[0], y[1], y[2], y[3]
+
+    def channels(self) -> dict:
+        """``z`` [m], ``z_dot`` [m/s], ``drag_force`` [N along +z] (floats, or (n,) for a batch)."""
+        if self._batch:
+            x = self._y[:, :4]
+            _, f = load_terms(self.loads, self.model, self._t, x)
+            return {"z": self._y[:, 4].copy(), "z_dot": self.model.axial_velocity(x), "drag_force": f}
+        y = self._y
+        zd = self._R * math.tan(y[2]) * y[1]
+        f = 0.0
+        if self._sload is not None:
+            m_phi = self._terms(y[1], y[2], y[3])[0]
+            f = self._sload(self._t, y[1], y[2], y[3], m_phi)[2]
+        return {"z": y[4], "z_dot": zd, "drag_force": f}
+
+    def step(self, u) -> None:
+        t0 = self._t
+        if self._batch:
+            self._y = self._rk4_batch(np.asarray(u, dtype=float), t0)
+            ok = np.all(np.isfinite(self._y))
+            amax = float(np.max(np.abs(self._y[:, 2]))) if ok else float("nan")
+        else:
+            u0, u1 = float(u[0]), float(u[1])
+            if self.integrator == "rk4":
+                self._y = self._rk4_scalar(u0, u1, t0)
+            else:
+                self._y = self._ivp(u0, u1, t0)
+            ok = all(math.isfinite(v) for v in self._y)
+            amax = abs(self._y[2]) if ok else float("nan")
+        self._k += 1
+        self._t = self._t0 + self._k * self.control_dt
+        if not ok:
+            raise SimulationFailure(f"state became non-finite between t = {t0:.6g} s and {self._t:.6g} s",
+                                    time=t0, cause="non-finite state (divergence)")
+        if amax >= self.alpha_limit:
+            raise SimulationFailure(
+                f"|alpha| reached {amax:.4f} rad >= {self.alpha_limit:.4f} rad (screw singular at pi/2) "
+                f"by t = {self._t:.6g} s", time=self._t, cause="alpha reached the singular limit")
+
+    def describe(self) -> dict:
+        d = super().describe()
+        d.update({"model": self.model.describe(), "integrator": self.integrator,
+                  "substeps": self.substeps if self.integrator == "rk4" else None,
+                  "rtol": self.rtol if self.integrator != "rk4" else None,
+                  "atol": self.atol if self.integrator != "rk4" else None,
+                  "alpha_limit": self.alpha_limit, "loads": [ld.describe() for ld in self.loads]})
+        return d
+
+    # -- right-hand sides -----------------------------------------------------------------------
+    def _deriv(self, t, phid, a, ad, u0, u1):
+        m_phi, m_a, h_phi, h_a = self._terms(phid, a, ad)
+        r0 = u0 - h_phi
+        r1 = u1 - h_a
+        if self._sload is not None:
+            qp, qa, _ = self._sload(t, phid, a, ad, m_phi)
+            r0 += qp
+            r1 += qa
+        return r0 / m_phi, r1 / m_a, self._R * math.tan(a) * phid
+
+    def _rk4_scalar(self, u0, u1, t0):
+        phi, phid, a, ad, z = self._y
+        h = self.control_dt / self.substeps
+        d = self._deriv
+        t = t0
+        for _ in range(self.substeps):
+            k1p, k1a, k1z = d(t, phid, a, ad, u0, u1)
+            p2, a2 = phid + 0.5 * h * k1p, ad + 0.5 * h * k1a
+            k2p, k2a, k2z = d(t + 0.5 * h, p2, a + 0.5 * h * ad, a2, u0, u1)
+            p3, a3 = phid + 0.5 * h * k2p, ad + 0.5 * h * k2a
+            k3p, k3a, k3z = d(t + 0.5 * h, p3, a + 0.5 * h * a2, a3, u0, u1)
+            p4, a4 = phid + h * k3p, ad + h * k3a
+            k4p, k4a, k4z = d(t + h, p4, a + h * a3, a4, u0, u1)
+            phi += h / 6.0 * (phid + 2.0 * p2 + 2.0 * p3 + p4)
+            a += h / 6.0 * (ad + 2.0 * a2 + 2.0 * a3 + a4)
+            z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
+            phid += h / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+            ad += h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+            t += h
+        return [phi, phid, a, ad, z]
+
+    def _deriv_batch(self, t, y, u):
+        x = y[:, :4]
+        q, _ = load_terms(self.loads, self.model, t, x)
+        acc = self.model.accel(x, u, q if self.loads else None)
+        out = np.empty_like(y)
+        out[:, 0] = y[:, 1]
+        out[:, 1] = acc[:, 0]
+        out[:, 2] = y[:, 3]
+        out[:, 3] = acc[:, 1]
+        out[:, 4] = self._R * np.tan(y[:, 2]) * y[:, 1]
+        return out
+
+    def _rk4_batch(self, u, t0):
+        y = self._y
+        h = self.control_dt / self.substeps
+        f = self._deriv_batch
+        t = t0
+        for _ in range(self.substeps):
+            k1 = f(t, y, u)
+            k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
+            k3 = f(t + 0.5 * h, y + 0.5 * h * k2, u)
+            k4 = f(t + h, y + h * k3, u)
+            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            t += h
+        return y
+
+    def _ivp(self, u0, u1, t0):
+        from scipy.integrate import solve_ivp
+
+        d = self._deriv
+
+        def fun(t, y):
+            ap, aa, zd = d(t, y[1], y[2], y[3], u0, u1)
+            return [y[1], ap, y[3], aa, zd]
+
+        sol = solve_ivp(fun, (t0, t0 + self.control_dt), self._y, method=self.integrator,
+                        rtol=self.rtol, atol=self.atol)
+        if not sol.success:
+            raise SimulationFailure(f"integrator {self.integrator} failed at t = {t0:.6g} s: {sol.message}",
+                                    time=t0, cause=f"integrator failure ({sol.message})")
+        return [float(v) for v in sol.y[:, -1]]
