@@ -292,7 +292,11 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         Z.append(ch["z"])
         ZD.append(ch["z_dot"])
         FD.append(ch["drag_force"])
-        ud = ctrl(tk, x, ref_rows[k])
+        try:
+            ud = ctrl(tk, x, ref_rows[k])
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            ud = (math.nan, math.nan)
+            f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
         UD.append(ud)
         if lim is not None:
             ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
@@ -303,7 +307,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
             break
         if not (isfinite(ua[0]) and isfinite(ua[1])):
             status, f_time, f_cause = "failed", tk, "non-finite controller output"
-            f_msg = f"controller output became non-finite at t = {tk:.6g} s: {ua}"
+            f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
             break
         try:
             plant.step(ua)

@@ -155,18 +155,26 @@ class AnalyticPlant(Plant):
 
     def step(self, u) -> None:
         t0 = self._t
-        if self._batch:
-            self._y = self._rk4_batch(np.asarray(u, dtype=float), t0)
-            ok = np.all(np.isfinite(self._y))
-            amax = float(np.max(np.abs(self._y[:, 2]))) if ok else float("nan")
-        else:
-            u0, u1 = float(u[0]), float(u[1])
-            if self.integrator == "rk4":
-                self._y = self._rk4_scalar(u0, u1, t0)
+        try:
+            if self._batch:
+                with np.errstate(all="ignore"):
+                    self._y = self._rk4_batch(np.asarray(u, dtype=float), t0)
+                ok = bool(np.all(np.isfinite(self._y)))
+                amax = float(np.max(np.abs(self._y[:, 2]))) if ok else float("nan")
             else:
-                self._y = self._ivp(u0, u1, t0)
-            ok = all(math.isfinite(v) for v in self._y)
-            amax = abs(self._y[2]) if ok else float("nan")
+                u0, u1 = float(u[0]), float(u[1])
+                if self.integrator == "rk4":
+                    self._y = self._rk4_scalar(u0, u1, t0)
+                else:
+                    self._y = self._ivp(u0, u1, t0)
+                ok = all(math.isfinite(v) for v in self._y)
+                amax = abs(self._y[2]) if ok else float("nan")
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            # math.sin(inf) and friends: the state ran away inside the interval
+            self._k += 1
+            self._t = self._t0 + self._k * self.control_dt
+            raise SimulationFailure(f"state diverged between t = {t0:.6g} s and {self._t:.6g} s ({exc})",
+                                    time=t0, cause="non-finite state (divergence)") from None
         self._k += 1
         self._t = self._t0 + self._k * self.control_dt
         if not ok:
