@@ -1,0 +1,91 @@
+"""The drag plugin: external loads of :mod:`pipesim.disturbances` applied to a MuJoCo simulation.
+
+Each load answers for the current MuJoCo state (Eq. 60 drag, Eq. 14's torque, Eq. 59's
+disturbance; one definition of each, in :mod:`pipesim.disturbances`):
+
+* its axial force ``F`` [N, along +z = the pipe axis] goes to ``xfrc_applied`` of the stator
+  (applied at the stator's centre of mass), so the screw contact carries it as in the pipe;
+* its generalized forces ``(Q_phi, Q_alpha)`` [N m] go to ``qfrc_applied`` of the rotor hinge and
+  of the differential's input hinge.
+
+The sum of the axial forces is recorded (:attr:`DragPlugin.force`) for the plant's
+``drag_force`` channel. The plant calls :meth:`DragPlugin.apply` once per physics step or once
+per control interval (its ``load_update`` option); the force is held until the next call.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .disturbances import Load, NoLoad
+
+__all__ = ["DragPlugin"]
+
+
+class DragPlugin:
+    """Writes the loads' forces into ``MjData`` (see module docstring).
+
+    Parameters
+    ----------
+    loads : sequence of Load
+        The loads; :class:`~pipesim.disturbances.NoLoad` entries are dropped.
+    model : AnalyticModel
+        Passed to ``Load.generalized_force`` (Eq. 59 scales by its ``m_phi``); the MuJoCo plant
+        passes a :class:`~pipesim.dynamics.corrected.CorrectedModel` of the same parameters.
+    stator_body : int
+        Body id that receives the axial force.
+    rotor_dof, input_dof : int
+        ``qvel`` addresses of the rotor hinge and the steering input hinge.
+    """
+
+    def __init__(self, loads: Sequence[Load], model, *, stator_body: int, rotor_dof: int, input_dof: int):
+        self.loads = [ld for ld in (loads or ()) if not isinstance(ld, NoLoad)]
+        self.model = model
+        self.stator_body = int(stator_body)
+        self.rotor_dof = int(rotor_dof)
+        self.input_dof = int(input_dof)
+        self.force = 0.0                 #: last applied axial force [N, +z]
+        self.generalized = (0.0, 0.0)    #: last applied (Q_phi, Q_alpha) [N m]
+        # which loads have a non-trivial method (skip the others: each call costs ~10 us)
+        self._axial = [ld for ld in self.loads if type(ld).axial_force is not Load.axial_force]
+        self._generalized = [ld for ld in self.loads if type(ld).generalized_force is not Load.generalized_force]
+
+    @property
+    def active(self) -> bool:
+        """True if any load is attached."""
+        return bool(self.loads)
+
+    def compute(self, t: float, x: np.ndarray, z_dot: float) -> tuple[float, float, float]:
+        """``(F_axial [N], Q_phi [N m], Q_alpha [N m])`` summed over the loads at ``(t, x, z_dot)``."""
+        f = 0.0
+        for ld in self._axial:
+            f += float(ld.axial_force(t, x, np.float64(z_dot)))
+        q_phi = q_alpha = 0.0
+        for ld in self._generalized:
+            q = ld.generalized_force(t, x, np.float64(z_dot), self.model)
+            q_phi += float(q[0])
+            q_alpha += float(q[1])
+        return f, q_phi, q_alpha
+
+    def apply(self, data, t: float, x: np.ndarray, z_dot: float) -> float:
+        """Compute the loads at ``(t, x (4,), z_dot [m/s])`` and write them into ``data``; returns ``F``."""
+        f, q_phi, q_alpha = self.compute(t, x, z_dot)
+        data.xfrc_applied[self.stator_body, 2] = f
+        data.qfrc_applied[self.rotor_dof] = q_phi
+        data.qfrc_applied[self.input_dof] = q_alpha
+        self.force = f
+        self.generalized = (q_phi, q_alpha)
+        return f
+
+    def clear(self, data) -> None:
+        """Remove the applied forces (on reset)."""
+        data.xfrc_applied[self.stator_body, :] = 0.0
+        data.qfrc_applied[self.rotor_dof] = 0.0
+        data.qfrc_applied[self.input_dof] = 0.0
+        self.force = 0.0
+        self.generalized = (0.0, 0.0)
+
+    def describe(self) -> dict:
+        return {"loads": [ld.describe() for ld in self.loads]}

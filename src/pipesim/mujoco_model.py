@@ -1,0 +1,409 @@
+"""Build the MuJoCo model of the robot in its pipe from a :class:`~pipesim.params.RobotParams`.
+
+The MJCF files in ``models/pipesim_robot/`` hold the structure (bodies, joints, actuators,
+sensors, equality constraints, collision bits); every number that derives from the parameter
+set is written here with :class:`mujoco.MjSpec`, so the TOML parameter file stays the one source
+of truth for the analytic and the MuJoCo plant alike.
+
+Geometry. The pipe axis is the world z axis in every scene; the scenes differ in the direction
+of gravity, ``-g (cos(theta) x + sin(theta) z)`` for an inclination ``theta`` above the
+horizontal. Wheel k of a ring sits at azimuth ``psi_k = 2 pi k / 3``; its leg frame has x along
+the pipe axis, z radial outward (the leg and steering axis). With the steering hinge about +z of
+the leg frame and the wheel axle along the leg frame's x at ``alpha = 0``, rolling without slip
+gives ``z_dot = +R tan(alpha) phi_dot`` (Eq. 1) and a wheel spin rate about the axle
+``-(R / r) phi_dot / cos(alpha)`` (Eq. 2), the conventions of :mod:`pipesim.dynamics.corrected`.
+
+Examples
+--------
+>>> from pipesim.params import load_params
+>>> m = build_model(load_params("table1"), pipe="vertical")
+>>> m.nq, m.nv
+(24, 23)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .dynamics.base import pipe_inclination
+from .errors import ConfigError, ParameterError
+from .params import RobotParams
+
+__all__ = [
+    "ContactSettings", "ModelIndex", "models_root", "scene_path", "build_spec", "build_model",
+    "rolling_qvel", "wall_poses", "DEFAULT_TIMESTEP",
+]
+
+#: Default physics timestep [s]; see :mod:`pipesim.plants.mujoco_plant` for the reasons.
+DEFAULT_TIMESTEP = 5e-4
+
+_N = 3  # wheels per ring: the MJCF files have three legs per ring
+# Chosen values that are not in the parameter set (stated here, reported by describe()):
+_STATOR_HULL_RADIUS_FRACTION = 0.5   # stator hull = solid cylinder of radius b/2 ...
+_STATOR_HULL_LENGTH = 0.10           # ... and length 0.1 m, for its transverse/polar inertia
+_ROTOR_TRANSVERSE_FRACTION = 0.6     # rotor transverse inertia = 0.6 I_B (I_B is polar; disc-like)
+_STATOR_WHEEL_DIAMETRAL_FRACTION = 0.5  # stator wheel diametral inertia = 0.5 x spin (thin disc)
+_PIPE_LENGTH = (-0.6, 2.6)           # extent of the visual pipe along z [m]
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Wheel-wall contact and constraint settings.
+
+    Parameters
+    ----------
+    timeconst : float
+        Contact ``solref[0]`` [s]; MuJoCo needs it >= 2 x timestep (checked by the builder).
+    dampratio : float
+        Contact ``solref[1]`` (1 = critical).
+    impratio : float
+        Ratio of frictional to normal constraint impedance (elliptic cones only).
+    noslip_iterations : int
+        Iterations of MuJoCo's post-solver that removes frictional creep (0 = off).
+    equality_timeconst : float
+        ``solref[0]`` of the differential's joint equalities [s] (>= 2 x timestep).
+    solimp : tuple
+        Contact ``solimp`` (MuJoCo's default).
+    """
+
+    timeconst: float = 0.001
+    dampratio: float = 1.0
+    impratio: float = 100.0
+    noslip_iterations: int = 0
+    equality_timeconst: float = 0.001
+    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+
+
+@dataclass(frozen=True)
+class ModelIndex:
+    """Addresses into ``qpos``/``qvel``/``sensordata``/bodies of a compiled pipesim model.
+
+    Arrays are ``(3,)`` integer arrays ordered by wheel index k; ``*_qpos``/``*_dof`` are joint
+    addresses in ``qpos``/``qvel``.
+    """
+
+    stator_body: int
+    stator_qpos: int          # freejoint: qpos[a:a+3] position, [a+3:a+7] quaternion
+    stator_dof: int           # freejoint: qvel[a:a+3] linear, [a+3:a+6] angular velocity
+    rotor_jnt: int
+    rotor_qpos: int
+    rotor_dof: int
+    input_qpos: int
+    input_dof: int
+    steer_qpos: np.ndarray
+    steer_dof: np.ndarray
+    rotor_slide_qpos: np.ndarray
+    rotor_slide_dof: np.ndarray
+    stator_slide_qpos: np.ndarray
+    stator_slide_dof: np.ndarray
+    rotor_spin_qpos: np.ndarray
+    rotor_spin_dof: np.ndarray
+    stator_spin_qpos: np.ndarray
+    stator_spin_dof: np.ndarray
+    wheel_bodies: np.ndarray  # (6,): rotor wheels 0..2 then stator wheels 0..2
+    mocap_ids: np.ndarray     # (6,): mocap index of each wheel's wall plane, same order
+    sensor_phi: int
+    sensor_phi_dot: int
+    sensor_alpha: int
+    sensor_alpha_dot: int
+    sensor_pos: int           # framepos of stator_origin: z at +2
+    sensor_linvel: int        # framelinvel of stator_origin: z at +2
+    sensor_steer: np.ndarray  # (3,) jointpos of the three steering joints
+    sensor_contact: np.ndarray  # (6,) start of each wheel's contact block (found, force(3), linvel(3))
+
+    @classmethod
+    def from_model(cls, m: mujoco.MjModel) -> "ModelIndex":
+        def jq(name):
+            return int(m.joint(name).qposadr[0])
+
+        def jd(name):
+            return int(m.joint(name).dofadr[0])
+
+        def sa(name):
+            return int(m.sensor(name).adr[0])
+
+        ks = range(_N)
+        wheels = [f"rotor_wheel_{k}" for k in ks] + [f"stator_wheel_{k}" for k in ks]
+        walls = [f"wall_rotor_{k}" for k in ks] + [f"wall_stator_{k}" for k in ks]
+        return cls(
+            stator_body=int(m.body("stator").id),
+            stator_qpos=jq("stator_free"), stator_dof=jd("stator_free"),
+            rotor_jnt=int(m.joint("rotor_hinge").id),
+            rotor_qpos=jq("rotor_hinge"), rotor_dof=jd("rotor_hinge"),
+            input_qpos=jq("steer_input_hinge"), input_dof=jd("steer_input_hinge"),
+            steer_qpos=np.array([jq(f"rotor_leg_{k}_steer") for k in ks]),
+            steer_dof=np.array([jd(f"rotor_leg_{k}_steer") for k in ks]),
+            rotor_slide_qpos=np.array([jq(f"rotor_leg_{k}_slide") for k in ks]),
+            rotor_slide_dof=np.array([jd(f"rotor_leg_{k}_slide") for k in ks]),
+            stator_slide_qpos=np.array([jq(f"stator_leg_{k}_slide") for k in ks]),
+            stator_slide_dof=np.array([jd(f"stator_leg_{k}_slide") for k in ks]),
+            rotor_spin_qpos=np.array([jq(f"rotor_wheel_{k}_spin") for k in ks]),
+            rotor_spin_dof=np.array([jd(f"rotor_wheel_{k}_spin") for k in ks]),
+            stator_spin_qpos=np.array([jq(f"stator_wheel_{k}_spin") for k in ks]),
+            stator_spin_dof=np.array([jd(f"stator_wheel_{k}_spin") for k in ks]),
+            wheel_bodies=np.array([m.body(w).id for w in wheels]),
+            mocap_ids=np.array([m.body_mocapid[m.body(w).id] for w in walls]),
+            sensor_phi=sa("phi"), sensor_phi_dot=sa("phi_dot"),
+            sensor_alpha=sa("alpha"), sensor_alpha_dot=sa("alpha_dot"),
+            sensor_pos=sa("stator_origin_pos"), sensor_linvel=sa("stator_origin_linvel"),
+            sensor_steer=np.array([sa(f"rotor_leg_{k}_steer_pos") for k in ks]),
+            sensor_contact=np.array([sa(f"{w}_contact") for w in wheels]),
+        )
+
+
+def models_root() -> Path:
+    """Folder holding ``pipesim_robot/``: the wheel's ``pipesim/_models`` or the repository's ``models/``."""
+    packaged = resources.files("pipesim") / "_models"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    repo = Path(__file__).resolve().parents[2] / "models"
+    if not (repo / "pipesim_robot").is_dir():
+        raise ConfigError(f"cannot find the MJCF models: neither {packaged} nor {repo}/pipesim_robot exists")
+    return repo
+
+
+def scene_path(pipe: str | float) -> Path:
+    """Scene file for ``pipe``: ``scene_vertical.xml``, ``scene_horizontal.xml`` or ``scene_inclined.xml``."""
+    name = pipe if pipe in ("vertical", "horizontal") else "inclined"
+    return models_root() / "pipesim_robot" / f"scene_{name}.xml"
+
+
+def _azimuths() -> np.ndarray:
+    return 2.0 * np.pi * np.arange(_N) / _N
+
+
+def wall_poses(centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent wall planes under wheel centres, vectorised.
+
+    Parameters
+    ----------
+    centres : (n, 3) array
+        Wheel centres in world coordinates [m] (the pipe axis is world z).
+    radius : float
+        Pipe radius ``R`` [m].
+
+    Returns
+    -------
+    pos : (n, 3) array
+        Point of the pipe wall at the wheel's azimuth and axial position [m].
+    quat : (n, 4) array
+        Plane orientation ``(w, x, y, z)``: local z (the plane normal) points to the axis,
+        ``-e_r``; local x is the pipe axis. It is ``q_z(psi) * q_y(-pi/2)``.
+    """
+    psi = np.arctan2(centres[:, 1], centres[:, 0])
+    c, s = np.cos(psi), np.sin(psi)
+    pos = np.stack([radius * c, radius * s, centres[:, 2]], axis=1)
+    ch, sh = np.cos(0.5 * psi), np.sin(0.5 * psi)
+    a = math.sqrt(0.5)
+    quat = a * np.stack([ch, sh, -ch, sh], axis=1)
+    return pos, quat
+
+
+def _pipe_mesh(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cut-away pipe shell: trimesh annulus (inner radius ``R`` + 1 mm, 4 mm wall), half of it kept.
+
+    The half facing the overview cameras (azimuth -pi/4 .. 3 pi/4 of the face centroids) is
+    removed so the robot can be seen. Returns ``(vertices (n, 3) [m], faces (f, 3))``.
+    """
+    import trimesh
+
+    z0, z1 = _PIPE_LENGTH
+    mesh = trimesh.creation.annulus(r_min=radius + 0.001, r_max=radius + 0.005, height=z1 - z0, sections=96)
+    mesh.apply_translation([0.0, 0.0, 0.5 * (z0 + z1)])
+    c = mesh.triangles_center
+    az = np.arctan2(c[:, 1], c[:, 0])
+    keep = np.cos(az - np.pi / 4) < 0.0   # drop the half centred on azimuth pi/4 (cameras' side)
+    mesh.update_faces(keep)
+    mesh.remove_unreferenced_vertices()
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32)
+
+
+def _set_body(spec: mujoco.MjSpec, name: str, mass: float, inertia, pos=None) -> None:
+    b = spec.body(name)
+    b.explicitinertial = True
+    b.mass = float(mass)
+    b.ipos = [0.0, 0.0, 0.0]
+    b.iquat = [1.0, 0.0, 0.0, 0.0]
+    b.inertia = [float(v) for v in inertia]
+    b.fullinertia = [np.nan] * 6
+    if pos is not None:
+        b.pos = [float(v) for v in pos]
+
+
+def build_spec(
+    params: RobotParams,
+    *,
+    pipe: str | float = "vertical",
+    gravity: bool = True,
+    timestep: float = DEFAULT_TIMESTEP,
+    contact: ContactSettings | None = None,
+    actuator_limits: tuple[float, float] | None = None,
+    visual_pipe: bool = True,
+) -> mujoco.MjSpec:
+    """The scene for ``pipe`` with every parameter-derived value written from ``params``.
+
+    Parameters
+    ----------
+    params : RobotParams
+        Parameter set (must have ``n_wheels == 3``: the MJCF has three legs per ring).
+    pipe : "vertical", "horizontal" or float
+        Pipe inclination above the horizontal [rad] or its name.
+    gravity : bool
+        False switches gravity off.
+    timestep : float
+        Physics timestep [s].
+    contact : ContactSettings, optional
+        Contact and equality softness; default :class:`ContactSettings()`.
+    actuator_limits : (T_m_max, T_s_max), optional
+        Symmetric force and control limits of the two motors [N m]; default none.
+    visual_pipe : bool
+        Add the trimesh cut-away pipe (visual only).
+    """
+    if params.n_wheels != _N:
+        raise ParameterError(f"the MuJoCo model has {_N} wheels per ring, got n_wheels = {params.n_wheels}")
+    contact = contact or ContactSettings()
+    if not timestep > 0:
+        raise ConfigError(f"timestep must be > 0 s, got {timestep}")
+    for key in ("timeconst", "equality_timeconst"):
+        tc = getattr(contact, key)
+        if tc < 2 * timestep - 1e-15:
+            raise ConfigError(
+                f"contact {key} = {tc} s must be at least 2 x timestep = {2 * timestep} s (MuJoCo's stability rule)"
+            )
+    incl = pipe_inclination(pipe)
+    spec = mujoco.MjSpec.from_file(str(scene_path(pipe)))
+    p = params
+    R, r, rs = p.pipe_radius, p.wheel_radius, p.stator_wheel_radius
+    bs = R - rs  # stator leg length (stator wheels touch the same wall)
+    if bs <= 0:
+        raise ParameterError(f"stator_wheel_radius {rs} must be smaller than the pipe radius {R}")
+
+    # ---- options ------------------------------------------------------------------------
+    g = p.gravity if gravity else 0.0
+    spec.option.timestep = float(timestep)
+    spec.option.gravity = [-g * math.cos(incl), 0.0, -g * math.sin(incl)]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = float(contact.impratio)
+    spec.option.noslip_iterations = int(contact.noslip_iterations)
+
+    # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------
+    rh = _STATOR_HULL_RADIUS_FRACTION * p.leg_length
+    ms = p.stator_mass
+    i_ax = 0.5 * ms * rh**2
+    i_tr = ms * (3 * rh**2 + _STATOR_HULL_LENGTH**2) / 12.0
+    _set_body(spec, "stator", ms, (i_tr, i_tr, i_ax))
+    _set_body(spec, "rotor", p.rotor_mass,
+              (_ROTOR_TRANSVERSE_FRACTION * p.rotor_polar_inertia,) * 2 + (p.rotor_polar_inertia,),
+              pos=(0.0, 0.0, p.ring_spacing))
+    _set_body(spec, "steer_input", p.steer_input_mass, (p.steer_input_inertia,) * 3)
+    jl = p.leg_axial_inertia
+    isw = p.stator_wheel_spin_inertia
+    isw_d = _STATOR_WHEEL_DIAMETRAL_FRACTION * isw
+    for k, psi in enumerate(_azimuths()):
+        e_r = (math.cos(psi), math.sin(psi), 0.0)
+        _set_body(spec, f"rotor_leg_{k}", p.leg_mass, (jl, jl, jl), pos=[p.leg_length * e for e in e_r])
+        # wheel frame = leg frame at alpha = 0: x = axle, y and z diametral
+        _set_body(spec, f"rotor_wheel_{k}", p.wheel_mass,
+                  (p.wheel_spin_inertia, p.wheel_diametral_inertia, p.wheel_diametral_inertia))
+        _set_body(spec, f"stator_leg_{k}", p.stator_leg_mass, (jl, jl, jl), pos=[bs * e for e in e_r])
+        # stator wheel: axle along the leg frame's y
+        _set_body(spec, f"stator_wheel_{k}", p.stator_wheel_mass, (isw_d, isw, isw_d))
+
+        # ---- legs: spring preload F_N at the contact position (slide q = 0) ------------------
+        for kind in ("rotor", "stator"):
+            j = spec.joint(f"{kind}_leg_{k}_slide")
+            j.stiffness = [float(p.spring_stiffness), 0.0, 0.0]
+            j.springref = float(p.normal_force / p.spring_stiffness)
+            j.damping = [2.0 * 0.5 * math.sqrt(p.spring_stiffness * (p.wheel_mass + p.leg_mass)), 0.0, 0.0]  # chosen: zeta 0.5
+        # ---- geoms -------------------------------------------------------------------------
+        for kind, rad in (("rotor", r), ("stator", rs)):
+            gm = spec.geom(f"{kind}_wheel_{k}_collision")
+            gm.size = [rad, 0.0, 0.0]
+            gm.friction = [p.wall_friction, 0.0, 0.0]
+            gm.solref = [contact.timeconst, contact.dampratio]
+            gm.solimp = list(contact.solimp)
+            vis = spec.geom(f"{kind}_wheel_{k}_visual")
+            vis.size = [rad, vis.size[1], 0.0]
+            wall = spec.geom(f"wall_{kind}_{k}_plane")
+            wall.friction = [p.wall_friction, 0.0, 0.0]
+            wall.solref = [contact.timeconst, contact.dampratio]
+            wall.solimp = list(contact.solimp)
+        rod = spec.geom(f"rotor_leg_{k}_rod")
+        rod.fromto = [0.0, 0.0, -0.6 * p.leg_length, 0.0, 0.0, 0.0]
+        rod = spec.geom(f"stator_leg_{k}_rod")
+        rod.fromto = [0.0, 0.0, -0.5 * bs, 0.0, 0.0, 0.0]
+        eq = spec.equality(f"steer_{k}_follow")
+        eq.solref = [contact.equality_timeconst, 1.0]
+
+    # ---- joints: damping (K_f on the rotor, c_s on the steering input) ---------------------
+    spec.joint("rotor_hinge").damping = [float(p.rotor_damping), 0.0, 0.0]
+    spec.joint("steer_input_hinge").damping = [float(p.steer_damping), 0.0, 0.0]
+    spec.joint("rotor_hinge").frictionloss = 0.0   # Eq. 13: set each control interval by the plant
+
+    # ---- actuators --------------------------------------------------------------------------
+    for name, lim in zip(("rotor_motor", "steer_motor"), actuator_limits or (None, None)):
+        act = spec.actuator(name)
+        if lim is None:
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        else:
+            if not lim > 0:
+                raise ConfigError(f"actuator limit of {name} must be > 0 N m, got {lim}")
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-float(lim), float(lim)]
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.forcerange = [-float(lim), float(lim)]
+
+    # ---- pipe: walls (keyframe) and visual mesh ----------------------------------------------
+    psi = np.concatenate([_azimuths(), _azimuths()])
+    zc = np.concatenate([np.full(_N, p.ring_spacing), np.zeros(_N)])
+    centres = np.stack([np.cos(psi), np.sin(psi), zc], axis=1)
+    wpos, wquat = wall_poses(centres, R)
+    names = [f"wall_rotor_{k}" for k in range(_N)] + [f"wall_stator_{k}" for k in range(_N)]
+    for name, pos, q in zip(names, wpos, wquat):
+        spec.body(name).pos = pos.tolist()
+        spec.body(name).quat = q.tolist()
+    key = spec.key("home")
+    key.mpos = wpos.ravel().tolist()
+    key.mquat = wquat.ravel().tolist()
+    if visual_pipe:
+        v, f = _pipe_mesh(R)
+        mesh = spec.add_mesh(name="pipe_shell", uservert=v.ravel().tolist(), userface=f.ravel().tolist())
+        mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL  # open shell; visual only
+        spec.worldbody.add_geom(
+            name="pipe_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="pipe_shell",
+            default=spec.find_default("pipe_visual"),
+        )
+    return spec
+
+
+def build_model(params: RobotParams, **kwargs) -> mujoco.MjModel:
+    """Compile :func:`build_spec` (same keyword arguments)."""
+    return build_spec(params, **kwargs).compile()
+
+
+def rolling_qvel(m: mujoco.MjModel, idx: ModelIndex, params: RobotParams, phi_dot: float,
+                 alpha: float, alpha_dot: float = 0.0) -> np.ndarray:
+    """Velocity ``qvel`` (nv,) consistent with rolling without slip (Eqs. 1-2) [SI].
+
+    Rotor hinge ``phi_dot``, stator axial velocity ``R tan(alpha) phi_dot``, steering joints and
+    input ``alpha_dot``, rotor wheel spins ``-(R/r) phi_dot / cos(alpha)``, stator wheel spins
+    ``z_dot / r_s``; everything else zero.
+    """
+    R = params.pipe_radius
+    qvel = np.zeros(m.nv)
+    zd = R * math.tan(alpha) * phi_dot
+    qvel[idx.rotor_dof] = phi_dot
+    qvel[idx.stator_dof + 2] = zd
+    qvel[idx.steer_dof] = alpha_dot
+    qvel[idx.input_dof] = alpha_dot
+    qvel[idx.rotor_spin_dof] = -(R / params.wheel_radius) * phi_dot / math.cos(alpha)
+    qvel[idx.stator_spin_dof] = zd / params.stator_wheel_radius
+    return qvel

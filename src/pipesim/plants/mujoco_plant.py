@@ -1,0 +1,441 @@
+"""The MuJoCo plant: the robot of :mod:`pipesim.mujoco_model` stepped through MuJoCo's step API.
+
+One :meth:`MujocoPlant.step` holds ``u = (T_m, T_s)`` for ``control_dt`` and runs
+``n = control_dt / timestep`` physics steps (refused unless ``n`` is a whole number). Before the
+substeps the plant
+
+* sets Eq. 13's axle friction ``Gamma b mu F_N |sin(alpha)|`` as the rotor hinge's
+  ``dof_frictionloss`` (MuJoCo's native dry friction, opposing the rotor's motion; ``K_f`` is the
+  hinge's damping, written by the builder);
+* applies the loads through :class:`~pipesim.drag_plugin.DragPlugin` (axial force on the stator,
+  generalized forces on the rotor and steering input);
+* moves the six tangent wall planes (mocap bodies) to their wheels' azimuths, vectorised.
+
+``wall_update="interval"`` (default) places the planes once per control interval at each wheel's
+azimuth predicted for the middle of the interval's collision instants and runs the substeps in one
+``mj_step(m, d, n)`` call; ``"step"`` updates them (and the loads) before every physics step from
+Python. ``load_update`` chooses the same for the loads alone (default ``"interval"``). The
+README of ``models/pipesim_robot`` gives the measured differences.
+
+State. ``x = (phi, phi_dot, alpha, alpha_dot)`` is what the named sensors ``phi``, ``phi_dot``,
+``alpha``, ``alpha_dot`` measure (jointpos/jointvel of ``rotor_hinge`` and
+``steer_input_hinge``); it is read from the same ``qpos``/``qvel`` entries at the end of the
+interval, because after ``mj_step`` MuJoCo's ``sensordata`` still describes the state one
+physics step earlier. ``z``, ``z_dot`` are the stator origin's axial position and velocity.
+
+Failure detection (after every control interval; each raises
+:class:`~pipesim.errors.SimulationFailure` with ``time`` and ``cause``):
+
+* ``"diverged"``: a non-finite ``qpos``/``qvel``, or any MuJoCo warning raised during the interval
+  (``data.warning``: bad ``qacc``, constraint buffer full, ...);
+* ``"lost_wall"``: a wheel's normal force below ``lost_wall_fraction * F_N`` (default 5 %);
+* ``"slip"``: the axial screw slip ``|z_dot - R tan(alpha) phi_dot|`` above
+  ``slip_abs + slip_rel * |R tan(alpha) phi_dot|`` (default 5 mm/s + 10 %) for longer than
+  ``slip_time`` (default 20 ms; a short excess during a torque step is soft-contact creep).
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from ..disturbances import Load
+from ..drag_plugin import DragPlugin
+from ..dynamics.corrected import CorrectedModel
+from ..errors import ConfigError, SimulationFailure
+from ..mujoco_model import (
+    DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, rolling_qvel, wall_poses,
+)
+from ..params import RobotParams
+from .base import Plant
+
+__all__ = ["MujocoPlant"]
+
+_WALL_UPDATES = ("interval", "step")
+_SQRT_HALF = math.sqrt(0.5)
+
+
+class MujocoPlant(Plant):
+    """MuJoCo plant of the robot in its pipe.
+
+    Parameters
+    ----------
+    params : RobotParams
+        Parameter set; the MuJoCo model is built from it (:func:`pipesim.mujoco_model.build_spec`).
+    pipe : "vertical", "horizontal" or float
+        Pipe inclination above the horizontal [rad] or its name.
+    loads : sequence of Load
+        External loads (drag, disturbances), applied by a :class:`~pipesim.drag_plugin.DragPlugin`.
+    control_dt : float
+        Length of one :meth:`step` [s]; must be a whole number of physics steps.
+    timestep : float, optional
+        Physics timestep [s]; default :data:`~pipesim.mujoco_model.DEFAULT_TIMESTEP` (5e-4 s).
+    gravity : bool
+        False switches gravity off.
+    wall_update, load_update : "interval" or "step"
+        When the wall planes / the loads are recomputed (see module docstring).
+    contact : ContactSettings, optional
+        Contact and equality-constraint softness.
+    actuator_limits : (T_m_max, T_s_max), optional
+        Symmetric motor limits [N m]; default none.
+    check_failures : bool
+        Set False to run on regardless (diagnostics).
+    lost_wall_fraction, slip_abs, slip_rel, slip_time
+        Failure thresholds (module docstring).
+    settle_time : float
+        Duration of the leg settling in :meth:`reset` [s].
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self,
+        params: RobotParams,
+        *,
+        pipe: str | float = "vertical",
+        loads: Sequence[Load] = (),
+        control_dt: float = 0.001,
+        timestep: float | None = None,
+        gravity: bool = True,
+        wall_update: str = "step",
+        wall_normal: str = "leg",
+        load_update: str = "interval",
+        contact: ContactSettings | None = None,
+        actuator_limits: tuple[float, float] | None = None,
+        check_failures: bool = True,
+        lost_wall_fraction: float = 0.05,
+        slip_abs: float = 0.005,
+        slip_rel: float = 0.10,
+        slip_time: float = 0.02,
+        settle_time: float = 0.03,
+    ):
+        timestep = DEFAULT_TIMESTEP if timestep is None else float(timestep)
+        control_dt = float(control_dt)
+        if not timestep > 0:
+            raise ConfigError(f"timestep must be > 0 s, got {timestep}")
+        if not control_dt > 0:
+            raise ConfigError(f"control_dt must be > 0 s, got {control_dt}")
+        ratio = control_dt / timestep
+        nstep = int(round(ratio))
+        if nstep < 1 or abs(ratio - nstep) > 1e-9 * max(1.0, ratio):
+            raise ConfigError(
+                f"control_dt = {control_dt} s is not a whole number of physics steps of "
+                f"timestep = {timestep} s (ratio {ratio:.6g})"
+            )
+        for key, val in (("wall_update", wall_update), ("load_update", load_update)):
+            if val not in _WALL_UPDATES:
+                raise ConfigError(f"{key} must be one of {', '.join(_WALL_UPDATES)}, got {val!r}")
+        self.params = params
+        self.pipe = pipe
+        self.control_dt = control_dt
+        self.timestep = timestep
+        self.nstep = nstep
+        self.gravity = bool(gravity)
+        self.wall_update = wall_update
+        if wall_normal not in ("pipe", "leg"):
+            raise ConfigError(f"wall_normal must be 'pipe' or 'leg', got {wall_normal!r}")
+        self.wall_normal = wall_normal
+        self.load_update = load_update
+        self.contact = contact or ContactSettings()
+        self.check_failures = bool(check_failures)
+        self.lost_wall_fraction = float(lost_wall_fraction)
+        self.slip_abs = float(slip_abs)
+        self.slip_rel = float(slip_rel)
+        self.slip_time = float(slip_time)
+        self.settle_time = float(settle_time)
+
+        self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
+                                 contact=self.contact, actuator_limits=actuator_limits)
+        self.data = mujoco.MjData(self.model)
+        self.idx = ModelIndex.from_model(self.model)
+        self.analytic = CorrectedModel(params, pipe=pipe, gravity=gravity)
+        self.plugin = DragPlugin(loads, self.analytic, stator_body=self.idx.stator_body,
+                                 rotor_dof=self.idx.rotor_dof, input_dof=self.idx.input_dof)
+        m = self.model
+        self._R = params.pipe_radius
+        self._tf_max = params.axle_friction_torque_max
+        self._key_home = int(m.key("home").id)
+        self._lag = 0.0           # age of data.xpos relative to qpos [s] (0 after mj_forward)
+        self._slip_since = None
+        self._failed: SimulationFailure | None = None
+        self._act_limited = bool(m.actuator_forcelimited.any())
+        self._cache_views()
+        self._calibrate_springs()
+        self.reset(np.zeros(4))
+
+    def _cache_views(self) -> None:
+        """Persistent numpy views into MjData and work buffers (each attribute access costs ~0.1-7 us)."""
+        d, ix = self.data, self.idx
+        self._qpos, self._qvel, self._xpos, self._sd = d.qpos, d.qvel, d.xpos, d.sensordata
+        self._rotor_dof, self._wz_dof = ix.rotor_dof, ix.stator_dof + 5
+        self._wheel_bodies = np.ascontiguousarray(ix.wheel_bodies, dtype=np.intp)
+        self._xmat = d.xmat
+        self._leg_bodies = np.array([self.model.body(f"{kind}_leg_{k}").id for kind in ("rotor", "stator")
+                                     for k in range(3)], dtype=np.intp)
+        self._mbuf = np.zeros((6, 9))
+        self._qbuf = np.zeros((6, 4))
+        self._mquat = d.mocap_quat
+        self._mpos_z = d.mocap_pos[:, 2]
+        self._cbuf = np.zeros((6, 3))
+        # complex views: (x + i y) of each row
+        self._cxy = np.ndarray((6,), dtype=np.complex128, buffer=self._cbuf, strides=(24,))
+        if not np.array_equal(ix.mocap_ids, np.arange(6)) or self.model.nmocap != 6:
+            raise ConfigError(f"expected the six wall planes as mocap bodies 0..5, got {ix.mocap_ids}")
+        self._mpos_xy = np.ndarray((6,), dtype=np.complex128, buffer=d.mocap_pos, strides=(24,))
+        self._mquat_wx = np.ndarray((6,), dtype=np.complex128, buffer=d.mocap_quat, strides=(32,))
+        self._mquat_yz = np.ndarray((6,), dtype=np.complex128, buffer=d.mocap_quat, offset=16, strides=(32,))
+        self._rot = np.ones(6, dtype=np.complex128)
+        a0 = int(ix.sensor_contact[0])
+        if not np.array_equal(ix.sensor_contact, a0 + 7 * np.arange(6)):
+            raise ConfigError(f"contact sensors must be contiguous blocks of 7, got addresses {ix.sensor_contact}")
+        self._fn = self._sd[a0 + 1: a0 + 1 + 42: 7]       # normal force of each wheel (view)
+
+    def _calibrate_springs(self) -> None:
+        """Shift each leg's ``springref`` by its rest penetration so the rest normal force is ``F_N``.
+
+        The soft contact lets a wheel sink a little into the wall (0.05-0.15 mm with the default
+        contact settings), which moves the slide outwards and relaxes the spring by ``k q``; a
+        settle at zero gravity measures the slide positions ``q`` and adds them to ``springref``.
+        """
+        m, d, ix = self.model, self.data, self.idx
+        g = m.opt.gravity.copy()
+        m.opt.gravity[:] = 0.0
+        self.reset(np.zeros(4), _settle_only=True)
+        m.opt.gravity[:] = g
+        for adr in np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]):
+            m.qpos_spring[adr] += d.qpos[adr]
+
+    # ------------------------------------------------------------------------------------------
+    def reset(self, x0: np.ndarray, *, z0: float = 0.0, t0: float = 0.0, _settle_only: bool = False) -> None:
+        """Put the robot at ``x0 = (phi, phi_dot, alpha, alpha_dot)``, axial position ``z0`` [m], time ``t0`` [s].
+
+        The legs are first settled for ``settle_time`` at zero velocity with the axial component
+        of gravity off (the transverse one on, so a horizontal pipe's sag is settled too) and the
+        motors off; then ``phi``, ``alpha`` and ``z`` are restored exactly, velocities are set
+        consistent with rolling (Eqs. 1-2: ``z_dot = R tan(alpha) phi_dot``, wheel spins
+        ``-(R/r) phi_dot / cos(alpha)``, stator wheel spins ``z_dot / r_s``), gravity is restored
+        and the clock is set to ``t0``.
+        """
+        x0 = np.ascontiguousarray(x0, dtype=np.float64)
+        if x0.shape != (4,):
+            raise ConfigError(f"x0 must have shape (4,), got {x0.shape}")
+        if not np.isfinite(x0).all():
+            raise ConfigError(f"x0 must be finite, got {x0}")
+        if abs(x0[2]) >= 0.5 * math.pi - 1e-3:
+            raise ConfigError(f"x0 alpha = {x0[2]} rad is at the singular pi/2 (Eq. 1)")
+        m, d, ix = self.model, self.data, self.idx
+        mujoco.mj_resetDataKeyframe(m, d, self._key_home)
+        phi, phid, alpha, alphad = (float(v) for v in x0)
+
+        def pose():
+            d.qpos[ix.stator_qpos + 2] = z0
+            d.qpos[ix.rotor_qpos] = phi
+            d.qpos[ix.steer_qpos] = alpha
+            d.qpos[ix.input_qpos] = alpha
+
+        pose()
+        self.plugin.clear(d)
+        d.ctrl[:] = 0.0
+        # settle the legs: axial gravity off, zero velocity
+        g = m.opt.gravity.copy()
+        m.opt.gravity[:] = (g[0], g[1], 0.0)
+        self._set_friction(alpha)
+        self._lag = 0.0
+        mujoco.mj_forward(m, d)
+        nsettle = int(round(self.settle_time / self.timestep))
+        for _ in range(nsettle):
+            self._place_walls(0.0)
+            mujoco.mj_step(m, d)
+            d.qvel[:] = 0.0
+            self._lag = self.timestep
+        m.opt.gravity[:] = g
+        if _settle_only:
+            return
+        pose()
+        d.qvel[:] = rolling_qvel(m, ix, self.params, phid, alpha, alphad)
+        d.time = float(t0)
+        for w in d.warning:
+            w.number = 0
+        mujoco.mj_forward(m, d)
+        self._lag = 0.0
+        self._slip_since = None
+        self._failed = None
+        self._warn0 = 0
+
+    # ------------------------------------------------------------------------------------------
+    def _set_friction(self, alpha: float) -> None:
+        """Eq. 13 as the rotor hinge's dry friction [N m]."""
+        self.model.dof_frictionloss[self.idx.rotor_dof] = self._tf_max * abs(math.sin(alpha))
+
+    def _place_walls(self, ahead: float) -> None:
+        """Move the wall planes to their wheels, ``ahead`` seconds after ``data.xpos``'s time.
+
+        Azimuths turn at ``phi_dot + omega_z(stator)`` (rotor wheels) and ``omega_z(stator)``
+        (stator wheels). Vectorised over the six planes with complex numbers ``u = e^{i psi}``.
+
+        ``wall_normal="pipe"``: the plane is the pipe's tangent plane at the wheel centre's
+        azimuth, point ``R u`` (at z = 0: the plane is infinite and parallel to the axis),
+        quaternion ``sqrt(0.5) (h, -conj(h))`` with ``h = sqrt(u)`` (see
+        :func:`pipesim.mujoco_model.wall_poses`).
+        ``wall_normal="leg"``: the plane is normal to the leg axis ``n`` (3-D, z column of the leg
+        frame), through ``(R u, z_wheel)`` with ``u`` the azimuth of ``n``; its quaternion turns
+        local z onto ``-n``: ``(1 - n_z, n_y, -n_x, 0)`` normalised.
+        """
+        if self.wall_normal == "pipe":
+            np.take(self._xpos, self._wheel_bodies, axis=0, out=self._cbuf)
+            u = self._cxy / np.abs(self._cxy)
+        else:
+            np.take(self._xmat, self._leg_bodies, axis=0, out=self._mbuf)
+            u = self._mbuf[:, 2] + 1j * self._mbuf[:, 5]
+        if ahead != 0.0:
+            wz = self._qvel[self._wz_dof]
+            self._rot[:3] = cmath.exp(1j * (wz + self._qvel[self._rotor_dof]) * ahead)
+            self._rot[3:] = cmath.exp(1j * wz * ahead)
+            u = u * self._rot
+        if self.wall_normal == "pipe":
+            np.multiply(u, self._R, out=self._mpos_xy)
+            h = np.sqrt(u)
+            np.multiply(h, _SQRT_HALF, out=self._mquat_wx)
+            np.multiply(np.conjugate(h), -_SQRT_HALF, out=self._mquat_yz)
+        else:
+            nz = self._mbuf[:, 8]
+            q = self._qbuf
+            q[:, 0] = 1.0 - nz
+            q[:, 1] = u.imag
+            q[:, 2] = -u.real
+            q /= np.sqrt((q * q).sum(axis=1))[:, None]
+            self._mquat[:] = q
+            np.multiply(u / np.abs(u), self._R, out=self._mpos_xy)
+            np.take(self._xpos[:, 2], self._wheel_bodies, out=self._mpos_z)
+
+    def _apply_loads(self) -> None:
+        if self.plugin.active:
+            self.plugin.apply(self.data, self.data.time, self.state, self.z_dot)
+
+    # ------------------------------------------------------------------------------------------
+    def step(self, u: np.ndarray) -> None:
+        """Advance ``control_dt`` with ``u = (T_m, T_s)`` [N m] held (zero-order hold)."""
+        if self._failed is not None:
+            raise self._failed
+        m, d, ix = self.model, self.data, self.idx
+        d.ctrl[0] = u[0]
+        d.ctrl[1] = u[1]
+        self._set_friction(d.qpos[ix.input_qpos])
+        dt = self.timestep
+        if self.wall_update == "interval" and self.load_update == "interval":
+            self._apply_loads()
+            # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
+            self._place_walls(self._lag + 0.5 * (self.nstep - 1) * dt)
+            mujoco.mj_step(m, d, self.nstep)
+        else:
+            if self.load_update == "interval":
+                self._apply_loads()
+            if self.wall_update == "interval":
+                self._place_walls(self._lag + 0.5 * (self.nstep - 1) * dt)
+            for i in range(self.nstep):
+                if self.load_update == "step":
+                    self._apply_loads()
+                if self.wall_update == "step":
+                    self._place_walls(self._lag if i == 0 else dt)
+                mujoco.mj_step(m, d)
+        self._lag = dt
+        if self.check_failures:
+            self._check()
+
+    def _fail(self, msg: str, cause: str) -> None:
+        t = float(self.data.time)
+        self._failed = SimulationFailure(f"t = {t:.4f} s: {msg}", time=t, cause=cause)
+        raise self._failed
+
+    def _check(self) -> None:
+        d, ix = self.data, self.idx
+        t = d.time
+        if d.warning.number.any():
+            names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
+            self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
+        if not (math.isfinite(self._qvel.sum()) and math.isfinite(self._qpos.sum())):
+            self._fail("non-finite state (NaN or inf)", "diverged")
+        fn = self._fn
+        fmin = self.lost_wall_fraction * self.params.normal_force
+        if fn.min() < fmin:
+            k = int(np.argmin(fn))
+            wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
+            self._fail(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
+        q, v = self._qpos, self._qvel
+        screw = self._R * math.tan(q[ix.input_qpos]) * v[ix.rotor_dof]
+        slip = v[ix.stator_dof + 2] - screw
+        if abs(slip) > self.slip_abs + self.slip_rel * abs(screw):
+            if self._slip_since is None:
+                self._slip_since = t
+            elif t - self._slip_since >= self.slip_time - 1e-12:
+                self._fail(
+                    f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
+                    f"{screw:.4g} m/s for {t - self._slip_since:.3f} s", "slip")
+        else:
+            self._slip_since = None
+
+    # ------------------------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def state(self) -> np.ndarray:
+        q, v, ix = self.data.qpos, self.data.qvel, self.idx
+        return np.array([q[ix.rotor_qpos], v[ix.rotor_dof], q[ix.input_qpos], v[ix.input_dof]])
+
+    @property
+    def z(self) -> float:
+        """Axial position of the stator origin [m]."""
+        return float(self.data.qpos[self.idx.stator_qpos + 2])
+
+    @property
+    def z_dot(self) -> float:
+        """Axial velocity of the stator [m/s] (the freejoint's linear velocity is in world axes)."""
+        return float(self.data.qvel[self.idx.stator_dof + 2])
+
+    def normal_forces(self) -> np.ndarray:
+        """Wheel normal forces (6,) [N]: rotor wheels 0..2, stator wheels 0..2 (last physics step)."""
+        return self.data.sensordata[self.idx.sensor_contact + 1].copy()
+
+    def steer_angles(self) -> np.ndarray:
+        """The three steering joint angles (3,) [rad]."""
+        return self.data.qpos[self.idx.steer_qpos].copy()
+
+    def channels(self) -> dict[str, float]:
+        d, ix = self.data, self.idx
+        out = {"z": self.z, "z_dot": self.z_dot, "drag_force": float(self.plugin.force)}
+        fn = d.sensordata[ix.sensor_contact + 1]
+        for k in range(3):
+            out[f"normal_force_rotor_{k}"] = float(fn[k])
+            out[f"normal_force_stator_{k}"] = float(fn[3 + k])
+        for k in range(3):
+            a = ix.sensor_contact[k] + 5   # tangential components of the contact slip velocity
+            out[f"slip_speed_rotor_{k}"] = float(math.hypot(d.sensordata[a], d.sensordata[a + 1]))
+        st = d.qpos[ix.steer_qpos]
+        out["steer_spread"] = float(st.max() - st.min())
+        screw = self._R * math.tan(d.qpos[ix.input_qpos]) * d.qvel[ix.rotor_dof]
+        out["screw_slip"] = self.z_dot - screw
+        out["motor_torque"] = float(d.actuator_force[0])
+        out["steer_torque"] = float(d.actuator_force[1])
+        return out
+
+    def describe(self) -> dict:
+        c = self.contact
+        return {
+            "plant": self.name, "control_dt": self.control_dt, "timestep": self.timestep,
+            "substeps": self.nstep, "pipe": self.pipe, "gravity": self.gravity,
+            "wall_update": self.wall_update, "load_update": self.load_update,
+            "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
+                        "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},
+            "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
+            "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
+                                   "slip_rel": self.slip_rel, "slip_time": self.slip_time},
+            "settle_time": self.settle_time,
+            "loads": self.plugin.describe()["loads"],
+            "params": self.params.name,
+        }
