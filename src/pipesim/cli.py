@@ -81,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     a("--alpha-margin", default="1.4", help="refuse references reaching |alpha| >= this [rad] (default 1.4)")
     a("--integrator", default=None, help="analytic plant: rk4 | LSODA | Radau | BDF (default rk4 corrected, LSODA paper)")
     a("--no-gravity", action="store_true", help="switch gravity off")
+    a("--hold", default="zoh",
+      help="zoh: controller at the control rate, output held (default); continuous: controller "
+           "evaluated at every integrator stage (analytic plant; the paper's continuous-time loop)")
     return parser
 
 
@@ -152,7 +155,7 @@ def _run(args) -> int:
     options = {k: v for k, v in vars(args).items() if k != "command"}
     options["out"] = str(out)
     result = simulate(plant, controller, reference, t_end=t_end, x0=x0, torque_limits=limits,
-                      alpha_margin=margin,
+                      alpha_margin=margin, hold=args.hold,
                       metadata={"parameters": params.as_dict(), "options": options,
                                 "command": "pipesim " + " ".join(sys.argv[1:])})
     result.save(out, overwrite=True)

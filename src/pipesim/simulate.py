@@ -236,9 +236,33 @@ def _default_x0(reference: Reference | None, t0: float) -> np.ndarray:
     return np.array([r[0], r[1], r[3], r[4]])
 
 
+HOLDS = ("zoh", "continuous")
+
+
+def _continuous_law(ctrl, reference, lim):
+    """``law(t, x)`` for :meth:`AnalyticPlant.step_feedback`: reference sampled at ``t``, limits applied."""
+    if reference is None:
+        def sample(t):
+            return (math.nan,) * 6
+    elif hasattr(reference, "sample_scalar"):
+        sample = reference.sample_scalar
+    else:
+        def sample(t):
+            return tuple(reference.sample(t).tolist())
+
+    if lim is None:
+        def law(t, x):
+            return ctrl(t, x, sample(t))
+    else:
+        def law(t, x):
+            u = ctrl(t, x, sample(t))
+            return (min(max(u[0], -lim[0]), lim[0]), min(max(u[1], -lim[1]), lim[1]))
+    return law
+
+
 def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0=None, z0: float = 0.0,
              t0: float = 0.0, torque_limits=None, alpha_margin: float = DEFAULT_ALPHA_MARGIN,
-             metadata: Mapping[str, Any] | None = None) -> Result:
+             hold: str = "zoh", metadata: Mapping[str, Any] | None = None) -> Result:
     """Run one closed loop from ``t0`` to ``t0 + t_end``.
 
     Parameters
@@ -259,10 +283,19 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     torque_limits : pair of float or None
         ``(T_m_max, T_s_max)`` [N m]; inputs are clipped to ``[-max, max]`` and every clipped
         sample is flagged in ``channels["T_*_saturated"]`` and counted in the summary.
+    hold : {"zoh", "continuous"}
+        ``zoh`` (default): the controller runs at the control rate and its output is held.
+        ``continuous``: the controller is evaluated at every integrator stage (continuous-time
+        feedback, as the paper's Simulink loop; plants with ``step_feedback`` only, i.e. the
+        analytic plant). The recorded ``u`` is then the controller's output at each ``t_k``.
     metadata : mapping
         Extra entries for the manifest (parameters, command-line options).
     """
     dt = float(plant.control_dt)
+    if hold not in HOLDS:
+        raise ConfigError(f"hold must be one of {', '.join(HOLDS)}, got {hold!r}")
+    if hold == "continuous" and not hasattr(plant, "step_feedback"):
+        raise ConfigError(f"hold 'continuous' needs a plant with step_feedback (the analytic plant), got {plant.name!r}")
     n = _n_steps(t_end, dt)
     if reference is not None:
         reference.check_horizon(t0 + t_end, margin=alpha_margin)
@@ -280,6 +313,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     plant.reset(x0, z0=z0, t0=t0)
     get_state = plant.state_tuple if hasattr(plant, "state_tuple") else (lambda: tuple(plant.state.tolist()))
     ctrl = controller.call_scalar
+    if hold == "continuous":
+        law = _continuous_law(ctrl, reference, lim)
     X, U, UD, Z, ZD, FD = [], [], [], [], [], []
     status, f_time, f_cause, f_msg = "ok", None, "", ""
     wall0 = time.perf_counter()
@@ -310,7 +345,10 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
             f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
             break
         try:
-            plant.step(ua)
+            if hold == "zoh":
+                plant.step(ua)
+            else:
+                plant.step_feedback(law)
         except SimulationFailure as exc:
             status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
             break
@@ -330,7 +368,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "reference": reference.describe() if reference is not None else None,
         "t0": t0, "t_end": t_end, "control_dt": dt, "x0": x0.tolist(), "z0": z0,
         "torque_limits": list(lim) if lim is not None else None, "alpha_margin": alpha_margin,
-        "hold": "zero-order hold at the control rate",
+        "hold": ("zero-order hold at the control rate" if hold == "zoh"
+                 else "continuous (controller evaluated at every integrator stage)"),
     }
     if metadata:
         manifest.update(metadata)

@@ -185,6 +185,39 @@ class AnalyticPlant(Plant):
                 f"|alpha| reached {amax:.4f} rad >= {self.alpha_limit:.4f} rad (screw singular at pi/2) "
                 f"by t = {self._t:.6g} s", time=self._t, cause="alpha reached the singular limit")
 
+    def step_feedback(self, law) -> None:
+        """Advance one control interval with the input re-evaluated at every integrator stage.
+
+        ``law(t, x) -> (T_m, T_s)`` with ``x`` a 4-tuple of floats. This is continuous-time
+        feedback (the controller inside the integrator, as in a variable-step Simulink loop),
+        offered beside the zero-order hold of :meth:`step` to separate sampling effects from
+        model effects. Single runs only.
+        """
+        if self._batch:
+            raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
+        t0 = self._t
+        try:
+            if self.integrator == "rk4":
+                self._y = self._rk4_law(law, t0)
+            else:
+                self._y = self._ivp(None, None, t0, law=law)
+            ok = all(math.isfinite(v) for v in self._y)
+            amax = abs(self._y[2]) if ok else float("nan")
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            self._k += 1
+            self._t = self._t0 + self._k * self.control_dt
+            raise SimulationFailure(f"state diverged between t = {t0:.6g} s and {self._t:.6g} s ({exc})",
+                                    time=t0, cause="non-finite state (divergence)") from None
+        self._k += 1
+        self._t = self._t0 + self._k * self.control_dt
+        if not ok:
+            raise SimulationFailure(f"state became non-finite between t = {t0:.6g} s and {self._t:.6g} s",
+                                    time=t0, cause="non-finite state (divergence)")
+        if amax >= self.alpha_limit:
+            raise SimulationFailure(
+                f"|alpha| reached {amax:.4f} rad >= {self.alpha_limit:.4f} rad (screw singular at pi/2) "
+                f"by t = {self._t:.6g} s", time=self._t, cause="alpha reached the singular limit")
+
     def describe(self) -> dict:
         d = super().describe()
         d.update({"model": self.model.describe(), "integrator": self.integrator,
@@ -226,6 +259,31 @@ class AnalyticPlant(Plant):
             t += h
         return [phi, phid, a, ad, z]
 
+    def _rk4_law(self, law, t0):
+        phi, phid, a, ad, z = self._y
+        h = self.control_dt / self.substeps
+        d = self._deriv
+        t = t0
+        for _ in range(self.substeps):
+            u = law(t, (phi, phid, a, ad))
+            k1p, k1a, k1z = d(t, phid, a, ad, u[0], u[1])
+            f2, p2, b2, a2 = phi + 0.5 * h * phid, phid + 0.5 * h * k1p, a + 0.5 * h * ad, ad + 0.5 * h * k1a
+            u = law(t + 0.5 * h, (f2, p2, b2, a2))
+            k2p, k2a, k2z = d(t + 0.5 * h, p2, b2, a2, u[0], u[1])
+            f3, p3, b3, a3 = phi + 0.5 * h * p2, phid + 0.5 * h * k2p, a + 0.5 * h * a2, ad + 0.5 * h * k2a
+            u = law(t + 0.5 * h, (f3, p3, b3, a3))
+            k3p, k3a, k3z = d(t + 0.5 * h, p3, b3, a3, u[0], u[1])
+            f4, p4, b4, a4 = phi + h * p3, phid + h * k3p, a + h * a3, ad + h * k3a
+            u = law(t + h, (f4, p4, b4, a4))
+            k4p, k4a, k4z = d(t + h, p4, b4, a4, u[0], u[1])
+            phi += h / 6.0 * (phid + 2.0 * p2 + 2.0 * p3 + p4)
+            a += h / 6.0 * (ad + 2.0 * a2 + 2.0 * a3 + a4)
+            z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
+            phid += h / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+            ad += h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
+            t += h
+        return [phi, phid, a, ad, z]
+
     def _deriv_batch(self, t, y, u):
         x = y[:, :4]
         q, _ = load_terms(self.loads, self.model, t, x)
@@ -252,14 +310,20 @@ class AnalyticPlant(Plant):
             t += h
         return y
 
-    def _ivp(self, u0, u1, t0):
+    def _ivp(self, u0, u1, t0, *, law=None):
         from scipy.integrate import solve_ivp
 
         d = self._deriv
 
-        def fun(t, y):
-            ap, aa, zd = d(t, y[1], y[2], y[3], u0, u1)
-            return [y[1], ap, y[3], aa, zd]
+        if law is None:
+            def fun(t, y):
+                ap, aa, zd = d(t, y[1], y[2], y[3], u0, u1)
+                return [y[1], ap, y[3], aa, zd]
+        else:
+            def fun(t, y):
+                uu = law(t, (y[0], y[1], y[2], y[3]))
+                ap, aa, zd = d(t, y[1], y[2], y[3], uu[0], uu[1])
+                return [y[1], ap, y[3], aa, zd]
 
         sol = solve_ivp(fun, (t0, t0 + self.control_dt), self._y, method=self.integrator,
                         rtol=self.rtol, atol=self.atol)
