@@ -51,7 +51,7 @@ def _sw_f(kind: str):
         return math.tanh
     if kind == "sat":
         return lambda y: -1.0 if y < -1.0 else (1.0 if y > 1.0 else y)
-    return lambda y: (y > 0) - (y < 0)
+    return lambda y: 1.0 if y > 0 else (-1.0 if y < 0 else 0.0)
 
 
 class SlidingModeController(ModelBasedController):

@@ -1,0 +1,222 @@
+"""Controllers: exact tracking of FL, SMC accuracy under d(t) = sin t, LQR stability, interfaces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipesim import load_params
+from pipesim.controllers import (
+    TABLE2_LQR, FeedbackLinearization, LQRController, OpenLoopReplay, SlidingModeController, design_lqr,
+    linearize, make_controller,
+)
+from pipesim.disturbances import make_disturbance, make_drag
+from pipesim.dynamics import make_model
+from pipesim.errors import ConfigError
+from pipesim.plants import make_plant
+from pipesim.references import eq50_reference, eq61_reference
+from pipesim.simulate import simulate
+
+TABLES = ("table1", "table3")
+REFS = {"eq50": (eq50_reference(), 3.5), "eq61": (eq61_reference(), 4.0)}
+
+
+def _run(table, ctrl, *, ref="eq50", plant_model="corrected", ctrl_model="corrected", ctrl_params=None,
+         loads=(), hold="zoh", control_dt=1e-3, compensate=False, **opts):
+    p = load_params(table)
+    reference, t_end = REFS[ref]
+    plant = make_plant("analytic", p, model=plant_model, loads=loads, control_dt=control_dt)
+    cm = make_model(ctrl_model, load_params(ctrl_params or table))
+    c = make_controller(ctrl, model=cm, loads=loads, compensate=compensate, **opts)
+    return simulate(plant, c, reference, t_end=t_end, hold=hold)
+
+
+# ---- FL: exact tracking when the internal model is the plant --------------------------------
+@pytest.mark.parametrize("table", TABLES)
+@pytest.mark.parametrize("ref", ["eq50", "eq61"])
+def test_fl_tracks_exactly_in_continuous_time(table, ref):
+    # Controller evaluated inside the integrator: the closed loop is e'' + Kd e' + Kp e = 0 from
+    # e(0) = 0, so e stays 0 up to RK4 round-off. Measured <= 1e-12 rad; tolerance 1e-9 rad
+    # (3 orders of margin for platform rounding, 7 below any model error we study).
+    r = _run(table, "fl", ref=ref, hold="continuous")
+    assert r.ok
+    assert np.max(np.abs(r.errors())) < 1e-9
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_fl_zoh_error_is_sampling_only(table):
+    # With the 1 kHz zero-order hold the only error left is sampling: the plant's bias h(x)
+    # changes within each interval while u is held, an error of first order in dt. Halving dt
+    # must halve the error (ratio 2 within 15 %), and at 1 kHz it stays below 2e-3 rad
+    # (measured 1.1e-3 / 9.3e-4 rad on Tables 1 / 3; bound from (dh/dt)(dt/2)/(m_phi Kp)).
+    e1 = np.max(np.abs(_run(table, "fl", control_dt=1e-3).errors()), axis=0)
+    e2 = np.max(np.abs(_run(table, "fl", control_dt=5e-4).errors()), axis=0)
+    assert e1[0] < 2e-3 and e1[1] < 2e-3
+    np.testing.assert_allclose(e1 / e2, 2.0, rtol=0.15)
+
+
+def test_fl_with_a_wrong_model_does_not_track():
+    # Negative control for the two tests above: Table 3's model driving the Table 1 plant
+    # misses by far more than the sampling error (measured ~0.5 rad in alpha).
+    r = _run("table1", "fl", ctrl_params="table3", hold="continuous")
+    assert np.max(np.abs(r.errors()[:, 1])) > 1e-2
+
+
+# ---- SMC: the paper's accuracy claim ---------------------------------------------------------
+def test_smc_tanh_alpha_error_below_1e2_under_sin_disturbance():
+    # Table 1, Eqs. 50-51 over 3.5 s (clear of the 1.4 rad margin), d(t) = sin t on phi'',
+    # uncompensated. The paper claims accuracy "of order 1e-2"; measured 9.5e-6 rad.
+    r = _run("table1", "smc", loads=[make_disturbance("sin")], switching="tanh")
+    assert r.ok
+    assert np.max(np.abs(r.errors()[:, 1])) < 1e-2
+    assert np.max(np.abs(r.errors()[:, 0])) < 1e-2
+
+
+def test_smc_tanh_with_drag_and_disturbance_uncompensated():
+    # Eq. 60 drag at 3 m/s plus d(t), neither known to the controller: the switching term
+    # (eta1 = 60 rad/s^2 >> |d| + drag/m_phi) rejects both. Same 1e-2 rad bound; measured 1.2e-5.
+    p = load_params("table1")
+    r = _run("table1", "smc", loads=[make_disturbance("sin"), make_drag("eq60", p)])
+    assert np.max(np.abs(r.errors())) < 1e-2
+
+
+def test_smc_disturbance_rejection_beats_fl():
+    # Under d(t) = sin t FL's PD loop settles at e ~ d / Kp = 2.5e-3 rad; SMC's robust term
+    # keeps phi within the boundary layer, e ~ Phi d / (eta c) = 2e-5 rad.
+    loads = [make_disturbance("sin")]
+    e_fl = np.max(np.abs(_run("table1", "fl", loads=loads).errors()[:, 0]))
+    e_smc = np.max(np.abs(_run("table1", "smc", loads=loads).errors()[:, 0]))
+    assert e_fl == pytest.approx(1.0 / 400.0, rel=0.25)
+    assert e_smc < 0.05 * e_fl
+
+
+def test_compensation_removes_the_known_disturbance():
+    # With compensate=True and the exact disturbance model FL is exact again (continuous hold).
+    r = _run("table1", "fl", loads=[make_disturbance("sin")], compensate=True, hold="continuous")
+    assert np.max(np.abs(r.errors())) < 1e-9
+
+
+@pytest.mark.parametrize("switching", ["sign", "sat"])
+def test_other_switching_functions_also_track(switching):
+    # sign chatters at the control rate; the 1e-2 rad claim still holds (measured < 1e-3).
+    r = _run("table1", "smc", loads=[make_disturbance("sin")], switching=switching)
+    assert np.max(np.abs(r.errors())) < 1e-2
+
+
+# ---- LQR -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("table", TABLES)
+@pytest.mark.parametrize("model", ["corrected", "paper"])
+def test_computed_lqr_is_stable_at_its_operating_point(table, model):
+    m = make_model(model, load_params(table))
+    dc = design_lqr(m, method="continuous")
+    assert np.all(dc.poles.real < 0)
+    np.testing.assert_allclose(np.linalg.eigvals(dc.A - dc.B @ dc.K), dc.poles)
+    dd = design_lqr(m, method="discrete", control_dt=1e-3)
+    assert np.all(np.abs(dd.poles) < 1.0)
+
+
+def test_linearisation_matches_the_model():
+    # If A, B are the Jacobians, the first-order prediction of xdot at x + eps dx has a residual
+    # of second order: halving eps must quarter it (ratio 4 within 10 %).
+    m = make_model("corrected", load_params("table1"))
+    x = np.array([0.0, 1.0, 0.2, 0.0])
+    A, B, u_op = linearize(m, x)
+    np.testing.assert_allclose(m.accel(x, u_op), 0.0, atol=1e-9)  # u_op holds the accelerations at 0
+    dx = np.array([0.0, 1.0, -1.0, 1.0])
+    du = np.array([1.0, 1e-5])
+
+    def residual(eps):
+        pred = m.xdot(x, u_op) + A @ (eps * dx) + B @ (eps * du)
+        return np.linalg.norm(m.xdot(x + eps * dx, u_op + eps * du) - pred)
+
+    assert residual(1e-3) / residual(5e-4) == pytest.approx(4.0, rel=0.1)
+
+
+def test_table2_gains_are_as_printed_and_do_not_stabilise_the_corrected_model():
+    # A finding, pinned: Table 2's K, applied at the default operating point of the corrected
+    # Table 1 model, leaves a pair of unstable poles (measured +9.8 +- 28 i 1/s) and a pole
+    # at -1.45e6 1/s (alpha' gain 0.0887 over 6.1e-8 kg m^2), beyond any 1 kHz loop.
+    assert TABLE2_LQR.tolist() == [[2.2618, 0.0180, -10.6091, 0.0063], [3.0803, 0.0184, 0.7177, 0.0887]]
+    c = LQRController(make_model("corrected", load_params("table1")), gains="table2")
+    A, B, _ = linearize(c.model, (0.0, 1.0, 0.5, 0.0))
+    poles = np.linalg.eigvals(A - B @ c.K)
+    assert np.max(poles.real) > 0
+    assert np.min(poles.real) < -1e6
+
+
+@pytest.mark.parametrize("table", TABLES)
+@pytest.mark.parametrize("gains", ["continuous", "discrete"])
+def test_computed_lqr_tracks_eq61(table, gains):
+    # Linear design, nonlinear plant: looser bound, 2e-2 rad (measured <= 1.4e-2 in phi).
+    r = _run(table, "lqr", ref="eq61", gains=gains)
+    assert r.ok
+    assert np.max(np.abs(r.errors())) < 2e-2
+
+
+# ---- interfaces ------------------------------------------------------------------------------
+@pytest.mark.parametrize("name,opts", [("smc", {}), ("smc", {"switching": "sat"}), ("smc", {"switching": "sign"}),
+                                       ("fl", {}), ("lqr", {}), ("lqr", {"feedforward": "none"})])
+@pytest.mark.parametrize("model", ["corrected", "paper"])
+def test_scalar_and_batched_paths_agree(name, opts, model):
+    p = load_params("table1")
+    loads = [make_disturbance("sin"), make_drag("eq60", p)]
+    c = make_controller(name, model=make_model(model, p), loads=loads, compensate=True, **opts)
+    rng = np.random.default_rng(3)
+    x = rng.uniform([-1, -2, -1.2, -1], [1, 2, 1.2, 1], size=(16, 4))
+    r = rng.uniform(-1, 1, size=(16, 6))
+    ub = c(0.7, x, r)
+    assert ub.shape == (16, 2)
+    us = np.array([c.call_scalar(0.7, tuple(xi), tuple(ri)) for xi, ri in zip(x, r)])
+    # same formulas, numpy vs math: rounding only
+    np.testing.assert_allclose(us, ub, rtol=1e-9, atol=1e-15)
+
+
+def test_smc_is_eq40_term_by_term():
+    m = make_model("corrected", load_params("table1"))
+    c = SlidingModeController(m, boundary_layer=0.2)
+    x = np.array([0.3, 0.9, 0.4, -0.1])
+    r = np.array([0.31, 1.0, 0.7, 0.38, 0.05, 0.2])
+    e = np.array([x[0] - r[0], x[2] - r[3]])
+    ed = np.array([x[1] - r[1], x[3] - r[4]])
+    s = np.array([80, 30]) * e + ed
+    a_drift = -m.bias(x) / m.mass(x)
+    u = m.mass(x) * (np.array([r[2], r[5]]) - np.array([80, 30]) * ed - a_drift - np.array([60, 20]) * np.tanh(s / 0.2))
+    np.testing.assert_allclose(c(0.0, x, r), u, rtol=1e-12)
+    np.testing.assert_allclose(c.sliding_variable(x, r), s, rtol=1e-12)
+
+
+def test_open_loop_replay_zoh_and_linear(tmp_path):
+    f = tmp_path / "u.csv"
+    f.write_text("t,T_m,T_s\n0,1,10\n0.5,2,20\n1.0,4,40\n", encoding="utf-8")
+    z = OpenLoopReplay.from_csv(f)
+    assert z.call_scalar(0.0) == (1.0, 10.0)
+    assert z.call_scalar(0.4999) == (1.0, 10.0)
+    assert z.call_scalar(0.5) == (2.0, 20.0)
+    assert z.call_scalar(3.0) == (4.0, 40.0)  # ZOH holds the last value
+    lin = OpenLoopReplay.from_csv(f, interpolation="linear")
+    assert lin.call_scalar(0.75) == pytest.approx((3.0, 30.0), abs=1e-12)
+    with pytest.raises(ConfigError, match=r"end at t = 1 s, before t_end = 2 s"):
+        lin.check_horizon(2.0)
+    np.testing.assert_array_equal(z(0.6, np.zeros((3, 4)), None), [[2.0, 20.0]] * 3)
+
+
+def test_bad_controller_options_are_refused(tmp_path):
+    m = make_model("corrected", load_params("table1"))
+    with pytest.raises(ConfigError, match="switching must be one of tanh, sat, sign, got 'cube'"):
+        SlidingModeController(m, switching="cube")
+    with pytest.raises(ConfigError, match=r"eta must be positive and finite, got \(60, -1\)"):
+        SlidingModeController(m, eta=(60, -1))
+    with pytest.raises(ConfigError, match=r"shape \(2, 4\), got shape \(4,\)"):
+        LQRController(m, gains=[1, 2, 3, 4])
+    with pytest.raises(ConfigError, match="operating point alpha must satisfy"):
+        design_lqr(m, operating_point=(0, 1, 1.6, 0))
+    with pytest.raises(ConfigError, match="needs --inputs FILE.csv"):
+        make_controller("none")
+    with pytest.raises(ConfigError, match="controller must be one of smc, fl, lqr, none, got 'pid'"):
+        make_controller("pid", model=m)
+    with pytest.raises(ConfigError, match="kp must be a number or a pair"):
+        FeedbackLinearization(m, kp=(1, 2, 3))
+    bad = tmp_path / "u.csv"
+    bad.write_text("t,T_m,T_s\n0.1,1,1\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"must start at t <= 0 s, got first sample at t = 0.1 s"):
+        OpenLoopReplay.from_csv(bad)
