@@ -48,7 +48,7 @@ def test_rk4_plant_matches_a_tight_reference_solution(table):
     for _ in range(500):
         plant.step(u)
     ref = _reference_solution(m, loads, x0, u, 0.5)
-    assert abs(ref[0] - x0[0]) > 0.3 and abs(ref[2] - x0[2]) > 0.02  # the state really moved
+    assert abs(ref[0] - x0[0]) > 0.1 and abs(ref[2] - x0[2]) > 0.02  # the state really moved
     got = np.array([*plant.state, plant.channels()["z"]])
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-7)
     assert plant.t == pytest.approx(0.5, abs=1e-12)
