@@ -68,6 +68,16 @@ class ContactSettings:
         Iterations of MuJoCo's post-solver that removes frictional creep (0 = off).
     equality_timeconst : float
         ``solref[0]`` of the differential's joint equalities [s] (>= 2 x timestep).
+    equality_solimp : tuple
+        ``solimp`` of the joint equalities. With MuJoCo's default (0.9, 0.95) the wheels
+        steered 9.4e-3 rad beyond the input on Table 3 at phi_dot = 20 rad/s (the gyroscopic
+        torque on the wheels, 1.8e-3 N m each, strains the soft constraint), which made
+        ``z_dot`` 2 % faster than ``R tan(alpha) phi_dot``; (0.9999, 0.99999) leaves 2e-5 rad.
+    friction_timeconst, friction_solimp
+        ``solreffriction``/``solimpfriction`` of the rotor hinge's dry friction (Eq. 13). MuJoCo's
+        default (0.02 s, 0.9-0.95) lets the rotor creep at 0.72 rad/s under half the friction
+        torque (Table 1, alpha = 0.6); 0.001 s with 0.99-0.999 creeps at 0.004 rad/s, the order
+        of the corrected model's ``tanh(phi_dot / 0.01)`` regularisation (0.0055 rad/s).
     solimp : tuple
         Contact ``solimp`` (MuJoCo's default).
     """
@@ -78,6 +88,9 @@ class ContactSettings:
     noslip_iterations: int = 0
     equality_timeconst: float = 0.001
     solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+    equality_solimp: tuple = (0.9999, 0.99999, 0.001, 0.5, 2.0)
+    friction_timeconst: float = 0.001
+    friction_solimp: tuple = (0.99, 0.999, 0.001, 0.5, 2.0)
 
 
 @dataclass(frozen=True)
@@ -270,7 +283,7 @@ def build_spec(
     contact = contact or ContactSettings()
     if not timestep > 0:
         raise ConfigError(f"timestep must be > 0 s, got {timestep}")
-    for key in ("timeconst", "equality_timeconst"):
+    for key in ("timeconst", "equality_timeconst", "friction_timeconst"):
         tc = getattr(contact, key)
         if tc < 2 * timestep - 1e-15:
             raise ConfigError(
@@ -341,11 +354,14 @@ def build_spec(
         rod.fromto = [0.0, 0.0, -0.5 * bs, 0.0, 0.0, 0.0]
         eq = spec.equality(f"steer_{k}_follow")
         eq.solref = [contact.equality_timeconst, 1.0]
+        eq.solimp = list(contact.equality_solimp)
 
     # ---- joints: damping (K_f on the rotor, c_s on the steering input) ---------------------
     spec.joint("rotor_hinge").damping = [float(p.rotor_damping), 0.0, 0.0]
     spec.joint("steer_input_hinge").damping = [float(p.steer_damping), 0.0, 0.0]
     spec.joint("rotor_hinge").frictionloss = 0.0   # Eq. 13: set each control interval by the plant
+    spec.joint("rotor_hinge").solref_friction = [contact.friction_timeconst, 1.0]
+    spec.joint("rotor_hinge").solimp_friction = list(contact.friction_solimp)
 
     # ---- actuators --------------------------------------------------------------------------
     for name, lim in zip(("rotor_motor", "steer_motor"), actuator_limits or (None, None)):

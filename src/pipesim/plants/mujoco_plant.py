@@ -418,6 +418,7 @@ class MujocoPlant(Plant):
             out[f"slip_speed_rotor_{k}"] = float(math.hypot(d.sensordata[a], d.sensordata[a + 1]))
         st = d.qpos[ix.steer_qpos]
         out["steer_spread"] = float(st.max() - st.min())
+        out["steer_input_error"] = float(np.abs(st - d.qpos[ix.input_qpos]).max())
         screw = self._R * math.tan(d.qpos[ix.input_qpos]) * d.qvel[ix.rotor_dof]
         out["screw_slip"] = self.z_dot - screw
         out["motor_torque"] = float(d.actuator_force[0])

@@ -1,0 +1,250 @@
+"""Scenarios that measure the MuJoCo plant against the corrected analytic model.
+
+Each function runs one scenario and returns the measured numbers (no assertions): the tests in
+``tests/test_mujoco_*.py`` assert them against stated tolerances, ``benchmarks/bench_mujoco.py``
+and the model README quote them. Every comparison uses the same input sequence on both plants:
+the analytic plant is :class:`~pipesim.plants.analytic.AnalyticPlant` with
+:class:`~pipesim.dynamics.corrected.CorrectedModel`.
+
+Steering. The corrected model's steering equation
+``m_alpha a'' = T_s + Gamma phi'^2 sin(a) (I_d cos a - I_s c(a))`` is open-loop unstable for
+``a > 0`` (the gyroscopic term grows with ``a``): fed the same open-loop inputs, the corrected
+model amplifies a 1e-6 rad change of ``alpha(0)`` about 760-fold over 2 s (Table 1, horizontal)
+and reaches pi/2 within 1.1-1.6 s in the vertical pipe
+(:func:`open_loop_sensitivity`). The dynamics comparisons therefore replay an open-loop ``T_m``
+profile and hold or move ``alpha`` with the same steering law, ``T_s = h_alpha(x) +
+m_alpha (w^2 (a_ref - a) - 2 w a')``, evaluated on each plant's own state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from .disturbances import Eq60Drag
+from .dynamics.corrected import CorrectedModel
+from .params import RobotParams, with_overrides
+from .plants.analytic import AnalyticPlant
+from .plants.mujoco_plant import MujocoPlant
+
+__all__ = [
+    "SteeringLaw", "kinematic_ratio", "rolling_resistance", "dynamics_comparison", "rest_normal_forces",
+    "drag_torque_check", "open_loop_sensitivity", "profile_alpha_ref", "profile_motor_torque",
+]
+
+
+def _rrms(a: np.ndarray, b: np.ndarray) -> float:
+    """Relative RMS difference ``rms(a - b) / rms(b)``."""
+    return float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(b**2)))
+
+
+@dataclass(frozen=True)
+class SteeringLaw:
+    """``T_s = h_alpha(x) + m_alpha (omega^2 (a_ref(t) - a) - 2 omega a')`` [N m] (critically damped)."""
+
+    model: CorrectedModel
+    alpha_ref: Callable[[float], float]
+    omega: float = 60.0
+
+    def __call__(self, t: float, x: np.ndarray) -> float:
+        _, m_alpha, _, h_alpha = self.model.terms_scalar(x[1], x[2], x[3])
+        w = self.omega
+        return h_alpha + m_alpha * (w * w * (self.alpha_ref(t) - x[2]) - 2.0 * w * x[3])
+
+
+def kinematic_ratio(params: RobotParams, pipe: str, alpha: float, *, phi_dot: float = 5.0,
+                    t_end: float = 0.4, t_skip: float = 0.1, **plant_opts) -> dict:
+    """Hold ``alpha``, drive the rotor at ``phi_dot`` [rad/s]; mean ``z_dot`` over mean ``R tan(alpha) phi_dot``.
+
+    ``T_m`` = the corrected model's bias plus ``50 m_phi (phi_dot_ref - phi_dot)``; averages
+    over ``t > t_skip``. Returns ``ratio``, ``alpha_err_max`` [rad] and ``phi_dot_mean``.
+    """
+    plant = MujocoPlant(params, pipe=pipe, **plant_opts)
+    cm = plant.analytic
+    steer = SteeringLaw(cm, lambda t: alpha, omega=200.0)
+    plant.reset(np.array([0.0, phi_dot, alpha, 0.0]))
+    n = int(round(t_end / plant.control_dt))
+    zd, screw, aerr, pd = [], [], [], []
+    for _ in range(n):
+        x = plant.state
+        m_phi, _, h_phi, _ = cm.terms_scalar(x[1], x[2], x[3])
+        plant.step((h_phi + 50.0 * m_phi * (phi_dot - x[1]), steer(plant.t, x)))
+        if plant.t > t_skip:
+            x = plant.state
+            zd.append(plant.z_dot)
+            screw.append(params.pipe_radius * math.tan(x[2]) * x[1])
+            aerr.append(abs(x[2] - alpha))
+            pd.append(x[1])
+    return {"ratio": float(np.mean(zd) / np.mean(screw)), "alpha_err_max": float(max(aerr)),
+            "phi_dot_mean": float(np.mean(pd))}
+
+
+def rolling_resistance(params: RobotParams, alpha: float, *, torque: float = 0.01, t_end: float = 0.3,
+                       no_axle_friction: bool = False, **plant_opts) -> dict:
+    """Horizontal pipe, no gravity, constant ``T_m = torque``, ``T_s = 0``, from rest at ``alpha``.
+
+    Returns ``phi_dot`` at ``t_end`` from MuJoCo and from the corrected model, their relative
+    difference, and the relative RMS difference of ``phi(t)``. ``no_axle_friction`` sets Eq. 13's
+    ``mu`` to 0 (at ``alpha != 0`` its friction exceeds 0.01 N m and nothing would move).
+    """
+    p = with_overrides(params, {"axle_friction": 0.0}) if no_axle_friction else params
+    plant = MujocoPlant(p, pipe="horizontal", gravity=False, **plant_opts)
+    ana = AnalyticPlant(CorrectedModel(p, pipe="horizontal", gravity=False), control_dt=plant.control_dt)
+    x0 = np.array([0.0, 0.0, alpha, 0.0])
+    plant.reset(x0)
+    ana.reset(x0)
+    n = int(round(t_end / plant.control_dt))
+    xm, xa = [], []
+    u = np.array([torque, 0.0])
+    for _ in range(n):
+        plant.step(u)
+        ana.step(u)
+        xm.append(plant.state)
+        xa.append(ana.state)
+    xm, xa = np.array(xm), np.array(xa)
+    return {"phi_dot_mujoco": float(xm[-1, 1]), "phi_dot_model": float(xa[-1, 1]),
+            "phi_dot_rel_err": float(xm[-1, 1] / xa[-1, 1] - 1.0),
+            "phi_rrms": _rrms(xm[:, 0], xa[:, 0]), "alpha_end_mujoco": float(xm[-1, 2]),
+            "alpha_end_model": float(xa[-1, 2])}
+
+
+def profile_alpha_ref(t: float, a0: float = 0.3, a1: float = 0.6, t0: float = 0.5, t1: float = 1.5) -> float:
+    """Smooth step of ``alpha`` from ``a0`` to ``a1`` between ``t0`` and ``t1`` [rad]."""
+    tau = min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+    return a0 + (a1 - a0) * tau * tau * (3.0 - 2.0 * tau)
+
+
+def profile_motor_torque(model: CorrectedModel, t: float) -> float:
+    """Open-loop ``T_m`` [N m]: steps 0.3 / 0.6 / 0.2 N m at 0.8 s and 1.4 s over the holding torque
+    ``M g_ax R tan(alpha_ref(t))`` (zero without axial gravity)."""
+    p = model.params
+    hold = p.translating_mass * model.axial_gravity * p.pipe_radius * math.tan(profile_alpha_ref(t))
+    return hold + (0.3 if t < 0.8 else 0.6 if t < 1.4 else 0.2)
+
+
+def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 2.0,
+                        steering: str = "feedback", phi_dot0: float = 2.0, **plant_opts) -> dict:
+    """Replay :func:`profile_motor_torque` on both plants; ``alpha`` by :class:`SteeringLaw` tracking
+    :func:`profile_alpha_ref` (``steering="feedback"``, each plant's own state) or the analytic
+    run's ``T_s`` sequence replayed open loop (``steering="open"``).
+
+    Returns the relative RMS differences of ``phi``, ``phi_dot``, ``alpha``, ``z`` over
+    ``[0, t_end]``, the largest spread of the three steering angles and the largest
+    steering-joint minus input-joint angle [rad], the end values, and the plant.
+    """
+    plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
+    cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
+    ana = AnalyticPlant(cm, control_dt=plant.control_dt)
+    steer = SteeringLaw(cm, profile_alpha_ref)
+    x0 = np.array([0.0, phi_dot0, profile_alpha_ref(0.0), 0.0])
+    ana.reset(x0)
+    plant.reset(x0)
+    n = int(round(t_end / plant.control_dt))
+    dt = plant.control_dt
+    xa, za, ts_seq = [ana.state], [0.0], []
+    for k in range(n):
+        t = k * dt
+        x = ana.state
+        u = np.array([profile_motor_torque(cm, t), steer(t, x)])
+        ts_seq.append(u[1])
+        ana.step(u)
+        xa.append(ana.state)
+        za.append(ana.channels()["z"])
+    xm, zm = [plant.state], [plant.z]
+    spread = lag = 0.0
+    for k in range(n):
+        t = k * dt
+        x = plant.state
+        t_s = ts_seq[k] if steering == "open" else steer(t, x)
+        plant.step((profile_motor_torque(cm, t), t_s))
+        xm.append(plant.state)
+        zm.append(plant.z)
+        ch = plant.channels()
+        spread = max(spread, ch["steer_spread"])
+        lag = max(lag, ch["steer_input_error"])
+    xa, xm, za, zm = np.array(xa), np.array(xm), np.array(za), np.array(zm)
+    return {
+        "phi_rrms": _rrms(xm[:, 0], xa[:, 0]), "phi_dot_rrms": _rrms(xm[:, 1], xa[:, 1]),
+        "alpha_rrms": _rrms(xm[:, 2], xa[:, 2]), "z_rrms": _rrms(zm, za),
+        "steer_spread_max": spread, "steer_input_error_max": lag,
+        "end_mujoco": (*xm[-1].tolist(), float(zm[-1])), "end_model": (*xa[-1].tolist(), float(za[-1])),
+        "plant": plant,
+    }
+
+
+def open_loop_sensitivity(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 2.0,
+                          eps: float = 1e-6) -> float:
+    """Largest ``|delta alpha(t)| / eps`` of the corrected model fed the open-loop inputs of
+    :func:`dynamics_comparison` after ``alpha(0)`` is changed by ``eps`` [rad]; ``inf`` if the
+    perturbed run reaches the singularity."""
+    from .errors import SimulationFailure
+
+    cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
+    steer = SteeringLaw(cm, profile_alpha_ref)
+    a, b = AnalyticPlant(cm, control_dt=1e-3), AnalyticPlant(cm, control_dt=1e-3)
+    x0 = np.array([0.0, 2.0, profile_alpha_ref(0.0), 0.0])
+    a.reset(x0)
+    b.reset(x0 + np.array([0.0, 0.0, eps, 0.0]))
+    worst = 0.0
+    for k in range(int(round(t_end / 1e-3))):
+        t = k * 1e-3
+        u = np.array([profile_motor_torque(cm, t), steer(t, a.state)])
+        a.step(u)
+        try:
+            b.step(u)
+        except SimulationFailure:
+            return math.inf
+        worst = max(worst, abs(b.state[2] - a.state[2]) / eps)
+    return worst
+
+
+def rest_normal_forces(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 0.2,
+                       **plant_opts) -> np.ndarray:
+    """Wheel normal forces (6,) [N] after ``t_end`` at rest (``x0 = 0``, zero inputs)."""
+    plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
+    plant.reset(np.zeros(4))
+    for _ in range(int(round(t_end / plant.control_dt))):
+        plant.step((0.0, 0.0))
+    return plant.normal_forces()
+
+
+def drag_torque_check(params: RobotParams, *, alpha: float = 0.5, phi_dot: float = 4.0, t_end: float = 0.6,
+                      t_skip: float = 0.3, density: float | None = None, **plant_opts) -> dict:
+    """Drive the rotor at constant ``phi_dot`` (PI speed loop) in a horizontal pipe without gravity,
+    with and without Eq. 60 drag. Returns the mean extra motor torque, ``R tan(alpha) |d|`` at the
+    measured mean drag, and the worst relative difference between the recorded drag and Eq. 60
+    evaluated at the plant's ``z_dot`` at the instant the drag was computed."""
+    drag = Eq60Drag(params, density=density)
+    out = {}
+    for label, loads in (("none", []), ("drag", [drag])):
+        plant = MujocoPlant(params, pipe="horizontal", gravity=False, loads=loads, **plant_opts)
+        cm = plant.analytic
+        steer = SteeringLaw(cm, lambda t: alpha, omega=200.0)
+        plant.reset(np.array([0.0, phi_dot, alpha, 0.0]))
+        kp, ki = 2.0, 200.0
+        integ = 0.0
+        tm, dd, worst = [], [], 0.0
+        for _ in range(int(round(t_end / plant.control_dt))):
+            x = plant.state
+            z_dot_now = plant.z_dot
+            err = phi_dot - x[1]
+            integ += err * plant.control_dt
+            u_m = kp * err + ki * integ
+            plant.step((u_m, steer(plant.t, x)))
+            if loads:
+                rec = plant.channels()["drag_force"]
+                expect = float(drag.axial_force(0.0, x, z_dot_now))
+                worst = max(worst, abs(rec - expect) / abs(expect))
+            if plant.t > t_skip:
+                tm.append(u_m)
+                dd.append(plant.channels()["drag_force"])
+        out[label] = (float(np.mean(tm)), float(np.mean(dd)))
+        if loads:
+            out["recorded_vs_eq60_max_rel"] = worst
+    extra = out["drag"][0] - out["none"][0]
+    predicted = params.pipe_radius * math.tan(alpha) * (-out["drag"][1])
+    return {"extra_torque": extra, "predicted": predicted, "rel_err": extra / predicted - 1.0,
+            "mean_drag": out["drag"][1], "recorded_vs_eq60_max_rel": out["recorded_vs_eq60_max_rel"]}
