@@ -4,7 +4,8 @@ Two paths with one meaning, checked against each other by ``tests/test_simulate.
 
 * :func:`load_terms` -- numpy, batched: ``(q_ext (..., 2), F_axial (...))`` for states ``x (..., 4)``;
 * :func:`scalar_load_fn` -- a closure over Python floats for the single-run fast path (numpy on
-  scalars costs more than the physics). It is written for the load laws pipesim ships
+  scalars costs more than the physics), and :func:`array_load_fn`, the same formulas on numpy
+  arrays for the batch fast path. They are written for the load laws pipesim ships
   (``NoLoad``, ``Eq60Drag``, ``Eq14Drag``, ``SinDisturbance``) from their public attributes;
   any other :class:`~pipesim.disturbances.Load` falls back to its numpy methods.
 
@@ -21,7 +22,7 @@ import numpy as np
 
 from .disturbances import Eq14Drag, Eq60Drag, Load, NoLoad, SinDisturbance
 
-__all__ = ["load_terms", "scalar_load_fn", "ScalarLoadFn"]
+__all__ = ["load_terms", "scalar_load_fn", "array_load_fn", "ScalarLoadFn"]
 
 #: ``fn(t, phi_dot, alpha, alpha_dot, m_phi) -> (Q_phi, Q_alpha, F_axial)``
 ScalarLoadFn = Callable[[float, float, float, float, float], tuple[float, float, float]]
@@ -49,6 +50,16 @@ def load_terms(loads: Sequence[Load], model, t: float, x: np.ndarray) -> tuple[n
 
 def scalar_load_fn(loads: Sequence[Load], model) -> ScalarLoadFn | None:
     """A float-only evaluator of the total load, or None when there is no load."""
+    return _load_fn(loads, model, math)
+
+
+def array_load_fn(loads: Sequence[Load], model):
+    """The same evaluator for numpy arrays ``phi_dot, alpha, alpha_dot`` of shape ``(n,)`` (batch path)."""
+    return _load_fn(loads, model, np)
+
+
+def _load_fn(loads, model, ops):
+    """``fn(t, phid, a, ad, m_phi) -> (Q_phi, Q_alpha, F_axial)``; ``ops`` is :mod:`math` or numpy."""
     R = model.params.pipe_radius
     parts: list[ScalarLoadFn] = []
     for load in loads:
@@ -60,7 +71,7 @@ def scalar_load_fn(loads: Sequence[Load], model) -> ScalarLoadFn | None:
             v = s.flow_speed
 
             def fn(t, phid, a, ad, m_phi, k=k, v=v):
-                ta = math.tan(a)
+                ta = ops.tan(a)
                 rel = R * ta * phid + v
                 f = -k * rel * abs(rel)
                 return R * ta * f, 0.0, f
@@ -70,19 +81,24 @@ def scalar_load_fn(loads: Sequence[Load], model) -> ScalarLoadFn | None:
             v = load.flow_speed
 
             def fn(t, phid, a, ad, m_phi, c=c, v=v):
-                s = math.sin(a)
+                s = ops.sin(a)
                 w = R * phid * s + v
                 return -c * s * w * w, 0.0, 0.0
         elif isinstance(load, SinDisturbance):
             amp, om = load.amplitude, load.omega
 
             def fn(t, phid, a, ad, m_phi, amp=amp, om=om):
-                return m_phi * amp * math.sin(om * t), 0.0, 0.0
-        else:
+                return m_phi * (amp * math.sin(om * t)), 0.0, 0.0
+        elif ops is math:
             def fn(t, phid, a, ad, m_phi, load=load):
                 x = np.array([0.0, phid, a, ad])
                 q, f = load_terms((load,), model, t, x)
                 return float(q[0]), float(q[1]), float(f)
+        else:
+            def fn(t, phid, a, ad, m_phi, load=load):
+                x = np.stack(np.broadcast_arrays(np.zeros_like(phid), phid, a, ad), axis=-1)
+                q, f = load_terms((load,), model, t, x)
+                return q[..., 0], q[..., 1], f
         parts.append(fn)
     if not parts:
         return None
@@ -93,9 +109,9 @@ def scalar_load_fn(loads: Sequence[Load], model) -> ScalarLoadFn | None:
         qp = qa = fa = 0.0
         for fn in parts:
             dq = fn(t, phid, a, ad, m_phi)
-            qp += dq[0]
-            qa += dq[1]
-            fa += dq[2]
+            qp = qp + dq[0]
+            qa = qa + dq[1]
+            fa = fa + dq[2]
         return qp, qa, fa
 
     return total

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..disturbances import Load
 from ..errors import ConfigError
-from ..loadeval import load_terms, scalar_load_fn
+from ..loadeval import array_load_fn, load_terms, scalar_load_fn
 
 __all__ = ["Controller", "ModelBasedController", "as_pair"]
 
@@ -82,6 +82,20 @@ class ModelBasedController(Controller):
         self.loads = tuple(loads) if compensate else ()
         self._terms = model.terms_scalar
         self._sload = scalar_load_fn(self.loads, model) if self.compensate else None
+        self._aload = array_load_fn(self.loads, model) if self.compensate else None
+
+    def _apply(self, t, x, a_cmd0, a_cmd1) -> np.ndarray:
+        """``u = M(x) a_cmd + h(x) - Q_est`` for arrays: ``x`` (..., 4), ``a_cmd*`` (...) -> (..., 2)."""
+        phid, a, ad = x[..., 1], x[..., 2], x[..., 3]
+        m_phi, m_a, h_phi, h_a = self.model.terms_array(phid, a, ad)
+        u0 = m_phi * a_cmd0 + h_phi
+        u1 = m_a * a_cmd1 + h_a
+        if self._aload is not None:
+            qp, qa, _ = self._aload(t, phid, a, ad, m_phi)
+            u0 = u0 - qp
+            u1 = u1 - qa
+        u0, u1 = np.broadcast_arrays(u0, u1)
+        return np.stack([u0, u1], axis=-1)
 
     def load_estimate(self, t: float, x: np.ndarray) -> np.ndarray | None:
         """Estimated ``q_ext`` (..., 2) [N m] of the known loads, or None without compensation."""

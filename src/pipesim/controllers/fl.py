@@ -46,12 +46,9 @@ class FeedbackLinearization(ModelBasedController):
     def __call__(self, t, x, r):
         x = np.asarray(x, dtype=float)
         r = np.asarray(r, dtype=float)
-        e = np.stack([x[..., 0] - r[..., 0], x[..., 2] - r[..., 3]], axis=-1)
-        ed = np.stack([x[..., 1] - r[..., 1], x[..., 3] - r[..., 4]], axis=-1)
-        aref = np.stack([r[..., 2], r[..., 5]], axis=-1)
-        v = aref - np.asarray(self.kd) * ed - np.asarray(self.kp) * e
-        q = self.load_estimate(t, x)
-        return self.model.inverse_dynamics(x, v, q)
+        v0 = r[..., 2] - self.kd[0] * (x[..., 1] - r[..., 1]) - self.kp[0] * (x[..., 0] - r[..., 0])
+        v1 = r[..., 5] - self.kd[1] * (x[..., 3] - r[..., 4]) - self.kp[1] * (x[..., 2] - r[..., 3])
+        return self._apply(t, x, v0, v1)
 
     def call_scalar(self, t, x, r):
         phi, phid, a, ad = x

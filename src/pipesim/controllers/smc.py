@@ -97,14 +97,14 @@ class SlidingModeController(ModelBasedController):
     def __call__(self, t, x, r):
         x = np.asarray(x, dtype=float)
         r = np.asarray(r, dtype=float)
-        e = np.stack([x[..., 0] - r[..., 0], x[..., 2] - r[..., 3]], axis=-1)
-        ed = np.stack([x[..., 1] - r[..., 1], x[..., 3] - r[..., 4]], axis=-1)
-        aref = np.stack([r[..., 2], r[..., 5]], axis=-1)
-        c = np.asarray(self.c)
-        s = c * e + ed
-        sw = _sw_np(self.switching, s / np.asarray(self.boundary_layer))
-        a_cmd = aref - c * ed - np.asarray(self.eta) * sw
-        return self.model.inverse_dynamics(x, a_cmd, self.load_estimate(t, x))
+        (c0, c1), (e0, e1), (b0, b1) = self.c, self.eta, self.boundary_layer
+        ed0 = x[..., 1] - r[..., 1]
+        ed1 = x[..., 3] - r[..., 4]
+        s0 = c0 * (x[..., 0] - r[..., 0]) + ed0
+        s1 = c1 * (x[..., 2] - r[..., 3]) + ed1
+        a0 = r[..., 2] - c0 * ed0 - e0 * _sw_np(self.switching, s0 / b0)
+        a1 = r[..., 5] - c1 * ed1 - e1 * _sw_np(self.switching, s1 / b1)
+        return self._apply(t, x, a0, a1)
 
     def call_scalar(self, t, x, r):
         phi, phid, a, ad = x

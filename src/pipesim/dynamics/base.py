@@ -94,6 +94,16 @@ class AnalyticModel(ABC):
     def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
         """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats (fast path of single runs)."""
 
+    def terms_array(self, phid: np.ndarray, a: np.ndarray, ad: np.ndarray):
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays of shape ``(...)`` in one pass (batch fast path).
+
+        Generic version via :meth:`mass` and :meth:`bias`; subclasses may compute it in one pass.
+        """
+        phid, a, ad = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (phid, a, ad)))
+        x = np.stack([np.zeros_like(phid), phid, a, ad], axis=-1)
+        m, h = self.mass(x), self.bias(x)
+        return m[..., 0], m[..., 1], h[..., 0], h[..., 1]
+
     # --- derived ------------------------------------------------------------------------------
     def accel(self, x: np.ndarray, u: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:
         """``(phi_ddot, alpha_ddot)`` [rad/s^2] for input ``u`` (..., 2) and external forces ``q_ext``."""

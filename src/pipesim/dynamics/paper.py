@@ -73,6 +73,11 @@ class PaperModel(AnalyticModel):
         _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
         return np.stack([h_phi, h_alpha], axis=-1)
 
+    def terms_array(self, phid, a, ad):
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays in one pass (``m_alpha`` a float)."""
+        m_phi, h_phi, h_alpha = self._terms(np, phid, a, ad)
+        return m_phi, self._m_alpha, h_phi, h_alpha
+
     def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
         """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats, without numpy overhead."""
         m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..disturbances import Load
 from ..errors import ConfigError, SimulationFailure
-from ..loadeval import load_terms, scalar_load_fn
+from ..loadeval import array_load_fn, scalar_load_fn
 from .base import Plant
 
 __all__ = ["AnalyticPlant", "INTEGRATORS", "DEFAULT_MAX_RK4_STEP"]
@@ -89,6 +89,9 @@ class AnalyticPlant(Plant):
         self._R = model.params.pipe_radius
         self._terms = model.terms_scalar
         self._sload = scalar_load_fn(self.loads, model)
+        self._aload = array_load_fn(self.loads, model)
+        self._terms_array = model.terms_array
+        self._yb: list[np.ndarray] = []
         self._y: list[float] | np.ndarray = [0.0] * 5
         self._batch = False
         self._t = 0.0
@@ -109,10 +112,8 @@ class AnalyticPlant(Plant):
         if self._batch:
             if self.integrator != "rk4":
                 raise ConfigError(f"a batch of states needs integrator 'rk4', got {self.integrator!r}")
-            y = np.empty((x0.shape[0], 5))
-            y[:, :4] = x0
-            y[:, 4] = np.broadcast_to(np.asarray(z0, dtype=float), (x0.shape[0],))
-            self._y = y
+            z = np.broadcast_to(np.asarray(z0, dtype=float), (x0.shape[0],))
+            self._yb = [np.ascontiguousarray(x0[:, j]) for j in range(4)] + [z.copy()]
         else:
             self._y = [*map(float, x0), float(z0)]
         self._t0 = float(t0)
@@ -131,7 +132,7 @@ class AnalyticPlant(Plant):
     @property
     def state(self) -> np.ndarray:
         if self._batch:
-            return self._y[:, :4].copy()
+            return np.stack(self._yb[:4], axis=-1)
         return np.array(self._y[:4])
 
     def state_tuple(self) -> tuple[float, float, float, float]:
@@ -142,15 +143,18 @@ class AnalyticPlant(Plant):
     def channels(self) -> dict:
         """``z`` [m], ``z_dot`` [m/s], ``drag_force`` [N along +z] (floats, or (n,) for a batch)."""
         if self._batch:
-            x = self._y[:, :4]
-            _, f = load_terms(self.loads, self.model, self._t, x)
-            return {"z": self._y[:, 4].copy(), "z_dot": self.model.axial_velocity(x), "drag_force": f}
+            phi, phid, a, ad, z = self._yb
+            f = np.zeros_like(phid)
+            if self._aload is not None:
+                # m_phi only scales the direct generalized forces, not the axial force: pass 0
+                f = f + self._aload(self._t, phid, a, ad, 0.0)[2]
+            return {"z": z.copy(), "z_dot": self._R * np.tan(a) * phid, "drag_force": f}
         y = self._y
         zd = self._R * math.tan(y[2]) * y[1]
         f = 0.0
         if self._sload is not None:
-            m_phi = self._terms(y[1], y[2], y[3])[0]
-            f = self._sload(self._t, y[1], y[2], y[3], m_phi)[2]
+            # m_phi only scales the direct generalized forces, not the axial force: pass 0
+            f = self._sload(self._t, y[1], y[2], y[3], 0.0)[2]
         return {"z": y[4], "z_dot": zd, "drag_force": f}
 
     def step(self, u) -> None:
@@ -158,9 +162,9 @@ class AnalyticPlant(Plant):
         try:
             if self._batch:
                 with np.errstate(all="ignore"):
-                    self._y = self._rk4_batch(np.asarray(u, dtype=float), t0)
-                ok = bool(np.all(np.isfinite(self._y)))
-                amax = float(np.max(np.abs(self._y[:, 2]))) if ok else float("nan")
+                    self._yb = self._rk4_batch(np.asarray(u, dtype=float), t0)
+                ok = all(bool(np.all(np.isfinite(v))) for v in self._yb)
+                amax = float(np.max(np.abs(self._yb[2]))) if ok else float("nan")
             else:
                 u0, u1 = float(u[0]), float(u[1])
                 if self.integrator == "rk4":
@@ -284,31 +288,39 @@ class AnalyticPlant(Plant):
             t += h
         return [phi, phid, a, ad, z]
 
-    def _deriv_batch(self, t, y, u):
-        x = y[:, :4]
-        q, _ = load_terms(self.loads, self.model, t, x)
-        acc = self.model.accel(x, u, q if self.loads else None)
-        out = np.empty_like(y)
-        out[:, 0] = y[:, 1]
-        out[:, 1] = acc[:, 0]
-        out[:, 2] = y[:, 3]
-        out[:, 3] = acc[:, 1]
-        out[:, 4] = self._R * np.tan(y[:, 2]) * y[:, 1]
-        return out
+    def _deriv_batch(self, t, phid, a, ad, u0, u1):
+        m_phi, m_a, h_phi, h_a = self._terms_array(phid, a, ad)
+        r0 = u0 - h_phi
+        r1 = u1 - h_a
+        if self._aload is not None:
+            qp, qa, _ = self._aload(t, phid, a, ad, m_phi)
+            r0 = r0 + qp
+            r1 = r1 + qa
+        return r0 / m_phi, r1 / m_a, self._R * np.tan(a) * phid
 
     def _rk4_batch(self, u, t0):
-        y = self._y
+        """RK4 on the batch, state held as five contiguous (n,) arrays; ``u`` (n, 2) or (2,)."""
+        phi, phid, a, ad, z = self._yb
+        u = np.broadcast_to(u, (phid.shape[0], 2))
+        u0, u1 = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
         h = self.control_dt / self.substeps
-        f = self._deriv_batch
+        d = self._deriv_batch
         t = t0
         for _ in range(self.substeps):
-            k1 = f(t, y, u)
-            k2 = f(t + 0.5 * h, y + 0.5 * h * k1, u)
-            k3 = f(t + 0.5 * h, y + 0.5 * h * k2, u)
-            k4 = f(t + h, y + h * k3, u)
-            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            k1p, k1a, k1z = d(t, phid, a, ad, u0, u1)
+            p2, a2 = phid + (0.5 * h) * k1p, ad + (0.5 * h) * k1a
+            k2p, k2a, k2z = d(t + 0.5 * h, p2, a + (0.5 * h) * ad, a2, u0, u1)
+            p3, a3 = phid + (0.5 * h) * k2p, ad + (0.5 * h) * k2a
+            k3p, k3a, k3z = d(t + 0.5 * h, p3, a + (0.5 * h) * a2, a3, u0, u1)
+            p4, a4 = phid + h * k3p, ad + h * k3a
+            k4p, k4a, k4z = d(t + h, p4, a + h * a3, a4, u0, u1)
+            phi = phi + (h / 6.0) * (phid + 2.0 * (p2 + p3) + p4)
+            a = a + (h / 6.0) * (ad + 2.0 * (a2 + a3) + a4)
+            z = z + (h / 6.0) * (k1z + 2.0 * (k2z + k3z) + k4z)
+            phid = phid + (h / 6.0) * (k1p + 2.0 * (k2p + k3p) + k4p)
+            ad = ad + (h / 6.0) * (k1a + 2.0 * (k2a + k3a) + k4a)
             t += h
-        return y
+        return [phi, phid, a, ad, z]
 
     def _ivp(self, u0, u1, t0, *, law=None):
         from scipy.integrate import solve_ivp
