@@ -57,6 +57,8 @@ __all__ = ["MujocoPlant"]
 
 _WALL_UPDATES = ("interval", "step")
 _SQRT_HALF = math.sqrt(0.5)
+_QPERM = np.array([1, 0, 3, 2])            # q * (0, 1, 0, 0) = (-x, w, z, -y)
+_QSIGN = np.array([-1.0, 1.0, 1.0, -1.0])
 
 
 class MujocoPlant(Plant):
@@ -159,7 +161,7 @@ class MujocoPlant(Plant):
         self._R = params.pipe_radius
         self._tf_max = params.axle_friction_torque_max
         self._key_home = int(m.key("home").id)
-        self._lag = 0.0           # age of data.xpos relative to qpos [s] (0 after mj_forward)
+        self._stale = True        # data.xpos etc. older than qpos (true after mj_step)
         self._slip_since = None
         self._failed: SimulationFailure | None = None
         self._act_limited = bool(m.actuator_forcelimited.any())
@@ -179,7 +181,10 @@ class MujocoPlant(Plant):
         self._mbuf = np.zeros((6, 9))
         self._qbuf = np.zeros((6, 4))
         self._mquat = d.mocap_quat
-        self._mpos_z = d.mocap_pos[:, 2]
+        self._mpos = d.mocap_pos
+        self._xquat = d.xquat
+        self._is_rotor = np.array([True] * 3 + [False] * 3)
+        self._stale = True
         self._cbuf = np.zeros((6, 3))
         # complex views: (x + i y) of each row
         self._cxy = np.ndarray((6,), dtype=np.complex128, buffer=self._cbuf, strides=(24,))
@@ -244,14 +249,14 @@ class MujocoPlant(Plant):
         g = m.opt.gravity.copy()
         m.opt.gravity[:] = (g[0], g[1], 0.0)
         self._set_friction(alpha)
-        self._lag = 0.0
         mujoco.mj_forward(m, d)
+        self._stale = False
         nsettle = int(round(self.settle_time / self.timestep))
         for _ in range(nsettle):
             self._place_walls(0.0)
             mujoco.mj_step(m, d)
+            self._stale = True
             d.qvel[:] = 0.0
-            self._lag = self.timestep
         m.opt.gravity[:] = g
         if _settle_only:
             return
@@ -261,10 +266,9 @@ class MujocoPlant(Plant):
         for w in d.warning:
             w.number = 0
         mujoco.mj_forward(m, d)
-        self._lag = 0.0
+        self._stale = False
         self._slip_since = None
         self._failed = None
-        self._warn0 = 0
 
     # ------------------------------------------------------------------------------------------
     def _set_friction(self, alpha: float) -> None:
@@ -272,45 +276,58 @@ class MujocoPlant(Plant):
         self.model.dof_frictionloss[self.idx.rotor_dof] = self._tf_max * abs(math.sin(alpha))
 
     def _place_walls(self, ahead: float) -> None:
-        """Move the wall planes to their wheels, ``ahead`` seconds after ``data.xpos``'s time.
+        """Move the six wall planes to their wheels, predicted ``ahead`` seconds after ``data.time``.
 
-        Azimuths turn at ``phi_dot + omega_z(stator)`` (rotor wheels) and ``omega_z(stator)``
-        (stator wheels). Vectorised over the six planes with complex numbers ``u = e^{i psi}``.
+        Kinematics are refreshed first (``mj_kinematics``: after ``mj_step`` MuJoCo's ``xpos``,
+        ``xquat`` still describe the state at the start of the last step). Azimuths turn at
+        ``phi_dot + omega_z(stator)`` (rotor wheels) and ``omega_z(stator)`` (stator wheels).
+        Vectorised over the six planes.
 
-        ``wall_normal="pipe"``: the plane is the pipe's tangent plane at the wheel centre's
-        azimuth, point ``R u`` (at z = 0: the plane is infinite and parallel to the axis),
-        quaternion ``sqrt(0.5) (h, -conj(h))`` with ``h = sqrt(u)`` (see
+        ``wall_normal="leg"`` (default): the plane is normal to the leg axis ``n`` (z axis of the
+        leg frame, 3-D), through ``R n + z_wheel e_z``; its orientation is the leg frame turned by
+        pi about its x axis, ``q_leg * (0, 1, 0, 0) = (-x, w, z, -y)`` (so its normal is ``-n``; the
+        rotation about the normal is immaterial for a sphere on a plane with isotropic friction).
+        ``wall_normal="pipe"``: the pipe's tangent plane at the wheel centre's azimuth, point
+        ``R e_r``, quaternion ``sqrt(0.5) (h, -conj(h))`` with ``h = e^{i psi / 2}`` (see
         :func:`pipesim.mujoco_model.wall_poses`).
-        ``wall_normal="leg"``: the plane is normal to the leg axis ``n`` (3-D, z column of the leg
-        frame), through ``(R u, z_wheel)`` with ``u`` the azimuth of ``n``; its quaternion turns
-        local z onto ``-n``: ``(1 - n_z, n_y, -n_x, 0)`` normalised.
         """
-        if self.wall_normal == "pipe":
-            np.take(self._xpos, self._wheel_bodies, axis=0, out=self._cbuf)
-            u = self._cxy / np.abs(self._cxy)
-        else:
-            np.take(self._xmat, self._leg_bodies, axis=0, out=self._mbuf)
-            u = self._mbuf[:, 2] + 1j * self._mbuf[:, 5]
+        if self._stale:
+            mujoco.mj_kinematics(self.model, self.data)
+            self._stale = False
         if ahead != 0.0:
             wz = self._qvel[self._wz_dof]
-            self._rot[:3] = cmath.exp(1j * (wz + self._qvel[self._rotor_dof]) * ahead)
-            self._rot[3:] = cmath.exp(1j * wz * ahead)
-            u = u * self._rot
-        if self.wall_normal == "pipe":
+            th_r = (wz + self._qvel[self._rotor_dof]) * ahead
+            th_s = wz * ahead
+        if self.wall_normal == "leg":
+            q = np.take(self._xquat, self._leg_bodies, axis=0)
+            if ahead != 0.0:  # q_z(theta) * q, theta per wheel
+                c, s = self._cbuf[:, 0], self._cbuf[:, 1]
+                c[:3], c[3:] = math.cos(0.5 * th_r), math.cos(0.5 * th_s)
+                s[:3], s[3:] = math.sin(0.5 * th_r), math.sin(0.5 * th_s)
+                w, x, y, z = q.T
+                q = np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=1)
+            np.multiply(q[:, _QPERM], _QSIGN, out=self._mquat)
+            np.take(self._xmat, self._leg_bodies, axis=0, out=self._mbuf)
+            n = self._mbuf[:, 2::3]
+            if ahead != 0.0:
+                c2 = np.cos(np.where(self._is_rotor, th_r, th_s))
+                s2 = np.sin(np.where(self._is_rotor, th_r, th_s))
+                nx = c2 * n[:, 0] - s2 * n[:, 1]
+                n[:, 1] = s2 * n[:, 0] + c2 * n[:, 1]
+                n[:, 0] = nx
+            np.multiply(n, self._R, out=self._mpos)
+            self._mpos[:, 2] += np.take(self._xpos[:, 2], self._wheel_bodies)
+        else:
+            np.take(self._xpos, self._wheel_bodies, axis=0, out=self._cbuf)
+            u = self._cxy / np.abs(self._cxy)
+            if ahead != 0.0:
+                self._rot[:3] = cmath.exp(1j * th_r)
+                self._rot[3:] = cmath.exp(1j * th_s)
+                u = u * self._rot
             np.multiply(u, self._R, out=self._mpos_xy)
             h = np.sqrt(u)
             np.multiply(h, _SQRT_HALF, out=self._mquat_wx)
             np.multiply(np.conjugate(h), -_SQRT_HALF, out=self._mquat_yz)
-        else:
-            nz = self._mbuf[:, 8]
-            q = self._qbuf
-            q[:, 0] = 1.0 - nz
-            q[:, 1] = u.imag
-            q[:, 2] = -u.real
-            q /= np.sqrt((q * q).sum(axis=1))[:, None]
-            self._mquat[:] = q
-            np.multiply(u / np.abs(u), self._R, out=self._mpos_xy)
-            np.take(self._xpos[:, 2], self._wheel_bodies, out=self._mpos_z)
 
     def _apply_loads(self) -> None:
         if self.plugin.active:
@@ -329,20 +346,21 @@ class MujocoPlant(Plant):
         if self.wall_update == "interval" and self.load_update == "interval":
             self._apply_loads()
             # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
-            self._place_walls(self._lag + 0.5 * (self.nstep - 1) * dt)
+            self._place_walls(0.5 * (self.nstep - 1) * dt)
             mujoco.mj_step(m, d, self.nstep)
         else:
             if self.load_update == "interval":
                 self._apply_loads()
             if self.wall_update == "interval":
-                self._place_walls(self._lag + 0.5 * (self.nstep - 1) * dt)
-            for i in range(self.nstep):
+                self._place_walls(0.5 * (self.nstep - 1) * dt)
+            for _ in range(self.nstep):
                 if self.load_update == "step":
                     self._apply_loads()
                 if self.wall_update == "step":
-                    self._place_walls(self._lag if i == 0 else dt)
+                    self._place_walls(0.0)
                 mujoco.mj_step(m, d)
-        self._lag = dt
+                self._stale = True
+        self._stale = True
         if self.check_failures:
             self._check()
 

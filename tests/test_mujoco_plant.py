@@ -1,0 +1,254 @@
+"""The MuJoCo plant against the corrected analytic model (issue 3).
+
+Every comparison states its tolerance and the reason beside it. The scenarios are in
+:mod:`pipesim.mujoco_validation` (one definition, also quoted by the model README and the
+benchmark). Measured values at the time of writing are in the comments ("measured ...").
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from pipesim import mujoco_validation as mv
+from pipesim.disturbances import SinDisturbance
+from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.params import load_params, with_overrides
+from pipesim.plants.mujoco_plant import MujocoPlant
+
+pytestmark = pytest.mark.mujoco
+
+T1, T3 = load_params("table1"), load_params("table3")
+
+
+# ---- interface -----------------------------------------------------------------------------
+def test_control_interval_must_be_whole_number_of_physics_steps():
+    with pytest.raises(ConfigError, match=r"control_dt = 0\.0011 s .* timestep = 0\.0005 s"):
+        MujocoPlant(T1, control_dt=0.0011, timestep=5e-4)
+    plant = MujocoPlant(T1, control_dt=0.002, timestep=5e-4)
+    assert plant.nstep == 4
+    assert plant.describe()["timestep"] == 5e-4
+
+
+@pytest.mark.parametrize("pipe", ["vertical", "horizontal"])
+def test_reset_sets_a_rolling_consistent_state(pipe):
+    """State, z and the rolling velocities exactly as requested (the settle does not move phi, alpha, z)."""
+    plant = MujocoPlant(T1, pipe=pipe)
+    x0 = np.array([0.4, 3.0, 0.7, 0.2])
+    plant.reset(x0, z0=0.25, t0=1.5)
+    np.testing.assert_array_equal(plant.state, x0)
+    assert plant.t == 1.5
+    assert plant.z == 0.25
+    R, r = T1.pipe_radius, T1.wheel_radius
+    assert plant.z_dot == pytest.approx(R * math.tan(0.7) * 3.0, rel=1e-12)
+    d, ix = plant.data, plant.idx
+    np.testing.assert_allclose(d.qvel[ix.rotor_spin_dof], -(R / r) * 3.0 / math.cos(0.7), rtol=1e-12)
+    np.testing.assert_allclose(d.qpos[ix.steer_qpos], 0.7)
+    # the named sensors measure the plant's state (after mj_forward, which reset ends with)
+    sd = d.sensordata
+    got = [sd[ix.sensor_phi], sd[ix.sensor_phi_dot], sd[ix.sensor_alpha], sd[ix.sensor_alpha_dot]]
+    np.testing.assert_allclose(got, x0, rtol=1e-12)
+    assert sd[ix.sensor_pos + 2] == pytest.approx(0.25) and sd[ix.sensor_linvel + 2] == pytest.approx(plant.z_dot)
+    ch = plant.channels()
+    assert {"z", "z_dot", "drag_force", "normal_force_rotor_0", "steer_spread", "screw_slip"} <= set(ch)
+    # every wheel presses on its wall (lost-wall threshold is 5 % of F_N)
+    assert plant.normal_forces().min() > 0.9 * T1.normal_force
+
+
+def test_state_after_step_matches_the_sensors():
+    """x from qpos/qvel at the interval's end = the named sensors after mj_forward (exact)."""
+    plant = MujocoPlant(T1, pipe="vertical")
+    plant.reset(np.array([0.0, 2.0, 0.3, 0.0]))
+    for _ in range(20):
+        plant.step((1.0, 0.0))
+    x = plant.state
+    mujoco.mj_forward(plant.model, plant.data)
+    sd, ix = plant.data.sensordata, plant.idx
+    np.testing.assert_allclose([sd[ix.sensor_phi], sd[ix.sensor_phi_dot], sd[ix.sensor_alpha],
+                                sd[ix.sensor_alpha_dot]], x, rtol=1e-12, atol=1e-15)
+
+
+# ---- kinematics, rolling resistance, legs ---------------------------------------------------
+@pytest.mark.parametrize("pipe", ["horizontal", "vertical"])
+@pytest.mark.parametrize("alpha", [0.1, 0.4, 0.8, 1.2])
+def test_kinematics_screw_ratio(pipe, alpha):
+    """z_dot / (R tan(alpha) phi_dot) within 1 % of 1 (issue 3), rotor at 5 rad/s, alpha held.
+
+    Measured 0.998-1.0013 (Table 1); the residue is soft-contact creep under the climbing load.
+    """
+    r = mv.kinematic_ratio(T1, pipe, alpha)
+    assert abs(r["ratio"] - 1.0) < 0.01, r
+    assert r["alpha_err_max"] < 0.01, r  # the hold worked, so the ratio is measured at alpha
+
+
+@pytest.mark.parametrize("alpha", [0.4, 1.0])
+def test_kinematics_screw_ratio_table3(alpha):
+    """Same on Table 3 (R/r = 11), vertical: within 1 % (measured 1.0008-1.0044)."""
+    r = mv.kinematic_ratio(T3, "vertical", alpha)
+    assert abs(r["ratio"] - 1.0) < 0.01, r
+
+
+@pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
+@pytest.mark.parametrize("alpha, mu0", [(0.0, False), (0.5, True)])
+def test_rolling_resistance(params, alpha, mu0):
+    """Horizontal pipe, no gravity, T_m = 0.01 N m: phi_dot(0.3 s) and phi(t) within 3 % of the
+    corrected model (issue 3). At alpha = 0.5 Eq. 13's friction (0.43 N m) would hold the rotor,
+    so mu = 0 there. Measured: phi_dot within 0.07 %, phi RMS within 0.15 %."""
+    r = mv.rolling_resistance(params, alpha, no_axle_friction=mu0)
+    assert abs(r["phi_dot_rel_err"]) < 0.03, r
+    assert r["phi_rrms"] < 0.03, r
+
+
+@pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
+@pytest.mark.parametrize("pipe, gravity", [("vertical", True), ("horizontal", False)])
+def test_legs_at_rest_press_with_F_N(params, pipe, gravity):
+    """Wheel normal forces at rest within 5 % of F_N (issue 3). Measured 14.989-14.998 N of 15 N
+    (the builder's settle calibrates springref for the contact's rest penetration). A horizontal
+    pipe with gravity is not asserted: the weight shifts the forces (measured 14.4-15.3 N)."""
+    fn = mv.rest_normal_forces(params, pipe, gravity=gravity)
+    np.testing.assert_allclose(fn, params.normal_force, rtol=0.05)
+
+
+# ---- dynamics against the corrected model ---------------------------------------------------
+DYN_CASES = [("table1", "horizontal", False), ("table1", "vertical", True),
+             ("table3", "horizontal", False), ("table3", "vertical", True)]
+
+
+@pytest.fixture(scope="module")
+def dynamics_runs():
+    return {case: mv.dynamics_comparison(load_params(case[0]), case[1], gravity=case[2]) for case in DYN_CASES}
+
+
+@pytest.mark.parametrize("case", DYN_CASES, ids=["-".join(map(str, c)) for c in DYN_CASES])
+def test_dynamics_against_corrected_model(dynamics_runs, case):
+    """T_m steps (0.3/0.6/0.2 N m over the holding torque) and alpha 0.3 -> 0.6 rad over 2 s;
+    phi, phi_dot, alpha, z relative RMS within 3 % (issue 3). alpha follows the same steering law
+    on both plants because the steering equation is open-loop unstable (see
+    test_open_loop_steering_is_ill_conditioned). Measured: <= 0.6 % (Table 3 vertical phi_dot)."""
+    r = dynamics_runs[case]
+    for key in ("phi_rrms", "phi_dot_rrms", "alpha_rrms", "z_rrms"):
+        assert r[key] < 0.03, (key, r[key])
+
+
+@pytest.mark.parametrize("case", DYN_CASES, ids=["-".join(map(str, c)) for c in DYN_CASES])
+def test_differential_keeps_steering_angles_equal(dynamics_runs, case):
+    """The three steering angles agree within 1e-3 rad (issue 3), and follow the input joint
+    within 1e-3 rad. Measured: spread < 1e-9 rad, steering minus input < 2e-5 rad."""
+    r = dynamics_runs[case]
+    assert r["steer_spread_max"] < 1e-3
+    assert r["steer_input_error_max"] < 1e-3
+
+
+def test_open_loop_replay_table1_horizontal():
+    """Fully open loop (the analytic run's T_s sequence replayed) where the steering instability is
+    mild enough (corrected model amplifies alpha errors ~760x over 2 s): within 3 %.
+    Measured: phi 0.09 %, phi_dot 0.6 %, alpha 2.4 %, z 0.04 %."""
+    r = mv.dynamics_comparison(T1, "horizontal", gravity=False, steering="open")
+    for key in ("phi_rrms", "phi_dot_rrms", "alpha_rrms", "z_rrms"):
+        assert r[key] < 0.03, (key, r[key])
+
+
+def test_open_loop_steering_is_ill_conditioned():
+    """Why the other cases hold alpha by feedback: the corrected model itself, fed the same open-loop
+    inputs, amplifies a 1e-6 rad change of alpha(0) more than 100-fold (Table 1 horizontal:
+    measured 765) and, in the vertical pipe, reaches the pi/2 singularity (measured: inf)."""
+    assert mv.open_loop_sensitivity(T1, "horizontal", gravity=False) > 100
+    assert mv.open_loop_sensitivity(T3, "vertical") == math.inf
+
+
+@pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
+def test_timestep_halving(params, dynamics_runs):
+    """Vertical dynamics run at 2.5e-4 s against 5e-4 s: phi(t_end), z(t_end) change < 0.5 %
+    (issue 3). Measured < 0.1 %."""
+    ref = dynamics_runs[(params.name, "vertical", True)]
+    half = mv.dynamics_comparison(params, "vertical", gravity=True, timestep=2.5e-4)
+    for i in (0, 4):  # phi, z
+        assert half["end_mujoco"][i] == pytest.approx(ref["end_mujoco"][i], rel=0.005)
+
+
+# ---- drag plugin ----------------------------------------------------------------------------
+@pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
+def test_drag_plugin(params):
+    """Rotor at constant speed (PI loop), horizontal, no gravity. Recorded drag = Eq. 60 at the
+    measured z_dot (exact: 1e-9, same formula, same input), and the extra motor torque with drag
+    = R tan(alpha) |d| within 3 % (issue 3). Measured 0.03 %."""
+    r = mv.drag_torque_check(params)
+    assert r["mean_drag"] < 0  # robot climbing into a downward flow: drag along -z
+    assert r["recorded_vs_eq60_max_rel"] < 1e-9
+    assert abs(r["rel_err"]) < 0.03, r
+
+
+def test_sin_disturbance_reaches_the_rotor_hinge():
+    """Eq. 59 goes to qfrc_applied on the rotor hinge as m_phi(x) d(t) (corrected model's m_phi)."""
+    dist = SinDisturbance(amplitude=2.0, omega=3.0)
+    plant = MujocoPlant(T1, pipe="horizontal", gravity=False, loads=[dist])
+    plant.reset(np.array([0.0, 1.0, 0.4, 0.0]), t0=0.5)
+    plant.step((0.0, 0.0))
+    expect = float(plant.analytic.mass_phi(0.4)) * 2.0 * math.sin(1.5)  # evaluated at the interval start
+    assert plant.data.qfrc_applied[plant.idx.rotor_dof] == pytest.approx(expect, rel=1e-9)
+    assert plant.plugin.force == 0.0  # no axial part
+
+
+# ---- failure detection ----------------------------------------------------------------------
+def test_lost_wall_is_detected_with_time():
+    plant = MujocoPlant(T1, pipe="horizontal", gravity=False)
+    plant.reset(np.zeros(4))
+    plant.data.xfrc_applied[plant.idx.stator_body, 0] = 400.0  # shove the stator sideways
+    with pytest.raises(SimulationFailure) as exc:
+        for _ in range(200):
+            plant.step((0.0, 0.0))
+    assert exc.value.cause == "lost_wall"
+    assert 0 < exc.value.time <= 0.2 and "lost the wall" in str(exc.value)
+    with pytest.raises(SimulationFailure):  # a failed plant stays failed
+        plant.step((0.0, 0.0))
+
+
+SLIP_OVERRIDES = {"wall_friction": 0.3, "rotor_damping": 50.0}
+
+
+def test_slip_is_detected():
+    """Vertical pipe, alpha = 1.2, wall friction 0.3: the weight (22 N) exceeds what the wheels'
+    axle-direction friction can hold once the rotor is braked (K_f = 50 N m s, implicit in MuJoCo):
+    W / cos(alpha) = 61 N needed, 3 mu F_N = 13.5 N available, so the robot slides down."""
+    p = with_overrides(T1, SLIP_OVERRIDES)
+    plant = MujocoPlant(p, pipe="vertical")
+    plant.reset(np.array([0.0, 0.0, 1.2, 0.0]))
+    steer = mv.SteeringLaw(plant.analytic, lambda t: 1.2, omega=200.0)
+    with pytest.raises(SimulationFailure) as exc:
+        for _ in range(500):
+            x = plant.state
+            plant.step((0.0, steer(plant.t, x)))
+    assert exc.value.cause == "slip", str(exc.value)
+    assert exc.value.time is not None and exc.value.time >= plant.slip_time
+
+
+def test_divergence_is_detected():
+    plant = MujocoPlant(T1, pipe="vertical")
+    plant.reset(np.zeros(4))
+    plant.data.qvel[plant.idx.rotor_dof] = np.nan
+    with pytest.raises(SimulationFailure) as exc:
+        plant.step((0.0, 0.0))
+    assert exc.value.cause == "diverged"
+
+
+def test_nominal_climb_raises_no_failure():
+    """The failure checks (on by default) do not fire on a normal climb: the Table 3 vertical dynamics
+    scenario runs to its end (a false alarm would raise SimulationFailure here)."""
+    r = mv.dynamics_comparison(T3, "vertical", gravity=True, t_end=1.0)
+    assert r["plant"].check_failures and r["plant"].t == pytest.approx(1.0)
+
+
+def test_closed_loop_runner_keeps_partial_results_on_failure():
+    """simulate() returns the rows up to the failure, status failed, with time and cause."""
+    from pipesim.controllers.openloop import OpenLoopReplay
+    from pipesim.simulate import simulate
+
+    p = with_overrides(T1, SLIP_OVERRIDES)
+    plant = MujocoPlant(p, pipe="vertical")
+    ctrl = OpenLoopReplay(np.array([0.0, 1.0]), np.zeros(2), np.zeros(2))
+    res = simulate(plant, ctrl, None, t_end=0.5, x0=np.array([0.0, 0.0, 1.2, 0.0]))
+    assert res.status == "failed" and res.failure_cause in ("slip", "lost_wall"), res.failure_message
+    assert 0 < res.failure_time < 0.5 and 1 < len(res.t) < 501
