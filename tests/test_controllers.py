@@ -36,8 +36,8 @@ def _run(table, ctrl, *, ref="eq50", plant_model="corrected", ctrl_model="correc
 @pytest.mark.parametrize("ref", ["eq50", "eq61"])
 def test_fl_tracks_exactly_in_continuous_time(table, ref):
     # Controller evaluated inside the integrator: the closed loop is e'' + Kd e' + Kp e = 0 from
-    # e(0) = 0, so e stays 0 up to RK4 round-off. Measured <= 1e-12 rad; tolerance 1e-9 rad
-    # (3 orders of margin for platform rounding, 7 below any model error we study).
+    # e(0) = 0, so e stays 0 up to round-off. Measured <= 1.5e-13 rad; tolerance 1e-9 rad
+    # (margin for platform rounding, 7 orders below the model errors we study).
     r = _run(table, "fl", ref=ref, hold="continuous")
     assert r.ok
     assert np.max(np.abs(r.errors())) < 1e-9
@@ -57,7 +57,7 @@ def test_fl_zoh_error_is_sampling_only(table):
 
 def test_fl_with_a_wrong_model_does_not_track():
     # Negative control for the two tests above: Table 3's model driving the Table 1 plant
-    # misses by far more than the sampling error (measured ~0.5 rad in alpha).
+    # misses by far more than the sampling error (measured 0.22 rad in alpha, 7e-3 in phi).
     r = _run("table1", "fl", ctrl_params="table3", hold="continuous")
     assert np.max(np.abs(r.errors()[:, 1])) > 1e-2
 
@@ -65,7 +65,8 @@ def test_fl_with_a_wrong_model_does_not_track():
 # ---- SMC: the paper's accuracy claim ---------------------------------------------------------
 def test_smc_tanh_alpha_error_below_1e2_under_sin_disturbance():
     # Table 1, Eqs. 50-51 over 3.5 s (clear of the 1.4 rad margin), d(t) = sin t on phi'',
-    # uncompensated. The paper claims accuracy "of order 1e-2"; measured 9.5e-6 rad.
+    # uncompensated. The paper claims accuracy "of order 1e-2"; measured 9.5e-6 rad (alpha),
+    # 1.7e-5 rad (phi).
     r = _run("table1", "smc", loads=[make_disturbance("sin")], switching="tanh")
     assert r.ok
     assert np.max(np.abs(r.errors()[:, 1])) < 1e-2
@@ -81,12 +82,14 @@ def test_smc_tanh_with_drag_and_disturbance_uncompensated():
 
 
 def test_smc_disturbance_rejection_beats_fl():
-    # Under d(t) = sin t FL's PD loop settles at e ~ d / Kp = 2.5e-3 rad; SMC's robust term
-    # keeps phi within the boundary layer, e ~ Phi d / (eta c) = 2e-5 rad.
+    # FL's PD loop passes d(t) = sin t to the error through e'' + Kd e' + Kp e = -d: in
+    # continuous time its peak is 1 / |Kp - 1 + j Kd| = 2.4938e-3 rad (closed form; measured
+    # equal to 1e-9 relative, bound 1e-3 relative for the decayed start-up transient). SMC's
+    # robust term keeps phi within the boundary layer: measured 1.7e-5 rad, bound 5 % of FL's.
     loads = [make_disturbance("sin")]
-    e_fl = np.max(np.abs(_run("table1", "fl", loads=loads).errors()[:, 0]))
+    e_fl = np.max(np.abs(_run("table1", "fl", loads=loads, hold="continuous").errors()[:, 0]))
+    assert e_fl == pytest.approx(1.0 / abs(400.0 - 1.0 + 40.0j), rel=1e-3)
     e_smc = np.max(np.abs(_run("table1", "smc", loads=loads).errors()[:, 0]))
-    assert e_fl == pytest.approx(1.0 / 400.0, rel=0.25)
     assert e_smc < 0.05 * e_fl
 
 
@@ -98,7 +101,8 @@ def test_compensation_removes_the_known_disturbance():
 
 @pytest.mark.parametrize("switching", ["sign", "sat"])
 def test_other_switching_functions_also_track(switching):
-    # sign chatters at the control rate; the 1e-2 rad claim still holds (measured < 1e-3).
+    # sign chatters at the control rate; the 1e-2 rad claim still holds (measured 3.8e-4 rad
+    # for sign, 1.7e-5 for sat).
     r = _run("table1", "smc", loads=[make_disturbance("sin")], switching=switching)
     assert np.max(np.abs(r.errors())) < 1e-2
 
@@ -147,10 +151,12 @@ def test_table2_gains_are_as_printed_and_do_not_stabilise_the_corrected_model():
 @pytest.mark.parametrize("table", TABLES)
 @pytest.mark.parametrize("gains", ["continuous", "discrete"])
 def test_computed_lqr_tracks_eq61(table, gains):
-    # Linear design, nonlinear plant: looser bound, 2e-2 rad (measured <= 1.4e-2 in phi).
+    # Linear design on the nonlinear plant, inverse-dynamics feedforward, no disturbance:
+    # measured <= 2.7e-4 rad; bound 2e-3 rad (the linearisation error grows with the distance
+    # from the operating point, alpha 0.2 rad, while Eq. 61 goes to 1.0 rad).
     r = _run(table, "lqr", ref="eq61", gains=gains)
     assert r.ok
-    assert np.max(np.abs(r.errors())) < 2e-2
+    assert np.max(np.abs(r.errors())) < 2e-3
 
 
 # ---- interfaces ------------------------------------------------------------------------------
