@@ -181,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             return _run(args)
         raise ConfigError(f"unknown command {args.command!r}")
-    except PipesimError as exc:
+    except (PipesimError, OSError) as exc:  # OSError: an unreadable input or unwritable output
         msg = " ".join(str(exc).split())
         print(f"pipesim: error: {msg}", file=sys.stderr)
         return 2
