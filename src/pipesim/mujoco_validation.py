@@ -126,19 +126,27 @@ def profile_motor_torque(model: CorrectedModel, t: float) -> float:
 
 
 def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 2.0,
-                        steering: str = "feedback", phi_dot0: float = 2.0, **plant_opts) -> dict:
+                        steering: str = "feedback", phi_dot0: float = 2.0, against: str = "corrected",
+                        **plant_opts) -> dict:
     """Replay :func:`profile_motor_torque` on both plants; ``alpha`` by :class:`SteeringLaw` tracking
     :func:`profile_alpha_ref` (``steering="feedback"``, each plant's own state) or the analytic
     run's ``T_s`` sequence replayed open loop (``steering="open"``).
 
     Returns the relative RMS differences of ``phi``, ``phi_dot``, ``alpha``, ``z`` over
     ``[0, t_end]``, the largest spread of the three steering angles and the largest
-    steering-joint minus input-joint angle [rad], the end values, and the plant.
+    steering-joint minus input-joint angle [rad], the end values, the plant and the time series
+    (``series``: ``t`` (n+1,), ``x_mujoco``, ``x_model`` (n+1, 4), ``z_mujoco``, ``z_model`` (n+1,)).
+    ``against="paper"`` runs the paper's Eqs. 14-16 as the analytic plant instead; its steering
+    law then uses the paper model's own ``m_alpha``, ``h_alpha`` (the ``T_m`` profile is unchanged).
     """
+    from .dynamics import make_model
+
     plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
     cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
-    ana = AnalyticPlant(cm, control_dt=plant.control_dt)
+    am = make_model(against, params, pipe=pipe, gravity=gravity)
+    ana = AnalyticPlant(am, control_dt=plant.control_dt)
     steer = SteeringLaw(cm, profile_alpha_ref)
+    steer_ana = SteeringLaw(am, profile_alpha_ref) if against != "corrected" else steer
     x0 = np.array([0.0, phi_dot0, profile_alpha_ref(0.0), 0.0])
     ana.reset(x0)
     plant.reset(x0)
@@ -148,7 +156,7 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     for k in range(n):
         t = k * dt
         x = ana.state
-        u = np.array([profile_motor_torque(cm, t), steer(t, x)])
+        u = np.array([profile_motor_torque(cm, t), steer_ana(t, x)])
         ts_seq.append(u[1])
         ana.step(u)
         xa.append(ana.state)
@@ -172,6 +180,7 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
         "steer_spread_max": spread, "steer_input_error_max": lag,
         "end_mujoco": (*xm[-1].tolist(), float(zm[-1])), "end_model": (*xa[-1].tolist(), float(za[-1])),
         "plant": plant,
+        "series": {"t": np.arange(n + 1) * dt, "x_mujoco": xm, "x_model": xa, "z_mujoco": zm, "z_model": za},
     }
 
 
