@@ -119,7 +119,7 @@ def _smc_run(t_end=0.5, **kw):
 
 
 def test_result_files(tmp_path):
-    r = _smc_run(metadata={"parameters": load_params("table1").as_dict()})
+    r = _smc_run(metadata={"options": {"note": "test"}})
     r.save(tmp_path / "out")
     with open(tmp_path / "out" / "results.csv", newline="") as fh:
         rows = list(csv.reader(fh))
@@ -133,7 +133,7 @@ def test_result_files(tmp_path):
     np.testing.assert_array_equal(mat["x"], r.x)
     man = json.loads((tmp_path / "out" / "manifest.json").read_text())
     assert man["status"] == "ok" and man["failure"] is None
-    assert man["parameters"]["name"] == "table1"
+    assert man["parameters"]["name"] == "table1" and man["options"] == {"note": "test"}
     for key in ("numpy", "scipy", "pipesim", "python"):
         assert man["versions"][key]
     assert "git_revision" in man and man["wall_time_s"] > 0

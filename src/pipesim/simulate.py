@@ -371,6 +371,9 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "hold": ("zero-order hold at the control rate" if hold == "zoh"
                  else "continuous (controller evaluated at every integrator stage)"),
     }
+    params = getattr(plant, "params", None) or getattr(getattr(plant, "model", None), "params", None)
+    if params is not None and hasattr(params, "as_dict"):
+        manifest["parameters"] = params.as_dict()
     if metadata:
         manifest.update(metadata)
     return Result(t=ts[:m].copy(), x=np.asarray(X, dtype=float).reshape(m, 4), u=ua, ref=refs[:m].copy(),
