@@ -1,0 +1,170 @@
+"""``report.md`` and ``report.html`` of a reproduction: runs, claims table, open question, figures.
+
+:func:`write_report` takes the :class:`~pipesim.claims.Study` just computed, the figure paths and
+the run log, and writes both files into the output folder. The HTML embeds every figure as a
+base64 PNG, so it is one self-contained file.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
+
+__all__ = ["write_report", "claims_markdown", "RunRecord"]
+
+
+class RunRecord:
+    """What happened to one run: id, scenario, description, status, horizon reached, wall time, error text."""
+
+    def __init__(self, scenario: str, run_id: str, short: str, status: str, t_reached: float | None,
+                 wall: float, message: str = "", summary: str = ""):
+        self.scenario, self.run_id, self.short = scenario, run_id, short
+        self.status, self.t_reached, self.wall, self.message, self.summary = status, t_reached, wall, message, summary
+
+
+def _md_escape(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def claims_markdown(rows: Sequence[ClaimRow]) -> str:
+    """The claims table as GitHub markdown."""
+    head = ["#", "claim", "where", "paper", *COLUMNS, "verdict", "why"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for k, r in enumerate(rows, 1):
+        cells = [str(k), r.claim, r.source, r.paper_value, *r.values, f"**{r.verdict}**", r.why]
+        lines.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def _open_question_md(study: Study) -> str:
+    rows = open_question_rows(study)
+    out = ["| FL internal model | RMS phi error, Eq. 60 drag | RMS phi error, no drag | share of the drag |",
+           "|---|---|---|---|"]
+    for r in rows:
+        out.append("| " + " | ".join(_md_escape(c) for c in r) + " |")
+    return "\n".join(out)
+
+
+def _runs_md(records: Sequence[RunRecord]) -> str:
+    out = ["| scenario | run | what | status | t reached [s] | wall [s] | summary or error |", "|---|---|---|---|---|---|---|"]
+    for r in records:
+        t = "" if r.t_reached is None else f"{r.t_reached:.4g}"
+        out.append("| " + " | ".join(_md_escape(c) for c in (r.scenario, r.run_id, r.short, r.status, t,
+                                                              f"{r.wall:.2f}", r.message or r.summary)) + " |")
+    return "\n".join(out)
+
+
+def _verdict_counts(rows: Sequence[ClaimRow]) -> str:
+    from collections import Counter
+
+    c = Counter(r.verdict for r in rows)
+    return ", ".join(f"{v}: {n}" for v, n in sorted(c.items()))
+
+
+def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], records: Sequence[RunRecord],
+              out_dir: Path, *, wall_time: float, embed: bool) -> tuple[str, list[ClaimRow]]:
+    rows = evaluate_claims(study)
+    failed = [r for r in records if r.status != "ok"]
+    parts = [
+        "# pipesim: reproduction of Tourajzadeh et al. (2020)",
+        "",
+        f"Generated {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by `pipesim reproduce`"
+        f"{' --quick (short horizons: the numbers are a smoke test, not the study)' if study.quick else ''}; "
+        f"wall time {wall_time:.1f} s. Every value below comes from the runs listed at the end; "
+        "the paper's values are quoted from its text, and where the text gives none the row says so.",
+        "",
+        "Columns: *paper model* = analytic plant on Eqs. 14-16 as printed, controllers on the same equations; "
+        "*corrected model* = analytic plant and controllers on the corrected equations (docs/errata.md); "
+        "*MuJoCo plant* = MuJoCo with controllers on the corrected model (paper-model controllers where stated).",
+        "",
+    ]
+    if failed:
+        parts += [f"**{len(failed)} run(s) did not finish** (they keep what they computed; see *Runs*): "
+                  + ", ".join(f"{r.scenario}/{r.run_id} ({r.status})" for r in failed), ""]
+    parts += ["## Claims", "", f"Verdicts: {_verdict_counts(rows)}.", "", claims_markdown(rows), "",
+              "## The open question: FL's error on the ADAMS plant, drag or model?", "",
+              "FL on MuJoCo (Table 3, Eq. 61) with and without the Eq. 60 drag, for each internal model. The share of "
+              "the drag is (RMS with drag - RMS without) / RMS with drag; the rest is what the internal model gets "
+              "wrong about the plant (with the corrected model: the MuJoCo plant's contact compliance and the terms "
+              "the 4-state model omits; with the paper model: its errata).", "", _open_question_md(study), ""]
+    parts += ["## Figures", ""]
+    for scen, figs in figures.items():
+        sc = study.scenarios.get(scen)
+        parts += [f"### {sc.title if sc else scen}", ""]
+        if sc is not None and sc.description:
+            parts += [" ".join(sc.description.split()), ""]
+        for kind, png in figs.items():
+            if png is None:
+                parts += [f"*{kind}: nothing to draw (runs missing).*", ""]
+                continue
+            if embed:
+                data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
+                parts += [f"![{scen} {kind}](data:image/png;base64,{data})", ""]
+            else:
+                parts += [f"![{scen} {kind}]({Path(png).relative_to(out_dir).as_posix()})", ""]
+    parts += ["## Runs", "", _runs_md(records), ""]
+    return "\n".join(parts), rows
+
+
+def _md_to_html(md: str) -> str:
+    """A small markdown-to-HTML converter for this report's constructs (headings, tables, images, paragraphs)."""
+    import re
+
+    out = ["<!doctype html><html><head><meta charset='utf-8'><title>pipesim reproduction</title><style>",
+           "body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em;font-size:14px}",
+           "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #bbb;padding:3px 5px;"
+           "vertical-align:top}th{background:#eee}img{max-width:100%}",
+           "</style></head><body>"]
+
+    def inline(t: str) -> str:
+        t = html.escape(t, quote=False)
+        t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
+        t = re.sub(r"`(.+?)`", r"<code>\1</code>", t)
+        t = re.sub(r"(?<![\w*])\*(?!\s)(.+?)(?<!\s)\*(?![\w*])", r"<i>\1</i>", t)
+        return t
+
+    lines = md.split("\n")
+    i = 0
+    while i < len(lines):
+        ln = lines[i]
+        if ln.startswith("#"):
+            level = len(ln) - len(ln.lstrip("#"))
+            out.append(f"<h{level}>{inline(ln[level:].strip())}</h{level}>")
+        elif ln.startswith("!["):
+            m = re.match(r"!\[(.*?)\]\((.*)\)", ln)
+            if m:
+                out.append(f"<p><img alt='{html.escape(m.group(1))}' src='{m.group(2)}'></p>")
+        elif ln.startswith("|"):
+            rows = []
+            while i < len(lines) and lines[i].startswith("|"):
+                rows.append(lines[i])
+                i += 1
+            cells = [re.split(r"(?<!\\)\|", r.strip()[1:-1]) for r in rows if not re.match(r"^\|(-+\|)+$", r)]
+            out.append("<table>")
+            for k, row in enumerate(cells):
+                tag = "th" if k == 0 else "td"
+                out.append("<tr>" + "".join(f"<{tag}>{inline(c.strip().replace(chr(92) + '|', '|'))}</{tag}>"
+                                            for c in row) + "</tr>")
+            out.append("</table>")
+            continue
+        elif ln.strip():
+            out.append(f"<p>{inline(ln)}</p>")
+        i += 1
+    out.append("</body></html>")
+    return "\n".join(out)
+
+
+def write_report(out_dir: str | Path, study: Study, figures: Mapping[str, Mapping[str, Path | None]],
+                 records: Sequence[RunRecord], *, wall_time: float = 0.0) -> tuple[Path, Path, list[ClaimRow]]:
+    """Write ``report.md`` (figures linked) and ``report.html`` (figures embedded); returns both paths and the rows."""
+    out = Path(out_dir)
+    md, rows = _build_md(study, figures, records, out, wall_time=wall_time, embed=False)
+    (out / "report.md").write_text(md, encoding="utf-8")
+    md_embedded, _ = _build_md(study, figures, records, out, wall_time=wall_time, embed=True)
+    (out / "report.html").write_text(_md_to_html(md_embedded), encoding="utf-8")
+    return out / "report.md", out / "report.html", rows

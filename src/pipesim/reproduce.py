@@ -1,0 +1,172 @@
+"""``reproduce``: run every shipped scenario, write CSVs, figures, videos and the claims report.
+
+Layout of ``out_dir``::
+
+    report.md, report.html          claims table, open question, figures, run log
+    runs.json                       status, horizon and wall time of every run
+    <scenario>/<run id>/            results.csv, results.mat, manifest.json (Result.save)
+    <scenario>/sweeps/<run id>/     the domain-of-attraction runs
+    figures/<scenario>_<kind>.png   and .pdf
+    videos/<scenario>.mp4           with videos=True (MuJoCo runs only)
+
+A run that fails (the plant stops it, the controller diverges, or it hits the wall-time limit)
+keeps the rows it computed, is saved, and is listed as failed in the report; a run that cannot
+even be built is listed with its error. Nothing stops the other runs.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Sequence
+
+from .claims import Study
+from .errors import ConfigError, PipesimError
+from .report import RunRecord, write_report
+from .scenarios import builtin_scenarios, execute_run, load_scenario
+
+__all__ = ["reproduce", "STUDY_SCENARIOS"]
+
+#: The scenarios of the paper, in the order they are run.
+STUDY_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
+
+
+def _progress(total: int, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, disable=not enabled, unit="run", desc="reproduce", dynamic_ncols=True)
+
+
+def _record(scen: str, spec, res, wall: float, err: str = "") -> RunRecord:
+    if res is None:
+        return RunRecord(scen, spec.id, spec.short(), "error", None, wall, err)
+    status = "ok" if res.ok else f"failed: {res.failure_cause}"
+    msg = "" if res.ok else res.failure_message
+    return RunRecord(scen, spec.id, spec.short(), status, float(res.t[-1]) if len(res.t) else None, wall, msg,
+                     res.summary_line())
+
+
+def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None):
+    t0 = time.perf_counter()
+    try:
+        res, _ = execute_run(spec, results=results, scenario=scen, wall_limit=wall_limit)
+    except PipesimError as exc:
+        return None, _record(scen, spec, None, time.perf_counter() - t0, " ".join(str(exc).split()))
+    except Exception as exc:  # noqa: BLE001 - one broken run must not stop the study
+        return None, _record(scen, spec, None, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}")
+    wall = time.perf_counter() - t0
+    try:
+        res.save(out_dir, overwrite=True)
+    except (OSError, PipesimError) as exc:
+        return res, _record(scen, spec, res, wall, f"could not save: {exc}")
+    return res, _record(scen, spec, res, wall)
+
+
+def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
+              scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
+              video_options: dict | None = None) -> dict:
+    """Run ``scenarios`` (default: the paper's three), write everything into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder; an existing non-empty folder is refused unless ``force``.
+    quick : bool
+        Use each scenario's ``[quick]`` form (short horizons; for CI).
+    videos : bool
+        Render one MP4 per scenario of its ``outputs.video_run`` (MuJoCo runs) into ``videos/``.
+    progress : bool
+        Show a tqdm progress bar over the runs.
+    wall_limit : float, optional
+        Wall-time limit of one run [s]; default 120 s (20 s quick), sweeps a sixth of it.
+    video_options : dict, optional
+        Keyword options of :func:`pipesim.video.render_run` (fps, width, height).
+
+    Returns
+    -------
+    dict with ``report_md``, ``report_html``, ``claims`` (rows), ``records``, ``figures``,
+    ``videos``, ``wall_time`` [s].
+    """
+    out = Path(out_dir)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
+        raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --force to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    known = builtin_scenarios()
+    for s in scenarios:
+        if s not in known and not Path(s).is_file():
+            raise ConfigError(f"scenario must be one of {', '.join(known)} or a TOML file, got {s!r}")
+    if wall_limit is None:
+        wall_limit = 20.0 if quick else 120.0
+    wall0 = time.perf_counter()
+    loaded = {}
+    for s in scenarios:
+        sc = load_scenario(s, quick=quick)
+        loaded[sc.name] = sc
+    total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) for sc in loaded.values())
+    results: dict[str, dict] = {}
+    sweeps: dict[str, dict] = {}
+    records: list[RunRecord] = []
+    bar = _progress(total, progress)
+    try:
+        for name, sc in loaded.items():
+            res_s: dict = {}
+            for spec in sc.runs:
+                bar.set_postfix_str(f"{name}/{spec.id}")
+                res, rec = _run_one(name, spec, res_s, out / name / spec.id, wall_limit)
+                if res is not None:
+                    res_s[spec.id] = res
+                records.append(rec)
+                bar.update(1)
+            results[name] = res_s
+            sw_out: dict = {}
+            for sw in sc.sweeps:
+                items = []
+                for base, off, spec in sw.runs(sc):
+                    bar.set_postfix_str(f"{name}/{spec.id}")
+                    res, rec = _run_one(name, spec, res_s, out / name / "sweeps" / spec.id, wall_limit / 6.0)
+                    items.append((base, off, res))
+                    records.append(rec)
+                    bar.update(1)
+                sw_out[sw.id] = items
+            sweeps[name] = sw_out
+    finally:
+        bar.close()
+
+    figures: dict[str, dict] = {}
+    from . import figures as figmod
+
+    for name, sc in loaded.items():
+        figures[name] = {}
+        for kind in sc.figures:
+            try:
+                figures[name][kind] = figmod._FUNCS[kind](sc, results[name], out / "figures")
+            except Exception as exc:  # noqa: BLE001 - a figure that cannot be drawn is reported, not fatal
+                figures[name][kind] = None
+                records.append(RunRecord(name, f"figure:{kind}", "figure", "error", None, 0.0,
+                                         f"{type(exc).__name__}: {exc}"))
+
+    vids: dict[str, str] = {}
+    if videos:
+        from .video import render_run
+
+        for name, sc in loaded.items():
+            spec = sc.run(sc.video_run)
+            if spec.plant != "mujoco":
+                vids[name] = f"skipped: run {spec.id!r} is not on the MuJoCo plant"
+                continue
+            path = out / "videos" / f"{name}.mp4"
+            try:
+                render_run(spec, path, progress=progress, **(video_options or {}))
+                vids[name] = str(path)
+            except PipesimError as exc:
+                vids[name] = f"failed: {' '.join(str(exc).split())}"
+            records.append(RunRecord(name, f"video:{spec.id}", "video", "ok" if vids[name] == str(path) else "error",
+                                     None, 0.0, "" if vids[name] == str(path) else vids[name], str(path)))
+
+    study = Study(results=results, scenarios=loaded, sweeps=sweeps, quick=quick)
+    wall = time.perf_counter() - wall0
+    md, html_path, rows = write_report(out, study, figures, records, wall_time=wall)
+    (out / "runs.json").write_text(json.dumps([r.__dict__ for r in records], indent=2), encoding="utf-8")
+    return {"report_md": md, "report_html": html_path, "claims": rows, "records": records, "figures": figures,
+            "videos": vids, "wall_time": wall}

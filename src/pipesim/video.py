@@ -1,0 +1,280 @@
+"""Offscreen videos of MuJoCo runs: EGL rendering, H.264 MP4, a camera that follows the robot.
+
+How frames are taken. The run is executed by :func:`pipesim.simulate.simulate` as any other;
+the MuJoCo plant is wrapped in a proxy (:class:`_FilmingPlant`) whose ``reset`` and ``step``
+render the plant's own ``model``/``data`` (``MujocoPlant.model``, ``MujocoPlant.data``) whenever
+simulated time passes the next frame instant ``t0 + k / fps``: one frame every ``1/fps`` s of
+*simulated* time, at control-interval resolution (the frame shows the state at the first control
+instant at or after ``k / fps``), never wall time. The default camera tracks the stator from the
+pipe's cut-away side (the model's own ``stator_tracking`` camera can be chosen instead). Under each
+image a strip shows ``t``, ``phi``, ``alpha`` and the tracking errors.
+
+GL backend. ``MUJOCO_GL`` is set to ``egl`` when unset, before ``mujoco`` is imported here. If
+mujoco was already imported without a backend choice (it then picks GLFW, which needs a display)
+and no display exists, the EGL context class is installed in its place. If no context can be
+created, :class:`NoGLBackend` (a :class:`~pipesim.errors.PipesimError`) says so; nothing else in
+pipesim needs GL.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from .errors import ConfigError, PipesimError  # noqa: E402
+
+__all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_scenario", "check_gl", "expected_frames"]
+
+STRIP_FRACTION = 0.16  # height of the text strip relative to the image
+CUTAWAY_DISTANCE_PER_RADIUS = 6.0  # distance of the "cutaway" camera from the stator, in pipe radii
+
+
+class NoGLBackend(PipesimError):
+    """No OpenGL backend could create an offscreen context (EGL, or what MUJOCO_GL names)."""
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What :func:`render_run` wrote: path (None if frames were only returned), frame count, fps, size."""
+
+    path: Path | None
+    frames: int
+    fps: float
+    width: int
+    height: int
+    result: object
+    images: list | None = None
+
+
+def expected_frames(t_end: float, fps: float) -> int:
+    """Frames of a ``t_end`` s run at ``fps``: instants ``k / fps`` for ``k = 0 .. floor(t_end fps)``."""
+    return int(math.floor(t_end * fps + 1e-9)) + 1
+
+
+def _ensure_backend() -> None:
+    import mujoco  # noqa: F401
+    from mujoco.rendering.classic import gl_context
+
+    chosen = getattr(gl_context, "_MUJOCO_GL", None)
+    if chosen == "" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        try:
+            from mujoco.egl import GLContext
+
+            gl_context.GLContext = GLContext
+        except Exception as exc:  # noqa: BLE001 - reported below
+            raise NoGLBackend(f"no OpenGL backend: mujoco was imported before MUJOCO_GL was set and EGL is "
+                              f"unavailable ({exc})") from None
+
+
+def _make_renderer(model, width: int, height: int):
+    import mujoco
+
+    _ensure_backend()
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # noqa: BLE001 - any GL failure means no backend
+        raise NoGLBackend(f"no OpenGL backend for offscreen rendering (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}): "
+                          f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+
+def check_gl() -> None:
+    """Raise :class:`NoGLBackend` unless an offscreen context can be made (renders one tiny frame)."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
+    r = _make_renderer(m, 32, 32)
+    d = mujoco.MjData(m)
+    r.update_scene(d)
+    r.render()
+    r.close()
+
+
+def _strip(width: int, height: int, lines: list[str]) -> np.ndarray:
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.new("RGB", (width, height), (20, 20, 28))
+    draw = ImageDraw.Draw(img)
+    size = max(7, int(min(height / (len(lines) + 0.6), width / 30.0)))
+    try:
+        font = ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1
+        font = ImageFont.load_default()
+    y = 2
+    for ln in lines:
+        draw.text((4, y), ln, fill=(235, 235, 235), font=font)
+        y += size
+    return np.asarray(img)
+
+
+class _FilmingPlant:
+    """Proxy of a MuJoCo plant that renders a frame at every ``1/fps`` s of simulated time."""
+
+    def __init__(self, plant, reference, *, fps: float, width: int, height: int, camera: str, sink, progress=None):
+        self._plant = plant
+        self._reference = reference
+        self._fps = float(fps)
+        self._w, self._h = int(width), int(height)
+        self._camera = camera
+        self._sink = sink
+        self._bar = progress
+        self._strip_h = max(16, 2 * int(STRIP_FRACTION * height / 2))
+        self._renderer = _make_renderer(plant.model, self._w, self._h - self._strip_h)
+        self._k = 0
+        self._t0 = 0.0
+        self._camobj = None
+        self.frames = 0
+
+    def __getattr__(self, name):
+        return getattr(self._plant, name)
+
+    def _cam(self):
+        import mujoco
+
+        if self._camera != "cutaway":
+            return self._camera
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = int(self._plant.model.body("stator").id)
+        cam.distance = CUTAWAY_DISTANCE_PER_RADIUS * float(self._plant.params.pipe_radius)
+        cam.azimuth = 225.0      # camera on the cut-away side (azimuth 45 deg), looking at the axis
+        cam.elevation = -12.0
+        cam.lookat[:] = self._plant.data.xpos[cam.trackbodyid]
+        return cam
+
+    def _frame(self):
+        p = self._plant
+        if self._camobj is None:
+            self._camobj = self._cam()
+        self._renderer.update_scene(p.data, camera=self._camobj)
+        img = self._renderer.render()
+        x = p.state
+        t = p.t
+        lines = [f"t = {t:6.3f} s   phi = {x[0]:7.3f} rad   alpha = {x[2]:6.3f} rad"]
+        if self._reference is not None:
+            r = self._reference.sample(t)
+            lines.append(f"e_phi = {x[0] - r[0]:+.2e} rad   e_alpha = {x[2] - r[3]:+.2e} rad")
+        frame = np.concatenate([img, _strip(self._w, self._strip_h, lines)], axis=0)
+        self._sink(np.ascontiguousarray(frame))
+        self.frames += 1
+        if self._bar is not None:
+            self._bar.update(1)
+
+    def _catch_up(self):
+        eps = 1e-9
+        while self._t0 + self._k / self._fps <= self._plant.t + eps:
+            self._frame()
+            self._k += 1
+
+    def reset(self, *args, **kwargs):
+        out = self._plant.reset(*args, **kwargs)
+        self._k = 0
+        self._t0 = self._plant.t
+        self._catch_up()
+        return out
+
+    def step(self, u):
+        self._plant.step(u)
+        self._catch_up()
+
+    def close(self):
+        self._renderer.close()
+
+
+def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 640, height: int = 480,
+               camera: str = "cutaway", progress: bool = True, t_end: float | None = None) -> VideoInfo:
+    """Run ``spec`` (a :class:`~pipesim.scenarios.RunSpec` on the MuJoCo plant) and film it.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run; its plant must be ``mujoco``.
+    out : path or None
+        MP4 file to write (H.264, yuv420p); None returns the frames in ``VideoInfo.images``.
+    fps : float
+        Frames per second of simulated time (and of the file).
+    width, height : int
+        Frame size in pixels, even numbers (the bottom ``STRIP_FRACTION`` is the text strip).
+    camera : str
+        ``"cutaway"`` (default): a camera tracking the stator from the pipe's cut-away side, six pipe
+        radii away, slightly above; or the name of a camera of the model (``stator_tracking``,
+        ``overview``).
+    t_end : float, optional
+        Horizon [s] instead of the run's.
+    """
+    import dataclasses
+
+    from .scenarios import build_run
+    from .simulate import simulate
+
+    if spec.plant != "mujoco":
+        raise ConfigError(f"a video needs a run on the MuJoCo plant; run {spec.id!r} uses plant {spec.plant!r}")
+    if spec.inputs_from:
+        raise ConfigError(f"run {spec.id!r} replays another run's inputs; film that run instead")
+    for nm, v in (("width", width), ("height", height)):
+        if not isinstance(v, int) or v < 32 or v % 2:
+            raise ConfigError(f"video {nm} must be an even integer >= 32 pixels, got {v!r}")
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
+        raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
+    if t_end is not None:
+        spec = dataclasses.replace(spec, t_end=float(t_end))
+    built = build_run(spec)
+    n_expected = expected_frames(spec.t_end, fps)
+    images: list | None = [] if out is None else None
+    writer = None
+    if out is not None:
+        import imageio_ffmpeg
+
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, codec="libx264",
+                                             pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error")
+        writer.send(None)
+
+    def sink(frame):
+        if writer is not None:
+            writer.send(frame)
+        else:
+            images.append(frame)
+
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=n_expected, disable=not progress, unit="frame", desc=f"video {spec.id}", dynamic_ncols=True)
+    filming = None
+    try:
+        filming = _FilmingPlant(built.plant, built.reference, fps=fps, width=width, height=height, camera=camera,
+                                sink=sink, progress=bar)
+        res = simulate(filming, built.controller, built.reference, **built.simulate_kwargs)
+    finally:
+        bar.close()
+        if filming is not None:
+            filming.close()
+        if writer is not None:
+            writer.close()
+    return VideoInfo(path=out, frames=filming.frames, fps=float(fps), width=width, height=height, result=res,
+                     images=images)
+
+
+def render_scenario(name_or_file: str, out: str | Path | None, *, run: int | str | None = None, quick: bool = False,
+                    **options) -> VideoInfo:
+    """Film run ``run`` (index or id; default the scenario's ``outputs.video_run``) of a scenario."""
+    from .scenarios import load_scenario
+
+    sc = load_scenario(name_or_file, quick=quick)
+    if run is None:
+        spec = sc.run(sc.video_run)
+    elif isinstance(run, int):
+        if not 0 <= run < len(sc.runs):
+            raise ConfigError(f"--run must be an index 0..{len(sc.runs) - 1} of scenario {sc.name!r}, got {run}")
+        spec = sc.runs[run]
+    else:
+        spec = sc.run(run)
+    return render_run(spec, out, **options)
