@@ -55,18 +55,20 @@ def test_rk4_plant_matches_a_tight_reference_solution(table):
 
 
 def test_lsoda_plant_matches_on_the_paper_model():
-    # The stiff paper model, 20 ms open loop from rest with the input that holds it: LSODA at
-    # rtol 1e-9 against DOP853 at 1e-12; bound 1e-6 (relative tolerance times the state's scale).
+    # The stiff paper model, 10 ms open loop (its phi'/alpha' coupling rings at ~1.3e5 rad/s):
+    # LSODA at rtol 1e-9 against DOP853 at 1e-12. Measured max difference 2.4e-7 (alpha');
+    # bound 1e-6 (tolerance times the ringing amplitude's scale).
     p = load_params("table1")
     m = make_model("paper", p)
     x0 = np.array([0.0, 0.5, 0.3, 0.0])
-    u = m.inverse_dynamics(x0, np.zeros(2))
+    u = m.inverse_dynamics(x0, np.array([0.5, 0.2]))
     plant = AnalyticPlant(m, control_dt=1e-3)
     assert plant.integrator == "LSODA"
     plant.reset(x0)
-    for _ in range(20):
+    for _ in range(10):
         plant.step(u)
-    ref = _reference_solution(m, [], x0, u, 0.02)
+    ref = _reference_solution(m, [], x0, u, 0.01)
+    assert abs(ref[3]) > 1e-5  # alpha' really moved
     np.testing.assert_allclose([*plant.state, plant.channels()["z"]], ref, rtol=0, atol=1e-6)
 
 
