@@ -37,7 +37,7 @@ def _reference_solution(model, loads, x0, u, t_end):
 def test_rk4_plant_matches_a_tight_reference_solution(table):
     # Corrected model, vertical pipe, drag and d(t), constant input over 0.5 s (500 intervals):
     # fixed-step RK4 with 4 substeps against DOP853 at rtol 1e-12. Bound 1e-7 (rad, rad/s, m):
-    # RK4's global error here is ~1e-9; 1e-7 still catches a wrong stage (errors ~1e-3).
+    # measured 1.1e-10 (Table 1), 9.3e-9 (Table 3); 1e-7 still catches a wrong stage (errors ~1e-3).
     p = load_params(table)
     m = make_model("corrected", p)
     loads = [make_drag("eq60", p), make_disturbance("sin")]
