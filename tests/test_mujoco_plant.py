@@ -222,7 +222,7 @@ def test_slip_is_detected():
             x = plant.state
             plant.step((0.0, steer(plant.t, x)))
     assert exc.value.cause == "slip", str(exc.value)
-    assert exc.value.time is not None and exc.value.time >= plant.slip_time
+    assert 0 < exc.value.time < 0.1 and "screw slip" in str(exc.value)  # measured: 8 ms
 
 
 def test_divergence_is_detected():

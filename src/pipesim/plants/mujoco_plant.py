@@ -31,7 +31,9 @@ Failure detection (after every control interval; each raises
 * ``"lost_wall"``: a wheel's normal force below ``lost_wall_fraction * F_N`` (default 5 %);
 * ``"slip"``: the axial screw slip ``|z_dot - R tan(alpha) phi_dot|`` above
   ``slip_abs + slip_rel * |R tan(alpha) phi_dot|`` (default 5 mm/s + 10 %) for longer than
-  ``slip_time`` (default 20 ms; a short excess during a torque step is soft-contact creep).
+  ``slip_time`` (default 20 ms; a short excess during a torque step is soft-contact creep), or
+  above ten times that limit at once (checked before the normal forces, so a wheel that leaves
+  the wall because the robot slipped is reported as the slip).
 """
 
 from __future__ import annotations
@@ -377,24 +379,27 @@ class MujocoPlant(Plant):
             self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
         if not (math.isfinite(self._qvel.sum()) and math.isfinite(self._qpos.sum())):
             self._fail("non-finite state (NaN or inf)", "diverged")
+        q, v = self._qpos, self._qvel
+        screw = self._R * math.tan(q[ix.input_qpos]) * v[ix.rotor_dof]
+        slip = v[ix.stator_dof + 2] - screw
+        limit = self.slip_abs + self.slip_rel * abs(screw)
+        if abs(slip) > limit:
+            if self._slip_since is None:
+                self._slip_since = t
+            # sustained for slip_time, or at once if ten times the limit (a wheel losing its wall
+            # while slipping is then reported as the slip it follows from)
+            if t - self._slip_since >= self.slip_time - 1e-12 or abs(slip) > 10.0 * limit:
+                self._fail(
+                    f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
+                    f"{screw:.4g} m/s (limit {limit:.3g} m/s) since t = {self._slip_since:.4f} s", "slip")
+        else:
+            self._slip_since = None
         fn = self._fn
         fmin = self.lost_wall_fraction * self.params.normal_force
         if fn.min() < fmin:
             k = int(np.argmin(fn))
             wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
             self._fail(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
-        q, v = self._qpos, self._qvel
-        screw = self._R * math.tan(q[ix.input_qpos]) * v[ix.rotor_dof]
-        slip = v[ix.stator_dof + 2] - screw
-        if abs(slip) > self.slip_abs + self.slip_rel * abs(screw):
-            if self._slip_since is None:
-                self._slip_since = t
-            elif t - self._slip_since >= self.slip_time - 1e-12:
-                self._fail(
-                    f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
-                    f"{screw:.4g} m/s for {t - self._slip_since:.3f} s", "slip")
-        else:
-            self._slip_since = None
 
     # ------------------------------------------------------------------------------------------
     @property
