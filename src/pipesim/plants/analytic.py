@@ -20,7 +20,7 @@ speed target); ``LSODA`` for the paper model, whose coupling between ``phi'`` an
 extremely stiff (``alpha''`` of order 5e7 rad/s^2 at a typical state on Table 1; the
 linearisation has eigenvalues near +-1.3e5 i 1/s), which a fixed 0.25 ms step cannot follow.
 That ringing is not damped, so even LSODA must resolve it: under a 1 kHz zero-order hold the
-paper-model plant runs about 60 times slower than real time, and its sampled loop tracks
+paper-model plant runs 40 to 60 times slower than real time, and its sampled loop tracks
 poorly (the hold cannot cancel a 20 kHz mode). With :meth:`AnalyticPlant.step_feedback`
 (continuous feedback, ``simulate(..., hold="continuous")``) a controller built on the same
 model cancels the coupling at every stage and either integrator is fast.
