@@ -1,0 +1,215 @@
+"""Study commands of the ``pipesim`` CLI: ``scenarios``, ``reproduce``, ``video``; ``--scenario`` for ``run``.
+
+:func:`register` adds the three subcommands to an ``argparse`` subparsers object (each sets
+``func`` on the namespace: ``args.func(args) -> exit status``). :func:`apply_scenario` turns
+``pipesim run --scenario NAME|FILE [--run INDEX]`` into the run's options, keeping the options
+the user typed. Until they are wired into :mod:`pipesim.cli`, ``python -m pipesim.cli_study``
+runs them (:func:`main`).
+
+Exit status: 0 ok; 1 some runs failed midway (``reproduce``: results kept, the report says
+which); 2 bad input (one line, no traceback); 3 no OpenGL backend (``video``, or ``reproduce
+--videos`` when every video failed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Sequence
+
+from .errors import ConfigError, PipesimError
+
+__all__ = ["register", "apply_scenario", "main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors raise :class:`ConfigError` (one line, exit 2)."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise ConfigError(message)
+
+
+def _positive_int(text: str, name: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise ConfigError(f"{name} expects a positive even integer, got {text!r}") from None
+    return v
+
+
+def _fps(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"--fps expects a number in (0, 240], got {text!r}") from None
+    if not (math.isfinite(v) and 0 < v <= 240):
+        raise ConfigError(f"--fps expects a number in (0, 240], got {text!r}")
+    return v
+
+
+# ---- commands --------------------------------------------------------------------------------
+
+def _cmd_scenarios(args) -> int:
+    from .scenarios import builtin_scenarios, load_scenario
+
+    for name in builtin_scenarios():
+        sc = load_scenario(name)
+        nsw = sum(len(sw.runs(sc)) for sw in sc.sweeps)
+        extra = f" + {nsw} sweep runs" if nsw else ""
+        print(f"{name:16s} {len(sc.runs):3d} runs{extra}  {sc.title}")
+        if args.verbose:
+            for k, r in enumerate(sc.runs):
+                print(f"    [{k:2d}] {r.id:26s} {r.short()}, {r.params}, {r.reference}, drag {r.drag}, "
+                      f"t_end {r.t_end:g} s")
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    from .reproduce import STUDY_SCENARIOS, reproduce
+
+    scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
+    vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
+             "height": _positive_int(args.height, "--height")}
+    out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
+                    scenarios=scen, force=args.force, video_options=vopts)
+    failed = [r for r in out["records"] if r.status != "ok"]
+    counts: dict[str, int] = {}
+    for row in out["claims"]:
+        counts[row.verdict] = counts.get(row.verdict, 0) + 1
+    print(f"pipesim reproduce: {len(out['records'])} runs in {out['wall_time']:.1f} s, {len(failed)} not ok; "
+          f"claims: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}; report: {out['report_md']}")
+    if args.videos:
+        for name, v in out["videos"].items():
+            print(f"  video {name}: {v}")
+        if out["videos"] and all(str(v).startswith("failed") for v in out["videos"].values()):
+            return 3
+    return 1 if any(r.status.startswith("failed") or r.status == "error" for r in failed) else 0
+
+
+def _cmd_video(args) -> int:
+    from pathlib import Path
+
+    from .video import NoGLBackend, render_scenario
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".mp4":
+        raise ConfigError(f"--out must name an .mp4 file, got {args.out!r}")
+    if out.exists() and not args.force:
+        raise ConfigError(f"output file {args.out!r} exists; use --force to overwrite it")
+    run = None
+    if args.run is not None:
+        try:
+            run = int(args.run)
+        except ValueError:
+            run = args.run  # a run id
+    t_end = None
+    if args.t_end is not None:
+        try:
+            t_end = float(args.t_end)
+        except ValueError:
+            raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}") from None
+        if not (math.isfinite(t_end) and t_end > 0):
+            raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}")
+    try:
+        info = render_scenario(args.scenario, out, run=run, quick=args.quick, fps=_fps(args.fps),
+                               width=_positive_int(args.width, "--width"), height=_positive_int(args.height, "--height"),
+                               camera=args.camera, progress=not args.no_progress, t_end=t_end)
+    except NoGLBackend as exc:
+        print(f"pipesim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 3
+    res = info.result
+    print(f"pipesim video: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height} -> {out}; "
+          f"{res.summary_line()}")
+    return 0 if res.ok else 1
+
+
+def register(subparsers) -> None:
+    """Add ``scenarios``, ``reproduce`` and ``video`` to an argparse subparsers object (``args.func`` set)."""
+    p = subparsers.add_parser("scenarios", help="list the shipped scenarios")
+    p.add_argument("-v", "--verbose", action="store_true", help="list every run of each scenario")
+    p.set_defaults(func=_cmd_scenarios)
+
+    p = subparsers.add_parser("reproduce", help="run every scenario; write CSVs, figures, report.md/.html")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quick", action="store_true", help="short horizons (the CI form of each scenario)")
+    p.add_argument("--videos", action="store_true", help="also render one MP4 per scenario (MuJoCo runs, EGL)")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
+    p.add_argument("--scenario", action="append", default=None,
+                   help="only this scenario (NAME or FILE; repeatable; default the paper's three)")
+    p.add_argument("--fps", default="30", help="video frames per second of simulated time (default 30)")
+    p.add_argument("--width", default="640", help="video width [px] (default 640)")
+    p.add_argument("--height", default="480", help="video height [px] (default 480)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = subparsers.add_parser("video", help="render one MuJoCo run of a scenario to an MP4 (offscreen EGL)")
+    p.add_argument("--scenario", required=True, help="scenario NAME or FILE")
+    p.add_argument("--out", required=True, help="output FILE.mp4")
+    p.add_argument("--run", default=None, help="run index or id (default the scenario's video run)")
+    p.add_argument("--fps", default="30", help="frames per second of simulated time (default 30)")
+    p.add_argument("--width", default="640", help="frame width [px], even (default 640)")
+    p.add_argument("--height", default="480", help="frame height [px], even (default 480)")
+    p.add_argument("--camera", default="cutaway", help="cutaway | stator_tracking | overview (default cutaway)")
+    p.add_argument("--t-end", default=None, help="horizon [s] (default the run's)")
+    p.add_argument("--quick", action="store_true", help="use the scenario's quick form")
+    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_video)
+
+
+def apply_scenario(args, parser: argparse.ArgumentParser | None = None, *, quick: bool = False):
+    """For ``pipesim run --scenario NAME|FILE [--run INDEX]``: fill ``args`` with the run's options.
+
+    An option whose value differs from the ``run`` parser's default (``parser``) counts as typed by
+    the user and is kept; every other option comes from the scenario's run ``args.run`` (default 0).
+    Returns ``args``. Needs ``args.scenario``; ``args.run`` is optional.
+    """
+    from .scenarios import apply_to_namespace
+
+    name = getattr(args, "scenario", None)
+    if not name:
+        return args
+    idx_text = getattr(args, "run", None)
+    try:
+        idx = 0 if idx_text is None else int(idx_text)
+    except ValueError:
+        raise ConfigError(f"--run expects a run index (integer), got {idx_text!r}") from None
+    explicit = []
+    if parser is not None:
+        for k, v in vars(args).items():
+            if k in ("scenario", "run", "command", "func"):
+                continue
+            try:
+                default = parser.get_default(k)
+            except AttributeError:  # pragma: no cover
+                continue
+            if v != default:
+                explicit.append(k)
+    return apply_to_namespace(args, name, index=idx, quick=quick, explicit=explicit)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Parser with only the study commands (for ``python -m pipesim.cli_study``)."""
+    parser = _Parser(prog="pipesim", description="Study commands of pipesim: scenarios, reproduce, video.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m pipesim.cli_study``; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if getattr(args, "func", None) is None:
+            parser.print_help()
+            return 2
+        return int(args.func(args))
+    except PipesimError as exc:
+        print(f"pipesim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
