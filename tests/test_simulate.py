@@ -73,15 +73,29 @@ def test_lsoda_plant_matches_on_the_paper_model():
 
 
 def test_z_follows_the_screw_kinematics():
-    # z_dot channel is R tan(alpha) phi_dot exactly, and z its integral (trapezoid check of the
-    # recorded 1 kHz samples: error dt^2/12 |z'''| T ~ 1e-7 m).
+    # Closed loop (SMC, Eqs. 50-51): the z_dot channel is R tan(alpha) phi_dot at every sample, and
+    # z is its integral: re-integrating the recorded ZOH inputs interval by interval with DOP853
+    # (rtol 1e-12) reproduces z and the state. Measured 1.5e-13 m (z), 7.6e-11 (state) over 1 s;
+    # bound 1e-8 m and 1e-7 (RK4 global error, see the test above).
     p = load_params("table1")
-    r = simulate(make_plant("analytic", p), make_controller("smc", model=make_model("corrected", p)),
-                 eq61_reference(), t_end=2.0)
-    zd = p.pipe_radius * np.tan(r.x[:, 2]) * r.x[:, 1]
-    np.testing.assert_allclose(r.channels["z_dot"], zd, rtol=1e-14, atol=1e-15)
-    z_trap = np.concatenate([[0.0], np.cumsum(0.5 * (zd[1:] + zd[:-1]) * np.diff(r.t))])
-    np.testing.assert_allclose(r.channels["z"], z_trap, atol=1e-6)
+    m = make_model("corrected", p)
+    r = simulate(make_plant("analytic", p), make_controller("smc", model=m), eq50_reference(), t_end=1.0)
+    R = p.pipe_radius
+    np.testing.assert_allclose(r.channels["z_dot"], R * np.tan(r.x[:, 2]) * r.x[:, 1], rtol=1e-14, atol=1e-15)
+    y = np.array([*r.x[0], 0.0])
+    z_err = 0.0
+    for k in range(len(r.t) - 1):
+        u = r.u[k]
+
+        def fun(t, y, u=u):
+            mp, ma, hp, ha = m.terms_scalar(y[1], y[2], y[3])
+            return [y[1], (u[0] - hp) / mp, y[3], (u[1] - ha) / ma, R * math.tan(y[2]) * y[1]]
+
+        y = solve_ivp(fun, (r.t[k], r.t[k + 1]), y, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+        z_err = max(z_err, abs(y[4] - r.channels["z"][k + 1]))
+    assert r.channels["z"][-1] > 1e-3  # it climbed
+    assert z_err < 1e-8
+    np.testing.assert_allclose(y[:4], r.x[-1], rtol=0, atol=1e-7)
 
 
 @pytest.mark.parametrize("load_name", ["eq60", "eq14", "sin", "eq60+sin"])
