@@ -38,12 +38,44 @@ class Load:
         """Direct generalized forces ``(Q_phi, Q_alpha)`` [N m], shape ``x.shape[:-1] + (2,)``."""
         return np.zeros(np.shape(x)[:-1] + (2,))
 
+    def terms(self, ops, t: float, phid, a, ad, m_phi, R: float):
+        """``(Q_phi, Q_alpha, F_axial)`` in the form the analytic plants use, for floats (``ops`` =
+        :mod:`math`) or arrays (``ops`` = numpy), with the screw kinematics' ``z_dot = R tan(a) phid``.
+
+        ``Q_phi`` here includes ``R tan(a) F_axial``. The generic version goes through the numpy
+        methods; the shipped laws override it with their own formula (the same one their numpy
+        methods use), because numpy on scalars costs more than the physics.
+        """
+        arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (phid, a, ad)))
+        x = np.stack([np.zeros_like(arrays[0]), *arrays], axis=-1)
+        z_dot = R * np.tan(x[..., 2]) * x[..., 1]
+        f = self.axial_force(t, x, z_dot)
+        q = self.generalized_force(t, x, z_dot, _MassOnly(m_phi))
+        q_phi = q[..., 0] + R * np.tan(x[..., 2]) * f
+        if ops is math:
+            return float(q_phi), float(q[..., 1]), float(f)
+        return q_phi, q[..., 1], f
+
     def describe(self) -> dict:
         return {"name": self.name}
 
 
+class _MassOnly:
+    """Stand-in model that knows only ``m_phi`` (for :meth:`Load.terms`' generic path)."""
+
+    def __init__(self, m_phi):
+        self._m_phi = m_phi
+
+    def mass(self, x):
+        m = np.broadcast_to(np.asarray(self._m_phi, dtype=float), np.shape(x)[:-1])
+        return np.stack([m, np.zeros_like(m)], axis=-1)
+
+
 class NoLoad(Load):
     """No load."""
+
+    def terms(self, ops, t, phid, a, ad, m_phi, R):
+        return 0.0, 0.0, 0.0
 
 
 @dataclass(frozen=True)
@@ -78,13 +110,22 @@ class Eq60Drag(Load):
         self.half = bool(half)
         self._k = (0.5 if half else 1.0) * params.drag_area * params.drag_coefficient * rho
 
-    def relative_velocity(self, z_dot: np.ndarray) -> np.ndarray:
-        """Axial velocity of the robot relative to the fluid [m/s]."""
-        return np.asarray(z_dot, dtype=float) + self.spec.flow_speed
+    def relative_velocity(self, z_dot):
+        """Axial velocity of the robot relative to the fluid [m/s] (float or array)."""
+        return z_dot + self.spec.flow_speed
+
+    def force(self, z_dot):
+        """Eq. 60 at axial velocity ``z_dot`` [m/s]: the one definition, for floats and arrays [N]."""
+        u = self.relative_velocity(z_dot)
+        return -self._k * u * abs(u)
 
     def axial_force(self, t, x, z_dot):
-        u = self.relative_velocity(z_dot)
-        return -self._k * u * np.abs(u)
+        return self.force(np.asarray(z_dot, dtype=float))
+
+    def terms(self, ops, t, phid, a, ad, m_phi, R):
+        ta = ops.tan(a)
+        f = self.force(R * ta * phid)
+        return R * ta * f, 0.0, f
 
     def describe(self) -> dict:
         return {"name": self.name, "density": self.spec.density, "drag_coefficient": self.spec.drag_coefficient,
@@ -104,13 +145,20 @@ class Eq14Drag(Load):
         self.params = params
         self.flow_speed = params.flow_speed if flow_speed is None else float(flow_speed)
 
+    def torque(self, ops, phid, a):
+        """The printed torque on phi [N m]: the one definition, ``ops`` numpy or :mod:`math`."""
+        p = self.params
+        s = ops.sin(a)
+        w = p.pipe_radius * phid * s + self.flow_speed
+        return -p.drag_area * p.drag_coefficient * p.leg_length * p.fluid_density * s * w * w / 2.0
+
     def generalized_force(self, t, x, z_dot, model):
         x = np.asarray(x, dtype=float)
-        p = self.params
-        s = np.sin(x[..., 2])
-        tau = -p.drag_area * p.drag_coefficient * p.leg_length * p.fluid_density * s * (
-            p.pipe_radius * x[..., 1] * s + self.flow_speed) ** 2 / 2.0
+        tau = self.torque(np, x[..., 1], x[..., 2])
         return np.stack([tau, np.zeros_like(tau)], axis=-1)
+
+    def terms(self, ops, t, phid, a, ad, m_phi, R):
+        return self.torque(ops, phid, a), 0.0, 0.0
 
     def describe(self) -> dict:
         return {"name": self.name, "flow_speed_down": self.flow_speed}
@@ -138,6 +186,9 @@ class SinDisturbance(Load):
         q = np.zeros_like(m)
         q[..., 0] = m[..., 0] * self.acceleration(t)
         return q
+
+    def terms(self, ops, t, phid, a, ad, m_phi, R):
+        return m_phi * self.acceleration(t), 0.0, 0.0
 
     def describe(self) -> dict:
         return {"name": self.name, "amplitude": self.amplitude, "omega": self.omega}

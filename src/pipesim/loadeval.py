@@ -4,10 +4,9 @@ Two paths with one meaning, checked against each other by ``tests/test_simulate.
 
 * :func:`load_terms` -- numpy, batched: ``(q_ext (..., 2), F_axial (...))`` for states ``x (..., 4)``;
 * :func:`scalar_load_fn` -- a closure over Python floats for the single-run fast path (numpy on
-  scalars costs more than the physics), and :func:`array_load_fn`, the same formulas on numpy
-  arrays for the batch fast path. They are written for the load laws pipesim ships
-  (``NoLoad``, ``Eq60Drag``, ``Eq14Drag``, ``SinDisturbance``) from their public attributes;
-  any other :class:`~pipesim.disturbances.Load` falls back to its numpy methods.
+  scalars costs more than the physics), and :func:`array_load_fn`, the same for numpy arrays
+  (batch fast path). Both call each load's :meth:`~pipesim.disturbances.Load.terms`, where
+  the law's formula lives once, shared with the load's numpy methods.
 
 ``q_ext = R tan(alpha) F_axial + Q`` is the generalized force ``(Q_phi, Q_alpha)`` [N m] of the
 load on the 2-DOF model; ``F_axial`` [N, along +z] is what results record as ``drag_force``.
@@ -15,12 +14,13 @@ load on the 2-DOF model; ``F_axial`` [N, along +z] is what results record as ``d
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Callable, Sequence
 
 import numpy as np
 
-from .disturbances import Eq14Drag, Eq60Drag, Load, NoLoad, SinDisturbance
+from .disturbances import Load, NoLoad
 
 __all__ = ["load_terms", "scalar_load_fn", "array_load_fn", "ScalarLoadFn"]
 
@@ -59,47 +59,16 @@ def array_load_fn(loads: Sequence[Load], model):
 
 
 def _load_fn(loads, model, ops):
-    """``fn(t, phid, a, ad, m_phi) -> (Q_phi, Q_alpha, F_axial)``; ``ops`` is :mod:`math` or numpy."""
+    """``fn(t, phid, a, ad, m_phi) -> (Q_phi, Q_alpha, F_axial)``; ``ops`` is :mod:`math` or numpy.
+
+    Each load's own :meth:`~pipesim.disturbances.Load.terms` holds its formula.
+    """
     R = model.params.pipe_radius
     parts: list[ScalarLoadFn] = []
     for load in loads:
         if isinstance(load, NoLoad) or type(load) is Load:
             continue
-        if isinstance(load, Eq60Drag):
-            s = load.spec
-            k = (0.5 if load.half else 1.0) * s.area * s.drag_coefficient * s.density
-            v = s.flow_speed
-
-            def fn(t, phid, a, ad, m_phi, k=k, v=v):
-                ta = ops.tan(a)
-                rel = R * ta * phid + v
-                f = -k * rel * abs(rel)
-                return R * ta * f, 0.0, f
-        elif isinstance(load, Eq14Drag):
-            p = load.params
-            c = p.drag_area * p.drag_coefficient * p.leg_length * p.fluid_density / 2.0
-            v = load.flow_speed
-
-            def fn(t, phid, a, ad, m_phi, c=c, v=v):
-                s = ops.sin(a)
-                w = R * phid * s + v
-                return -c * s * w * w, 0.0, 0.0
-        elif isinstance(load, SinDisturbance):
-            amp, om = load.amplitude, load.omega
-
-            def fn(t, phid, a, ad, m_phi, amp=amp, om=om):
-                return m_phi * (amp * math.sin(om * t)), 0.0, 0.0
-        elif ops is math:
-            def fn(t, phid, a, ad, m_phi, load=load):
-                x = np.array([0.0, phid, a, ad])
-                q, f = load_terms((load,), model, t, x)
-                return float(q[0]), float(q[1]), float(f)
-        else:
-            def fn(t, phid, a, ad, m_phi, load=load):
-                x = np.stack(np.broadcast_arrays(np.zeros_like(phid), phid, a, ad), axis=-1)
-                q, f = load_terms((load,), model, t, x)
-                return q[..., 0], q[..., 1], f
-        parts.append(fn)
+        parts.append(functools.partial(_bound_terms, load, ops, R))
     if not parts:
         return None
     if len(parts) == 1:
@@ -115,3 +84,7 @@ def _load_fn(loads, model, ops):
         return qp, qa, fa
 
     return total
+
+
+def _bound_terms(load, ops, R, t, phid, a, ad, m_phi):
+    return load.terms(ops, t, phid, a, ad, m_phi, R)
