@@ -1,9 +1,11 @@
 """Throughput of the MuJoCo plant, measured in one run on the same model (prints, asserts nothing).
 
-* bare ``mj_step``: ``mj_step(m, d, n)`` in C on the plant's own model and state (a climb in
-  progress; the wall planes stay where they are for this part);
-* plant, open loop: :meth:`MujocoPlant.step` with a constant input, for the default per-step wall
-  update and for the once-per-interval one;
+* bare ``mj_step``: ``mj_step(m, d, n)`` in C on the plant's own model and state, with the native
+  wall callback moving the planes (without it the planes would stay behind and cut into the
+  robot, which changes the contact solve); if no C compiler is available the planes stay put;
+* plant, open loop: :meth:`MujocoPlant.step` with a constant input, for each wall update
+  (``native``: C callback inside ``mj_step``, the default where a C compiler exists; ``step``:
+  Python before every physics step; ``interval``: Python once per control interval, inaccurate);
 * closed loop: ``pipesim.simulate`` running SMC on Eq. 61, Table 3, vertical pipe, Eq. 60 drag at
   4 m/s, 4 s (the issue's scenario), and the same with FL and LQR.
 
@@ -47,6 +49,7 @@ def open_loop(plant: MujocoPlant, n_intervals: int) -> float:
 
 
 def closed_loop(params, controller: str, t_end: float = 4.0, **plant_opts):
+    """One ``simulate`` run of the issue's closed-loop scenario; ``(wall time, result, plant)``."""
     from pipesim.controllers import make_controller
     from pipesim.disturbances import make_drag
     from pipesim.dynamics import make_model
@@ -67,29 +70,33 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="best of N (default 3)")
     args = ap.parse_args()
     p = load_params("table3")
-    plant = MujocoPlant(p, pipe="vertical", check_failures=False)
+    plant = MujocoPlant(p, pipe="vertical", check_failures=False)  # wall_update auto: native if possible
     dt = plant.timestep
-    nstep = 2000  # 1 s: the uncontrolled steering stays near alpha = 0 that long
+    nstep = 1000  # 0.5 s: the uncontrolled steering stays near alpha = 0 that long
     t_bare = _best(lambda: bare(plant, nstep), args.repeat)
     sps_bare = nstep / t_bare
     print(f"model: table3 vertical, nq={plant.model.nq} nv={plant.model.nv}, timestep {dt:g} s, "
           f"control_dt {plant.control_dt:g} s ({plant.nstep} substeps)")
     print(f"bare mj_step:                {sps_bare:10.0f} steps/s   real-time factor {sps_bare * dt:7.1f}")
     n_int = nstep // plant.nstep
-    for wu in ("step", "interval"):
-        pl = MujocoPlant(p, pipe="vertical", wall_update=wu, check_failures=True)
+    for wu in ("native", "step", "interval"):
+        try:
+            pl = MujocoPlant(p, pipe="vertical", wall_update=wu, check_failures=True)
+        except Exception as exc:  # native: no compiler
+            print(f"plant open loop ({wu:8s}):   unavailable: {exc}")
+            continue
         t = _best(lambda: open_loop(pl, n_int), args.repeat)
         sps = n_int * pl.nstep / t
         print(f"plant open loop ({wu:8s}):   {sps:10.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
               f"real-time factor {sps * dt:7.1f}")
-    for ctrl in ("smc", "fl", "lqr"):
+    for ctrl, wu in (("smc", "auto"), ("smc", "step"), ("fl", "auto"), ("lqr", "auto")):
         best = None
         for _ in range(args.repeat):
-            wall, res, pl = closed_loop(p, ctrl)
+            wall, res, pl = closed_loop(p, ctrl, wall_update=wu)
             best = wall if best is None else min(best, wall)
         n_steps = round(res.t[-1] / pl.timestep)
         sps = n_steps / best
-        print(f"closed loop {ctrl:3s} (simulate):  {sps:10.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
+        print(f"closed loop {ctrl:3s} ({pl.wall_update:6s}):    {sps:10.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
               f"real-time factor {res.t[-1] / best:7.1f}   [{res.summary_line()}]")
 
 

@@ -142,11 +142,18 @@ def test_differential_keeps_steering_angles_equal(dynamics_runs, case):
     assert r["steer_input_error_max"] < 1e-3
 
 
-def test_open_loop_replay_table1_horizontal():
+@pytest.mark.parametrize("wall_update", [
+    "step",
+    pytest.param("native", marks=pytest.mark.xfail(strict=True, reason=(
+        "measured phi_dot RMS 4.3 %: the native callback predicts the planes one step ahead "
+        "(error O(dt^2 x change of acceleration)); the open-loop steering amplifies such errors "
+        "~760x over 2 s. Closed-loop runs agree with the exact per-step update to 1e-4."))),
+])
+def test_open_loop_replay_table1_horizontal(wall_update):
     """Fully open loop (the analytic run's T_s sequence replayed) where the steering instability is
     mild enough (corrected model amplifies alpha errors ~760x over 2 s): within 3 %.
-    Measured: phi 0.09 %, phi_dot 0.6 %, alpha 2.4 %, z 0.04 %."""
-    r = mv.dynamics_comparison(T1, "horizontal", gravity=False, steering="open")
+    Measured (per-step Python planes): phi 0.09 %, phi_dot 0.6 %, alpha 2.4 %, z 0.04 %."""
+    r = mv.dynamics_comparison(T1, "horizontal", gravity=False, steering="open", wall_update=wall_update)
     for key in ("phi_rrms", "phi_dot_rrms", "alpha_rrms", "z_rrms"):
         assert r[key] < 0.03, (key, r[key])
 
@@ -252,3 +259,44 @@ def test_closed_loop_runner_keeps_partial_results_on_failure():
     res = simulate(plant, ctrl, None, t_end=0.5, x0=np.array([0.0, 0.0, 1.2, 0.0]))
     assert res.status == "failed" and res.failure_cause in ("slip", "lost_wall"), res.failure_message
     assert 0 < res.failure_time < 0.5 and 1 < len(res.t) < 501
+
+
+# ---- wall update modes ----------------------------------------------------------------------
+def test_native_wall_callback_matches_python_per_step_update():
+    """The C callback (default where a compiler exists) and the Python per-step update place the
+    same planes up to the acceleration change within one step: the Table 3 vertical dynamics run
+    ends within 1e-4 (relative, phi) and 1e-4 m (z) of each other (measured 2.4e-5, 3e-6 m)."""
+    from pipesim import native_walls
+
+    ok, why = native_walls.available()
+    if not ok:
+        pytest.skip(f"native wall callback unavailable: {why}")
+    native = mv.dynamics_comparison(T3, "vertical", gravity=True, wall_update="native")
+    python = mv.dynamics_comparison(T3, "vertical", gravity=True, wall_update="step")
+    assert native["plant"].wall_update == "native" and python["plant"].wall_update == "step"
+    assert native["end_mujoco"][0] == pytest.approx(python["end_mujoco"][0], rel=1e-4)
+    assert abs(native["end_mujoco"][4] - python["end_mujoco"][4]) < 1e-4
+
+
+def test_native_callback_ignores_other_models():
+    """The global mjcb_control acts only on data whose userdata carries the pipesim magic number."""
+    from pipesim import native_walls
+
+    if not native_walls.available()[0]:
+        pytest.skip("native wall callback unavailable")
+    m = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body mocap="true"><geom size="0.1"/></body>'
+        '<body><freejoint/><geom size="0.1"/></body></worldbody></mujoco>')
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, 10)
+    np.testing.assert_array_equal(d.mocap_pos, 0.0)
+
+
+def test_interval_wall_update_is_refused_as_default_and_measurably_worse():
+    """wall_update='interval' (planes once per control interval, azimuth predicted for mid-interval)
+    stays available for measurement; on Table 1 it disturbs the tiny steering inertia (measured
+    alpha RMS 117 % against 0.01 % per step), so it must stay off by default."""
+    plant = MujocoPlant(T1)
+    assert plant.wall_update in ("native", "step")
+    r = mv.dynamics_comparison(T1, "horizontal", gravity=False, wall_update="interval", check_failures=False)
+    assert r["alpha_rrms"] > 0.03

@@ -305,6 +305,8 @@ def build_spec(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = float(contact.impratio)
     spec.option.noslip_iterations = int(contact.noslip_iterations)
+    from .native_walls import NUSERDATA
+    spec.nuserdata = NUSERDATA   # configuration of the optional native wall callback
 
     # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------
     rh = _STATOR_HULL_RADIUS_FRACTION * p.leg_length

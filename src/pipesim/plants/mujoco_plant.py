@@ -57,7 +57,8 @@ from .base import Plant
 
 __all__ = ["MujocoPlant"]
 
-_WALL_UPDATES = ("interval", "step")
+_WALL_UPDATES = ("auto", "native", "step", "interval")
+_LOAD_UPDATES = ("interval", "step")
 _SQRT_HALF = math.sqrt(0.5)
 _QPERM = np.array([1, 0, 3, 2])            # q * (0, 1, 0, 0) = (-x, w, z, -y)
 _QSIGN = np.array([-1.0, 1.0, 1.0, -1.0])
@@ -105,7 +106,7 @@ class MujocoPlant(Plant):
         control_dt: float = 0.001,
         timestep: float | None = None,
         gravity: bool = True,
-        wall_update: str = "step",
+        wall_update: str = "auto",
         wall_normal: str = "leg",
         load_update: str = "interval",
         contact: ContactSettings | None = None,
@@ -130,19 +131,28 @@ class MujocoPlant(Plant):
                 f"control_dt = {control_dt} s is not a whole number of physics steps of "
                 f"timestep = {timestep} s (ratio {ratio:.6g})"
             )
-        for key, val in (("wall_update", wall_update), ("load_update", load_update)):
-            if val not in _WALL_UPDATES:
-                raise ConfigError(f"{key} must be one of {', '.join(_WALL_UPDATES)}, got {val!r}")
+        for key, val, allowed in (("wall_update", wall_update, _WALL_UPDATES),
+                                  ("load_update", load_update, _LOAD_UPDATES)):
+            if val not in allowed:
+                raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {val!r}")
         self.params = params
         self.pipe = pipe
         self.control_dt = control_dt
         self.timestep = timestep
         self.nstep = nstep
         self.gravity = bool(gravity)
-        self.wall_update = wall_update
         if wall_normal not in ("pipe", "leg"):
             raise ConfigError(f"wall_normal must be 'pipe' or 'leg', got {wall_normal!r}")
         self.wall_normal = wall_normal
+        if wall_update in ("auto", "native"):
+            from .. import native_walls
+
+            ok, why = native_walls.available() if wall_normal == "leg" else (False, "wall_normal='pipe'")
+            if wall_update == "native" and not ok:
+                raise ConfigError(f"wall_update='native' is unavailable: {why}")
+            wall_update = "native" if ok else "step"
+            self.native_unavailable_reason = "" if ok else why
+        self.wall_update = wall_update
         self.load_update = load_update
         self.contact = contact or ContactSettings()
         self.check_failures = bool(check_failures)
@@ -168,6 +178,7 @@ class MujocoPlant(Plant):
         self._failed: SimulationFailure | None = None
         self._act_limited = bool(m.actuator_forcelimited.any())
         self._cache_views()
+        self._configure_native()
         self._calibrate_springs()
         self.reset(np.zeros(4))
 
@@ -200,6 +211,25 @@ class MujocoPlant(Plant):
         if not np.array_equal(ix.sensor_contact, a0 + 7 * np.arange(6)):
             raise ConfigError(f"contact sensors must be contiguous blocks of 7, got addresses {ix.sensor_contact}")
         self._fn = self._sd[a0 + 1: a0 + 1 + 42: 7]       # normal force of each wheel (view)
+
+    def _configure_native(self) -> None:
+        """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
+        from ..native_walls import MAGIC, NUSERDATA, OFFSETS
+
+        if self.model.nuserdata < NUSERDATA:
+            raise ConfigError(f"model has nuserdata = {self.model.nuserdata}, the wall callback needs {NUSERDATA}")
+        ud = np.zeros(self.model.nuserdata)
+        ud[OFFSETS["magic"]] = MAGIC
+        ud[OFFSETS["radius"]] = self._R
+        ud[OFFSETS["rotor_dof"]] = self.idx.rotor_dof
+        ud[OFFSETS["wz_dof"]] = self.idx.stator_dof + 5
+        ud[OFFSETS["enabled"]] = 1.0 if self.wall_update == "native" else 0.0
+        ud[OFFSETS["legs"]: OFFSETS["legs"] + 6] = self._leg_bodies
+        ud[OFFSETS["wheels"]: OFFSETS["wheels"] + 6] = self._wheel_bodies
+        ud[OFFSETS["mocap"]: OFFSETS["mocap"] + 6] = self.idx.mocap_ids
+        self._ud_config = ud         # written into data.userdata by reset (mj_resetData clears it)
+        self._ud = self.data.userdata
+        self._counter = OFFSETS["counter"]
 
     def _calibrate_springs(self) -> None:
         """Shift each leg's ``springref`` by its rest penetration so the rest normal force is ``F_N``.
@@ -236,6 +266,7 @@ class MujocoPlant(Plant):
             raise ConfigError(f"x0 alpha = {x0[2]} rad is at the singular pi/2 (Eq. 1)")
         m, d, ix = self.model, self.data, self.idx
         mujoco.mj_resetDataKeyframe(m, d, self._key_home)
+        d.userdata[:] = self._ud_config
         phi, phid, alpha, alphad = (float(v) for v in x0)
 
         def pose():
@@ -269,6 +300,7 @@ class MujocoPlant(Plant):
             w.number = 0
         mujoco.mj_forward(m, d)
         self._stale = False
+        self._place_walls(0.0)   # exact for t0 (a native callback in mj_forward predicted t0 + dt)
         self._slip_since = None
         self._failed = None
 
@@ -345,7 +377,16 @@ class MujocoPlant(Plant):
         d.ctrl[1] = u[1]
         self._set_friction(d.qpos[ix.input_qpos])
         dt = self.timestep
-        if self.wall_update == "interval" and self.load_update == "interval":
+        if self.wall_update == "native" and self.load_update == "interval":
+            self._apply_loads()
+            c0 = self._ud[self._counter]
+            mujoco.mj_step(m, d, self.nstep)
+            if self._ud[self._counter] - c0 != self.nstep:
+                if d.warning.number.any():  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
+                    self._check()
+                raise ConfigError("the native wall callback did not run (mjcb_control was replaced?); "
+                                  "use wall_update='step'")
+        elif self.wall_update == "interval" and self.load_update == "interval":
             self._apply_loads()
             # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
             self._place_walls(0.5 * (self.nstep - 1) * dt)
@@ -360,6 +401,8 @@ class MujocoPlant(Plant):
                     self._apply_loads()
                 if self.wall_update == "step":
                     self._place_walls(0.0)
+                elif self.wall_update == "native":
+                    pass  # the callback moved them at the end of the previous step
                 mujoco.mj_step(m, d)
                 self._stale = True
         self._stale = True

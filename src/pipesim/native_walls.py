@@ -1,0 +1,132 @@
+"""Optional native wall update: the tangent planes moved inside MuJoCo's step, in C.
+
+The MuJoCo plant must move its six wall planes before every physics step (see
+:mod:`pipesim.plants.mujoco_plant`). From Python that costs about 8 us a step, more than half a
+physics step of this model. This module compiles (once, with the system C compiler, against the
+headers shipped in the ``mujoco`` wheel) a ``mjcb_control`` callback that does the same
+computation inside ``mj_step``, so a control interval runs as one ``mj_step(m, d, n)`` call.
+
+The callback is global to the process (MuJoCo has one ``mjcb_control``); it acts only on models
+whose ``mjData.userdata`` starts with :data:`MAGIC` and has the enable flag set, which only
+:class:`~pipesim.plants.mujoco_plant.MujocoPlant` writes. Layout of ``userdata`` (``NUSERDATA``
+numbers): ``[MAGIC, R, rotor_dof, stator_wz_dof, enabled, leg_body x6, wheel_body x6,
+mocap_id x6, call_counter]``.
+
+Inside ``mj_forward`` the callback sees the kinematics of the current state; the planes it
+writes serve the next step's collision, so each is placed at its leg axis turned about the pipe
+axis by ``(rate + timestep * rate_dot) * timestep`` (rotor wheels ``phi_dot + omega_z``, stator
+wheels ``omega_z``; the semi-implicit integrator moves positions with the new velocity, and
+``qacc`` still holds the last step's acceleration when the callback runs), as the Python
+per-step update (``wall_normal="leg"``) places it after ``mj_kinematics``, up to the change of
+the acceleration within one step.
+
+:func:`install` returns False (and the plant falls back to the Python update) if no compiler is
+found or compilation fails; set ``PIPESIM_NO_NATIVE=1`` to refuse it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import mujoco
+
+__all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS"]
+
+MAGIC = 731415.9265
+NUSERDATA = 24
+OFFSETS = {"magic": 0, "radius": 1, "rotor_dof": 2, "wz_dof": 3, "enabled": 4, "legs": 5, "wheels": 11,
+           "mocap": 17, "counter": 23}
+
+_SOURCE = r"""
+#include <math.h>
+#include <mujoco/mujoco.h>
+
+#define MAGIC %(magic)r
+#define NUSER %(nuser)d
+
+void pipesim_wall_callback(const mjModel* m, mjData* d) {
+  if (m->nuserdata < NUSER) return;
+  mjtNum* u = d->userdata;
+  if (u[0] != MAGIC || u[4] == 0) return;
+  mjtNum R = u[1];
+  mjtNum dt = m->opt.timestep;
+  int rd = (int)u[2], wd = (int)u[3];
+  /* semi-implicit Euler advances positions with the NEW velocity, v + dt a; qacc still holds
+     the previous step's acceleration here (it is recomputed after the control callback) */
+  mjtNum wz = d->qvel[wd] + dt * d->qacc[wd];
+  mjtNum th_r = (wz + d->qvel[rd] + dt * d->qacc[rd]) * dt, th_s = wz * dt;
+  for (int k = 0; k < 6; k++) {
+    int leg = (int)u[5 + k], wheel = (int)u[11 + k], mc = (int)u[17 + k];
+    mjtNum th = k < 3 ? th_r : th_s;
+    mjtNum c = cos(th), s = sin(th), ch = cos(0.5 * th), sh = sin(0.5 * th);
+    const mjtNum* xm = d->xmat + 9 * leg;
+    mjtNum nx = xm[2], ny = xm[5], nz = xm[8];
+    mjtNum* p = d->mocap_pos + 3 * mc;
+    p[0] = R * (c * nx - s * ny);
+    p[1] = R * (s * nx + c * ny);
+    p[2] = R * nz + d->xpos[3 * wheel + 2];
+    const mjtNum* q = d->xquat + 4 * leg;           /* q_z(th) * q_leg * (0, 1, 0, 0) */
+    mjtNum w2 = ch * q[0] - sh * q[3], x2 = ch * q[1] - sh * q[2];
+    mjtNum y2 = ch * q[2] + sh * q[1], z2 = ch * q[3] + sh * q[0];
+    mjtNum* o = d->mocap_quat + 4 * mc;
+    o[0] = -x2; o[1] = w2; o[2] = z2; o[3] = -y2;
+  }
+  u[23] += 1.0;
+}
+"""
+
+_STATE: dict = {"tried": False, "lib": None, "error": ""}
+
+
+def _compile() -> ctypes.CDLL:
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        raise RuntimeError("no C compiler found")
+    include = Path(mujoco.__file__).parent / "include"
+    if not (include / "mujoco" / "mujoco.h").is_file():
+        raise RuntimeError(f"MuJoCo headers not found under {include}")
+    src = _SOURCE % {"magic": MAGIC, "nuser": NUSERDATA}
+    key = hashlib.sha256((src + mujoco.__version__ + cc).encode()).hexdigest()[:16]
+    cache = Path(os.environ.get("PIPESIM_CACHE", Path(tempfile.gettempdir()) / f"pipesim-native-{os.getuid()}"))
+    cache.mkdir(parents=True, exist_ok=True)
+    so = cache / f"pipewall_{key}.so"
+    if not so.is_file():
+        c_file = cache / f"pipewall_{key}.c"
+        c_file.write_text(src)
+        tmp = so.with_suffix(f".{os.getpid()}.tmp")
+        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-I{include}", "-o", str(tmp), str(c_file), "-lm"],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compilation failed: {proc.stderr.strip()[:500]}")
+        os.replace(tmp, so)
+    return ctypes.CDLL(str(so))
+
+
+def install() -> bool:
+    """Compile (once) and install the callback as ``mjcb_control``; True if it is in place."""
+    if not _STATE["tried"]:
+        _STATE["tried"] = True
+        if os.environ.get("PIPESIM_NO_NATIVE"):
+            _STATE["error"] = "PIPESIM_NO_NATIVE is set"
+        else:
+            try:
+                _STATE["lib"] = _compile()
+            except Exception as exc:  # no compiler, no headers, ...: fall back to Python
+                _STATE["error"] = str(exc)
+    lib = _STATE["lib"]
+    if lib is None:
+        return False
+    mujoco.set_mjcb_control(lib.pipesim_wall_callback)
+    return True
+
+
+def available() -> tuple[bool, str]:
+    """``(installed, reason if not)``."""
+    ok = install()
+    return ok, _STATE["error"]
