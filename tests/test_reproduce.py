@@ -1,0 +1,130 @@
+"""reproduce --quick: every figure, CSVs, and a report whose claims table has a row per claim."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+from pipesim.claims import CLAIMS, COLUMNS, Study, evaluate_claims
+from pipesim.errors import ConfigError
+from pipesim.reproduce import STUDY_SCENARIOS, reproduce
+from pipesim.scenarios import load_scenario
+from pipesim.simulate import CSV_COLUMNS
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    return out, reproduce(out, quick=True, progress=False)
+
+
+def test_every_figure_is_written_as_png_and_pdf(quick):
+    out, info = quick
+    from PIL import Image
+
+    for name in STUDY_SCENARIOS:
+        for kind in load_scenario(name).figures:
+            png = out / "figures" / f"{name}_{kind}.png"
+            assert png.is_file(), png
+            assert (out / "figures" / f"{name}_{kind}.pdf").stat().st_size > 1000
+            img = np.asarray(Image.open(png).convert("L"), dtype=float)
+            assert img.shape[0] > 200 and img.shape[1] > 300
+            assert img.std() > 5.0, f"{png} looks blank"
+            assert info["figures"][name][kind] == png
+
+
+def test_every_run_is_saved_as_csv(quick):
+    out, info = quick
+    for name in STUDY_SCENARIOS:
+        for spec in load_scenario(name, quick=True).runs:
+            rec = next(r for r in info["records"] if r.scenario == name and r.run_id == spec.id)
+            if rec.status == "error":  # could not even run: listed in the report instead
+                assert rec.message
+                continue
+            csv = out / name / spec.id / "results.csv"
+            header = csv.read_text().splitlines()[0]
+            assert header == ",".join(CSV_COLUMNS)
+            assert (out / name / spec.id / "manifest.json").is_file()
+
+
+def test_report_has_a_row_per_claim(quick):
+    out, info = quick
+    md = (out / "report.md").read_text()
+    table = md.split("## Claims", 1)[1].split("## The open question", 1)[0]
+    rows = [ln for ln in table.splitlines() if re.match(r"^\| \d+ \|", ln)]
+    assert len(rows) == len(info["claims"]) >= len(CLAIMS)
+    for ln, row in zip(rows, info["claims"]):
+        assert f"**{row.verdict}**" in ln
+        assert row.verdict in ("reproduced", "not reproduced", "not checkable")
+    for phrase in ("one tenth of FL", "about 2 N m", "10 N m (T_m) and 15 N m", "domain of attraction",
+                   "0.5 m off after 10 s", "larger T_m", "order 1e-2"):
+        assert phrase in table, phrase
+    assert "not recoverable from the text" in table
+    assert all(len(r.values) == len(COLUMNS) for r in info["claims"])
+    assert "## The open question" in md and "share of the drag" in md
+
+
+def test_html_report_embeds_every_figure(quick):
+    out, info = quick
+    html = (out / "report.html").read_text()
+    n = sum(1 for figs in info["figures"].values() for p in figs.values() if p is not None)
+    assert html.count("data:image/png;base64,") == n > 10
+    assert "<table>" in html
+
+
+def test_claim_values_come_from_the_runs(quick):
+    """Doubling FL's phi error on MuJoCo changes the SMC/FL ratio the table reports."""
+    out, info = quick
+    sc = {n: load_scenario(n, quick=True) for n in STUDY_SCENARIOS}
+    from pipesim.scenarios import execute_run
+
+    res = {}
+    for rid in ("smc_corrected", "fl_corrected"):
+        res[rid], _ = execute_run(sc["adams_study"].run(rid))
+    study = Study(results={"adams_study": res}, scenarios=sc, quick=True)
+    row = next(r for r in evaluate_claims(study) if r.key == "adams_ratio")
+    fl = res["fl_corrected"]
+    x = fl.x.copy()
+    x[:, 0] = fl.ref[:, 0] + 2.0 * (fl.x[:, 0] - fl.ref[:, 0])
+    res2 = dict(res, fl_corrected=dataclasses.replace(fl, x=x))
+    row2 = next(r for r in evaluate_claims(Study(results={"adams_study": res2}, scenarios=sc)) if r.key == "adams_ratio")
+    r1 = float(re.search(r"phi ([0-9.e+-]+)", row.values[2]).group(1))
+    r2 = float(re.search(r"phi ([0-9.e+-]+)", row2.values[2]).group(1))
+    assert r2 == pytest.approx(r1 / 2, rel=1e-2)
+    # and without runs the claim says so instead of inventing a value
+    empty = next(r for r in evaluate_claims(Study(results={}, scenarios=sc)) if r.key == "adams_ratio")
+    assert empty.verdict == "not checkable" and "not run" in empty.values[2]
+
+
+def test_a_failing_run_keeps_what_it_computed(tmp_path):
+    out = tmp_path / "fail"
+    info = reproduce(out, quick=True, progress=False, scenarios=["fluid_vs_empty"], wall_limit=0.0)
+    rec = info["records"][0]
+    assert rec.status == "failed: wall-time limit"
+    assert (out / "fluid_vs_empty" / rec.run_id / "results.csv").is_file()
+    md = (out / "report.md").read_text()
+    assert "did not finish" in md and "wall-time limit" in md
+
+
+def test_existing_folder_is_not_overwritten(tmp_path):
+    (tmp_path / "x").write_text("keep")
+    with pytest.raises(ConfigError, match="exists and is not empty; use --force"):
+        reproduce(tmp_path, quick=True, progress=False)
+    from pipesim.cli_study import main
+
+    assert main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"]) == 2
+    assert (tmp_path / "x").read_text() == "keep"
+
+
+def test_cli_lists_scenarios(capsys):
+    from pipesim.cli_study import main
+
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    for name in STUDY_SCENARIOS:
+        assert name in out
+    assert main(["reproduce"]) == 2
+    assert "required: --out" in capsys.readouterr().err

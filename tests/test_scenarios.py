@@ -1,0 +1,163 @@
+"""Scenarios: every shipped scenario validates and runs in its quick form; bad files are refused clearly."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+import numpy as np
+import pytest
+
+from pipesim.errors import ConfigError
+from pipesim.scenarios import (
+    builtin_scenarios, execute_run, load_scenario, run_cli_options, apply_to_namespace,
+)
+
+SHIPPED = ("adams_study", "fluid_vs_empty", "matlab_study")
+
+
+def test_the_three_studies_are_shipped():
+    assert set(SHIPPED) <= set(builtin_scenarios())
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("quick", [False, True])
+def test_shipped_scenario_validates(name, quick):
+    sc = load_scenario(name, quick=quick)
+    assert sc.name == name and sc.runs and sc.figures
+    assert len(set(sc.ids)) == len(sc.ids)
+    for r in sc.runs:
+        assert r.t_end > 0 and r.control_dt > 0
+        # a whole number of control intervals, as the runner requires
+        assert abs(round(r.t_end / r.control_dt) * r.control_dt - r.t_end) < 1e-9
+    full = load_scenario(name)
+    if quick:
+        assert max(r.t_end for r in sc.runs) < min(r.t_end for r in full.runs)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scenario_runs_in_quick_form(name):
+    """Every run of the quick form executes through simulate and returns a Result with samples."""
+    from pipesim.errors import PipesimError
+    from pipesim.scenarios import build_run
+
+    sc = load_scenario(name, quick=True)
+    results = {}
+    raised = {}
+    for spec in sc.runs:
+        if not spec.inputs_from:
+            build_run(spec)  # every run builds: plant, controller, reference from the factories
+        try:
+            res, built = execute_run(spec, results=results, scenario=name, wall_limit=60)
+        except PipesimError as exc:  # a plant that raises instead of recording its failure
+            raised[spec.id] = str(exc)
+            continue
+        results[spec.id] = res
+        assert len(res.t) >= 2 or not res.ok
+        assert res.ok or res.failure_cause, f"{spec.id} failed without a cause"
+        assert res.manifest["run"]["id"] == spec.id
+    assert len(raised) <= 1, raised
+    # the corrected-model SMC runs of every study reach the end of the quick horizon
+    smc = [s for s in sc.runs if s.controller == "smc" and s.plant == "analytic" and s.model == "corrected"]
+    assert smc and all(results[s.id].ok and results[s.id].t[-1] == pytest.approx(s.t_end) for s in smc)
+
+
+def test_quick_overrides_reach_every_run():
+    sc = load_scenario("adams_study", quick=True)
+    assert {r.t_end for r in sc.runs} == {0.2}
+    assert load_scenario("adams_study").run("smc_corrected").t_end == 4.0
+
+
+def test_replay_run_reuses_recorded_inputs():
+    import dataclasses
+
+    sc = load_scenario("adams_study", quick=True)
+    src, _ = execute_run(dataclasses.replace(sc.run("smc_analytic_corrected"), hold="zoh"), scenario="t")
+    spec = dataclasses.replace(sc.run("replay_corrected"), inputs_from="smc_analytic_corrected", hold="zoh")
+    rep, _ = execute_run(spec, results={"smc_analytic_corrected": src})
+    # same plant equations, same held inputs, same start: the replay is the closed-loop run (to rounding)
+    n = min(len(rep.t), len(src.t))
+    assert n == len(src.t)
+    assert np.max(np.abs(rep.x[:n] - src.x[:n])) < 1e-9
+    assert np.array_equal(rep.u[: n - 1], src.u[: n - 1])
+
+
+def test_wall_clock_guard_stops_a_run_cleanly():
+    sc = load_scenario("matlab_study", quick=True)
+    res, _ = execute_run(sc.run("smc_corrected"), wall_limit=0.0)
+    assert not res.ok and res.failure_cause == "wall-time limit"
+    assert len(res.t) >= 1
+
+
+def _write(tmp_path, body: str):
+    p = tmp_path / "s.toml"
+    p.write_text(textwrap.dedent(body), encoding="utf-8")
+    return p
+
+
+GOOD = '''
+name = "mine"
+[defaults]
+params = "table1"
+t_end = 0.1
+[[runs]]
+id = "a"
+controller = "smc"
+'''
+
+
+def test_a_user_file_loads(tmp_path):
+    sc = load_scenario(_write(tmp_path, GOOD))
+    assert sc.ids == ("a",) and sc.runs[0].t_end == 0.1
+
+
+@pytest.mark.parametrize("body, match", [
+    (GOOD.replace('controller = "smc"', 'controler = "smc"'), r"run 'a': key 'controler' is unknown"),
+    (GOOD.replace('controller = "smc"', 'controller = "pid"'), r"key 'controller' must be one of smc, fl, lqr, none, got 'pid'"),
+    (GOOD.replace("t_end = 0.1", 't_end = "long"'), r"key 't_end' must be a finite number, got 'long' \(str\)"),
+    (GOOD.replace("t_end = 0.1", "t_end = -1.0"), r"key 't_end' must be > 0, got -1.0"),
+    (GOOD + '[[runs]]\nid = "a"\n', r"run id 'a' appears twice"),
+    (GOOD + '[[runs]]\nid = "b"\ninputs_from = "zz"\n', r"key 'inputs_from' must name an earlier run, got 'zz'"),
+    (GOOD.replace('name = "mine"', 'name = "mine"\ncolour = 1'), r"top-level key 'colour' is unknown"),
+    (GOOD + '[outputs]\nfigures = ["pie"]\n', r"unknown figure 'pie'"),
+    (GOOD.replace('controller = "smc"', 'x0 = [1, 2]'), r"key 'x0' must be a list of 4 finite numbers"),
+    (GOOD.replace('controller = "smc"', 'plant = "mujoco"\nhold = "continuous"'), r"'hold' = 'continuous' needs plant 'analytic'"),
+    ('name = "x"\n', r"key 'runs' must be a non-empty array"),
+    ('name = "x"\n[[runs]]\nlabel = "no id"\n', r"runs\[0\] needs key 'id'"),
+])
+def test_bad_scenarios_are_refused_with_key_expected_and_found(tmp_path, body, match):
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(_write(tmp_path, body))
+
+
+def test_unknown_scenario_name():
+    with pytest.raises(ConfigError, match=r"scenario must be one of .*matlab_study.* got 'nope'"):
+        load_scenario("nope")
+
+
+def test_run_cli_options_for_pipesim_run():
+    o = run_cli_options("adams_study", index=1)
+    assert o["controller"] == "fl" and o["plant"] == "mujoco" and o["params"] == "table3"
+    assert o["reference"] == "eq61" and o["drag"] == "eq60" and float(o["flow_speed"]) == 4.0
+    assert float(o["t_end"]) == 4.0
+    o = run_cli_options("matlab_study", index=1)
+    assert o["lqr_gains"] == "table2" and o["model"] == "paper" and o["hold"] == "continuous"
+    with pytest.raises(ConfigError, match="replays the inputs"):
+        run_cli_options("adams_study", index=load_scenario("adams_study").ids.index("replay_corrected"))
+    with pytest.raises(ConfigError, match=r"--run must be an index 0\.\.12"):
+        run_cli_options("adams_study", index=99)
+
+
+def test_apply_scenario_keeps_what_the_user_typed():
+    from pipesim.cli_study import apply_scenario
+
+    p = argparse.ArgumentParser()
+    p.add_argument("--controller", default="smc")
+    p.add_argument("--t-end", default="3.5")
+    p.add_argument("--scenario", default=None)
+    p.add_argument("--run", default=None)
+    args = p.parse_args(["--scenario", "adams_study", "--run", "1", "--t-end", "0.5"])
+    apply_scenario(args, p)
+    assert args.controller == "fl" and args.t_end == "0.5" and args.params == "table3"
+    ns = apply_to_namespace(argparse.Namespace(), "fluid_vs_empty", index=2)
+    assert ns.drag == "eq60" and ns.model == "corrected"
