@@ -51,7 +51,7 @@
       <inertial pos="0 0 0" mass="1" diaginertia="0.0014 0.0014 0.00125"/>
       <geom name="stator_hull" class="visual" type="cylinder" size="0.05 0.05" rgba="0.55 0.55 0.6 1"/>
       <site name="stator_origin" pos="0 0 0" size="0.005"/>
-      <camera name="stator_tracking" mode="track" pos="0.6 -0.6 0.25" xyaxes="0.707 0.707 0 -0.2 0.2 0.96"/>
+      <camera name="stator_tracking" mode="track" pos="0.35 -0.35 0.3" xyaxes="0.7071 0.7071 0 -0.3 0.3 0.905"/>
 
       <body name="stator_leg_0" pos="0.1 0 0" xyaxes="0 0 1 0 -1 0">
         <inertial pos="0 0 0" mass="0.002" diaginertia="1e-8 1e-8 1e-8"/>

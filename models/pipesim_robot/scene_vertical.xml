@@ -37,7 +37,7 @@
   <worldbody>
     <light name="key_light" pos="0 -1 2" dir="0 0.5 -1" directional="true"/>
     <light name="fill_light" pos="1 1 1" dir="-1 -1 -1" diffuse="0.3 0.3 0.3"/>
-    <camera name="overview" pos="0.9 -0.9 0.45" xyaxes="0.7071 0.7071 0 -0.25 0.25 0.935"/>
+    <camera name="overview" pos="0.45 -0.45 0.3" xyaxes="0.7071 0.7071 0 -0.25 0.25 0.935"/>
     <body name="wall_rotor_0" mocap="true" pos="0.12 0 0.12" quat="0.7071068 0 -0.7071068 0">
       <geom name="wall_rotor_0_plane" class="wall" conaffinity="2"/>
     </body>

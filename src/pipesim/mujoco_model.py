@@ -221,7 +221,7 @@ def wall_poses(centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarr
 def _pipe_mesh(radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Cut-away pipe shell: trimesh annulus (inner radius ``R`` + 1 mm, 4 mm wall), half of it kept.
 
-    The half facing the overview cameras (azimuth -pi/4 .. 3 pi/4 of the face centroids) is
+    The half facing the overview cameras (face centroids within 90 degrees of azimuth -pi/4) is
     removed so the robot can be seen. Returns ``(vertices (n, 3) [m], faces (f, 3))``.
     """
     import trimesh
@@ -231,7 +231,7 @@ def _pipe_mesh(radius: float) -> tuple[np.ndarray, np.ndarray]:
     mesh.apply_translation([0.0, 0.0, 0.5 * (z0 + z1)])
     c = mesh.triangles_center
     az = np.arctan2(c[:, 1], c[:, 0])
-    keep = np.cos(az - np.pi / 4) < 0.0   # drop the half centred on azimuth pi/4 (cameras' side)
+    keep = np.cos(az + np.pi / 4) < 0.0   # drop the half centred on azimuth -pi/4 (the cameras)
     mesh.update_faces(keep)
     mesh.remove_unreferenced_vertices()
     return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32)
