@@ -300,3 +300,48 @@ def test_interval_wall_update_is_refused_as_default_and_measurably_worse():
     assert plant.wall_update in ("native", "step")
     r = mv.dynamics_comparison(T1, "horizontal", gravity=False, wall_update="interval", check_failures=False)
     assert r["alpha_rrms"] > 0.03
+
+
+def test_drag_per_interval_equals_per_step():
+    """Loads computed once per control interval (default) against every physics step: the extra
+    motor torque agrees to 1e-3 relative (measured 1e-7), so the per-interval default is safe."""
+    a = mv.drag_torque_check(T3, load_update="interval")
+    b = mv.drag_torque_check(T3, load_update="step")
+    assert a["extra_torque"] == pytest.approx(b["extra_torque"], rel=1e-3)
+
+
+# ---- closed loop (issue 3: SMC on Eq. 61, Table 3, vertical, Eq. 60 drag at 4 m/s, 4 s) -------
+def _closed_loop(plant_name, params, controller="smc"):
+    from pipesim.controllers import make_controller
+    from pipesim.disturbances import make_drag
+    from pipesim.dynamics import make_model
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
+    from pipesim.simulate import simulate
+
+    plant = make_plant(plant_name, params, pipe="vertical", loads=[make_drag("eq60", params, flow_speed=4.0)])
+    ctrl = make_controller(controller, model=make_model("corrected", params, pipe="vertical"))
+    return simulate(plant, ctrl, make_reference("eq61"), t_end=4.0)
+
+
+def test_closed_loop_smc_without_axle_friction_matches_analytic_plant():
+    """With Eq. 13's friction off, SMC tracks Eq. 61 on the MuJoCo plant as on the analytic plant:
+    phi error RMS within a factor 1.5 (measured 4.88e-5 against 4.72e-5 rad), alpha error RMS
+    below 1e-3 rad (measured 4.9e-5)."""
+    p = with_overrides(T3, {"axle_friction": 0.0})
+    mj, an = _closed_loop("mujoco", p), _closed_loop("analytic", p)
+    assert mj.ok and an.ok
+    s_mj, s_an = mj.summary(), an.summary()
+    assert s_mj["phi_err_rms"] < 1.5 * s_an["phi_err_rms"], (s_mj, s_an)
+    assert s_mj["alpha_err_rms"] < 1e-3
+
+
+def test_closed_loop_smc_with_axle_friction_runs():
+    """The issue's scenario with Eq. 13's friction completes on the MuJoCo plant. Its phi error
+    (measured RMS 1.74e-2 rad, max 8.9e-2, at t = 0.06-0.6 s where phi_dot_ref passes near 0) is
+    far above the analytic plant's 4.8e-5: MuJoCo's dry friction sticks where the corrected
+    model's tanh(phi_dot / 0.01) lets the rotor creep (the analytic plant with omega_f = 1e-3 gives
+    9.3e-3, with 3e-4 2.9e-2). Asserted: it runs, and alpha is tracked to 1e-3 rad RMS."""
+    mj = _closed_loop("mujoco", T3)
+    assert mj.ok, mj.failure_message
+    assert mj.summary()["alpha_err_rms"] < 1e-3
