@@ -9,13 +9,28 @@ substeps the plant
   hinge's damping, written by the builder);
 * applies the loads through :class:`~pipesim.drag_plugin.DragPlugin` (axial force on the stator,
   generalized forces on the rotor and steering input);
-* moves the six tangent wall planes (mocap bodies) to their wheels' azimuths, vectorised.
+* keeps the six tangent wall planes (mocap bodies) on their wheels before every physics step.
 
-``wall_update="interval"`` (default) places the planes once per control interval at each wheel's
-azimuth predicted for the middle of the interval's collision instants and runs the substeps in one
-``mj_step(m, d, n)`` call; ``"step"`` updates them (and the loads) before every physics step from
-Python. ``load_update`` chooses the same for the loads alone (default ``"interval"``). The
-README of ``models/pipesim_robot`` gives the measured differences.
+``wall_update`` chooses how the planes follow the wheels:
+
+* ``"native"``: a C ``mjcb_control`` callback (:mod:`pipesim.native_walls`) moves them inside
+  ``mj_step``, so the substeps run as one ``mj_step(m, d, n)`` call;
+* ``"step"``: Python, vectorised numpy after ``mj_kinematics``, before each ``mj_step``;
+* ``"auto"`` (default): ``"native"`` where a C compiler is available, else ``"step"``;
+* ``"interval"``: Python, once per control interval at each wheel's azimuth predicted for the
+  middle of the interval's collision instants. Kept for measurement only: on Table 1 its
+  leftover plane tilt disturbs the tiny steering inertia (alpha RMS error 117 % in the dynamics
+  scenario, against 0.01 % per step).
+
+``wall_normal="leg"`` (default) makes each plane normal to its leg axis (the contact stays on the
+steering axis, as the corrected model assumes); ``"pipe"`` uses the exact tangent plane of the
+cylinder at the wheel centre (Python updates only). ``load_update`` (default ``"interval"``)
+computes the loads once per control interval or before every physics step; the two agree to
+1e-7 in the drag test. The README of ``models/pipesim_robot`` gives the measured differences.
+
+Timestep: 5e-4 s by default, the largest for which the contact ``solref`` time constant of
+1 ms keeps MuJoCo's rule ``timeconst >= 2 x timestep``; halving it changes ``phi`` and ``z`` at
+the end of the 2 s dynamics scenario by less than 0.1 %.
 
 State. ``x = (phi, phi_dot, alpha, alpha_dot)`` is what the named sensors ``phi``, ``phi_dot``,
 ``alpha``, ``alpha_dot`` measure (jointpos/jointvel of ``rotor_hinge`` and
@@ -81,8 +96,12 @@ class MujocoPlant(Plant):
         Physics timestep [s]; default :data:`~pipesim.mujoco_model.DEFAULT_TIMESTEP` (5e-4 s).
     gravity : bool
         False switches gravity off.
-    wall_update, load_update : "interval" or "step"
-        When the wall planes / the loads are recomputed (see module docstring).
+    wall_update : "auto", "native", "step" or "interval"
+        How the wall planes follow the wheels (see module docstring).
+    wall_normal : "leg" or "pipe"
+        Plane normal along the leg axis or the exact cylinder normal (see module docstring).
+    load_update : "interval" or "step"
+        When the loads are recomputed.
     contact : ContactSettings, optional
         Contact and equality-constraint softness.
     actuator_limits : (T_m_max, T_s_max), optional
@@ -496,7 +515,7 @@ class MujocoPlant(Plant):
         return {
             "plant": self.name, "control_dt": self.control_dt, "timestep": self.timestep,
             "substeps": self.nstep, "pipe": self.pipe, "gravity": self.gravity,
-            "wall_update": self.wall_update, "load_update": self.load_update,
+            "wall_update": self.wall_update, "wall_normal": self.wall_normal, "load_update": self.load_update,
             "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},
             "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
