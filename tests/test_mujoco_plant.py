@@ -86,7 +86,7 @@ def test_kinematics_screw_ratio(pipe, alpha):
 
 @pytest.mark.parametrize("alpha", [0.4, 1.0])
 def test_kinematics_screw_ratio_table3(alpha):
-    """Same on Table 3 (R/r = 11), vertical: within 1 % (measured 1.0008-1.0044)."""
+    """Same on Table 3 (R/r = 11), vertical: within 1 % (measured 0.9988-0.9994)."""
     r = mv.kinematic_ratio(T3, "vertical", alpha)
     assert abs(r["ratio"] - 1.0) < 0.01, r
 
@@ -169,7 +169,7 @@ def test_open_loop_steering_is_ill_conditioned():
 @pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
 def test_timestep_halving(params, dynamics_runs):
     """Vertical dynamics run at 2.5e-4 s against 5e-4 s: phi(t_end), z(t_end) change < 0.5 %
-    (issue 3). Measured < 0.1 %."""
+    (issue 3). Measured 0.11-0.18 % (native walls)."""
     ref = dynamics_runs[(params.name, "vertical", True)]
     half = mv.dynamics_comparison(params, "vertical", gravity=True, timestep=2.5e-4)
     for i in (0, 4):  # phi, z

@@ -30,7 +30,7 @@ computes the loads once per control interval or before every physics step; the t
 
 Timestep: 5e-4 s by default, the largest for which the contact ``solref`` time constant of
 1 ms keeps MuJoCo's rule ``timeconst >= 2 x timestep``; halving it changes ``phi`` and ``z`` at
-the end of the 2 s dynamics scenario by less than 0.1 %.
+the end of the 2 s dynamics scenario by 0.11-0.18 %.
 
 State. ``x = (phi, phi_dot, alpha, alpha_dot)`` is what the named sensors ``phi``, ``phi_dot``,
 ``alpha``, ``alpha_dot`` measure (jointpos/jointvel of ``rotor_hinge`` and
