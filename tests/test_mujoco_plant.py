@@ -345,3 +345,24 @@ def test_closed_loop_smc_with_axle_friction_runs():
     mj = _closed_loop("mujoco", T3)
     assert mj.ok, mj.failure_message
     assert mj.summary()["alpha_err_rms"] < 1e-3
+
+
+def test_closed_loop_smc_with_regularized_friction_matches_analytic_plant():
+    """axle_friction_law='regularized' gives MuJoCo's friction the corrected model's creep slope
+    T_f / omega_f: the issue's SMC scenario with Eq. 13 on then tracks phi within a factor 3 of the
+    analytic plant (measured 9.1e-5 against 4.8e-5 rad RMS; the residue is the shape of the law,
+    linear-then-saturated in MuJoCo against tanh). This pins the dry-friction disagreement above on
+    the friction law near phi_dot = 0."""
+    from pipesim.controllers import make_controller
+    from pipesim.disturbances import make_drag
+    from pipesim.dynamics import make_model
+    from pipesim.references import make_reference
+    from pipesim.simulate import simulate
+
+    plant = MujocoPlant(T3, pipe="vertical", loads=[make_drag("eq60", T3, flow_speed=4.0)],
+                        axle_friction_law="regularized")
+    ctrl = make_controller("smc", model=make_model("corrected", T3, pipe="vertical"))
+    mj = simulate(plant, ctrl, make_reference("eq61"), t_end=4.0)
+    an = _closed_loop("analytic", T3)
+    assert mj.ok
+    assert mj.summary()["phi_err_rms"] < 3.0 * an.summary()["phi_err_rms"], (mj.summary(), an.summary())

@@ -112,6 +112,14 @@ class MujocoPlant(Plant):
         Failure thresholds (module docstring).
     settle_time : float
         Duration of the leg settling in :meth:`reset` [s].
+    axle_friction_law : "dry" or "regularized"
+        ``"dry"`` (default): Eq. 13 as MuJoCo's stiff dry friction (the rotor sticks; creep
+        0.004 rad/s under half the friction torque). ``"regularized"``: the same
+        ``dof_frictionloss`` with its constraint softness set every control interval so that the
+        creep slope equals the corrected model's ``T_f / omega_f`` (its ``tanh(phi_dot /
+        omega_f)`` law): from MuJoCo's soft-constraint creep ``v = T (1 - d) tc / (2 I)``,
+        ``d = 1 - 2 I omega_f / (T_f tc)`` with ``I = 1 / (M^-1)_rotor``. For like-for-like
+        comparisons with the analytic plant near zero rotor speed.
     """
 
     name = "mujoco"
@@ -136,6 +144,7 @@ class MujocoPlant(Plant):
         slip_rel: float = 0.10,
         slip_time: float = 0.02,
         settle_time: float = 0.03,
+        axle_friction_law: str = "dry",
     ):
         timestep = DEFAULT_TIMESTEP if timestep is None else float(timestep)
         control_dt = float(control_dt)
@@ -180,6 +189,9 @@ class MujocoPlant(Plant):
         self.slip_rel = float(slip_rel)
         self.slip_time = float(slip_time)
         self.settle_time = float(settle_time)
+        if axle_friction_law not in ("dry", "regularized"):
+            raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
+        self.axle_friction_law = axle_friction_law
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
                                  contact=self.contact, actuator_limits=actuator_limits)
@@ -211,6 +223,8 @@ class MujocoPlant(Plant):
         self._leg_bodies = np.array([self.model.body(f"{kind}_leg_{k}").id for kind in ("rotor", "stator")
                                      for k in range(3)], dtype=np.intp)
         self._mbuf = np.zeros((6, 9))
+        self._unit = np.zeros((1, self.model.nv))
+        self._minv_col = np.zeros((1, self.model.nv))
         self._qbuf = np.zeros((6, 4))
         self._mquat = d.mocap_quat
         self._mpos = d.mocap_pos
@@ -325,8 +339,20 @@ class MujocoPlant(Plant):
 
     # ------------------------------------------------------------------------------------------
     def _set_friction(self, alpha: float) -> None:
-        """Eq. 13 as the rotor hinge's dry friction [N m]."""
-        self.model.dof_frictionloss[self.idx.rotor_dof] = self._tf_max * abs(math.sin(alpha))
+        """Eq. 13 as the rotor hinge's dry friction [N m] (and its softness if ``regularized``)."""
+        m, r = self.model, self.idx.rotor_dof
+        tf = self._tf_max * abs(math.sin(alpha))
+        m.dof_frictionloss[r] = tf
+        if self.axle_friction_law == "regularized" and tf > 0.0:
+            self._unit[0, r] = 1.0
+            mujoco.mj_solveM(m, self.data, self._minv_col, self._unit)
+            self._unit[0, r] = 0.0
+            minv = self._minv_col[0, r]
+            if minv > 0.0:   # factorised (after the first mj_forward)
+                d = 1.0 - 2.0 * self.analytic.friction_velocity / (minv * tf * m.dof_solref[r, 0])
+                d = min(max(d, 0.5), 0.9999)
+                m.dof_solimp[r, 0] = d
+                m.dof_solimp[r, 1] = d
 
     def _place_walls(self, ahead: float) -> None:
         """Move the six wall planes to their wheels, predicted ``ahead`` seconds after ``data.time``.
@@ -521,7 +547,7 @@ class MujocoPlant(Plant):
             "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
                                    "slip_rel": self.slip_rel, "slip_time": self.slip_time},
-            "settle_time": self.settle_time,
+            "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
             "loads": self.plugin.describe()["loads"],
             "params": self.params.name,
         }
