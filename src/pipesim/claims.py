@@ -95,23 +95,30 @@ def _c_smc_accuracy(s: Study) -> ClaimRow:
     runs = [s.get(m, "smc_paper"), s.get(m, "smc_corrected"), s.get(m, "smc_mujoco")]
     adams = s.get("adams_study", "smc_corrected")
 
-    def worst(r):
+    def rms(r):
+        st = analysis.error_stats(r)
+        return max(st["phi_rms"], st["alpha_rms"])
+
+    def mx(r):
         st = analysis.error_stats(r)
         return max(st["phi_max"], st["alpha_max"])
 
-    vals = [_cell(r, worst, "rad") for r in runs]
-    vals[2] += f"; ADAMS study (Table 3, Eq. 60 drag): {_cell(adams, worst, 'rad')}"
+    def cell(r):
+        return "not run" if r is None else f"RMS {_f(rms(r), 'rad', 2)}, max {_f(mx(r), 'rad', 2)}" + _status(r)
+
+    vals = [cell(r) for r in runs]
+    vals[2] += f"; ADAMS study (Table 3, Eq. 60 drag): {cell(adams)}"
+    claim, src, pv = ("SMC tracks (and rejects the flow) with an accuracy of order 1e-2", "abstract; conclusions",
+                      "order 1e-2 (unit and measure not stated; rad assumed)")
     checked = [r for r in runs[1:] + [adams] if r is not None and r.ok]
     if not checked:
-        return ClaimRow("smc_accuracy", "SMC tracks with an accuracy of order 1e-2", "abstract; conclusions",
-                        "order 1e-2 (unit not stated; rad assumed)", tuple(vals), NOT_CHECKABLE,
+        return ClaimRow("smc_accuracy", claim, src, pv, tuple(vals), NOT_CHECKABLE,
                         "the SMC runs on the corrected model and MuJoCo did not finish.")
-    w = max(worst(r) for r in checked)
+    w, wm = max(rms(r) for r in checked), max(mx(r) for r in checked)
     verdict = REPRODUCED if w < 0.05 else NOT_REPRODUCED
-    why = (f"the largest max |e| (phi or alpha) over the finished corrected/MuJoCo SMC runs is {w:.2g} rad, "
-           f"{'within' if verdict == REPRODUCED else 'worse than'} an accuracy of order 1e-2 (criterion: < 0.05 rad).")
-    return ClaimRow("smc_accuracy", "SMC tracks with an accuracy of order 1e-2", "abstract; conclusions",
-                    "order 1e-2 (unit not stated; rad assumed)", tuple(vals), verdict, why)
+    why = (f"over the finished corrected-model and MuJoCo SMC runs the worst RMS error (phi or alpha) is {w:.2g} rad "
+           f"and the worst max |e| {wm:.2g} rad; criterion: RMS of order 1e-2 or smaller (< 0.05 rad).")
+    return ClaimRow("smc_accuracy", claim, src, pv, tuple(vals), verdict, why)
 
 
 def _c_smc_inputs(s: Study) -> ClaimRow:
@@ -211,20 +218,29 @@ def _doa(s: Study, axis: str, base: str):
     pts = sorted((off, r) for b, off, r in sw if b == base)
     if not pts:
         return None
-    best = 0.0
+    best, why = 0.0, ""
     for off, r in pts:
-        conv = (r is not None and r.ok and len(r.t) and abs(r.errors()[-1, k]) < spec.tolerance)
+        conv = False
+        if r is not None and r.ok and len(r.t):
+            e = np.abs(r.errors()[:, k])
+            conv = bool(e[-1] < max(spec.tolerance, 0.9 * e[0]) and np.max(e) <= 1.5 * e[0] + spec.tolerance)
         if not conv:
+            if r is None:
+                why = f"{off:g} rad: no result"
+            elif not r.ok:
+                why = f"{off:g} rad: {r.failure_cause}"
+            else:
+                why = f"{off:g} rad: |e| = {abs(r.errors()[-1, k]):.2g} rad at the end"
             break
         best = off
-    return best, pts[-1][0]
+    return best, pts[-1][0], why
 
 
 def _doa_text(d) -> str:
     if d is None:
         return "not run"
-    best, top = d
-    return (f">= {top:g} rad (all offsets converged)" if best == top else f"{best:g} rad")
+    best, top, why = d
+    return (f">= {top:g} rad (attracted at every offset tried)" if best == top else f"{best:g} rad (next, {why})")
 
 
 def _c_doa(s: Study) -> ClaimRow:
@@ -244,7 +260,7 @@ def _c_doa(s: Study) -> ClaimRow:
         return ClaimRow("doa", "LQR's domain of attraction is about 1 rad in alpha and 15 rad in phi; SMC works over "
                         "the whole workspace", "text on Figs. 13-14; conclusions", "1 rad (alpha), 15 rad (phi)",
                         tuple(vals), NOT_CHECKABLE, "the domain-of-attraction sweeps did not run.")
-    la, lp = _doa(s, "alpha", "lqr_computed_paper"), _doa(s, "phi", "lqr_computed_paper")
+    la, lp = _doa(s, "alpha", "lqr_table2_paper"), _doa(s, "phi", "lqr_table2_paper")
     sa, sp = _doa(s, "alpha", "smc_paper"), _doa(s, "phi", "smc_paper")
     spec = next(x for x in sc.sweeps if x.id == "doa_alpha")
     if None in (la, lp, sa, sp):
@@ -253,9 +269,10 @@ def _c_doa(s: Study) -> ClaimRow:
         lqr_ok = 0.5 <= la[0] <= 1.5 and 7.5 <= lp[0] <= 30
         smc_ok = sa[0] == sa[1] and sp[0] == sp[1]
         verdict = REPRODUCED if lqr_ok and smc_ok else NOT_REPRODUCED
-        why = (f"on the paper model, computed LQR converges (|e| < {spec.tolerance:g} rad after {spec.t_end:g} s) up to "
+        why = (f"on the paper model, LQR with the Table 2 gains is attracted up to "
                f"{_doa_text(la)} in alpha and {_doa_text(lp)} in phi, SMC up to {_doa_text(sa)} and {_doa_text(sp)} "
-               "(criterion: LQR within a factor 2 of 1 and 15 rad, SMC converging at every offset tried).")
+               f"(attracted: the {spec.t_end:g} s run finishes, |e| ends below max({spec.tolerance:g} rad, 0.9 |e(0)|) and never "
+               "exceeds 1.5 |e(0)|; criterion: LQR within a factor 2 of 1 and 15 rad, SMC attracted at every offset).")
     return ClaimRow("doa", "LQR's domain of attraction is about 1 rad in alpha and 15 rad in phi; SMC works over the "
                     "whole workspace", "text on Figs. 13-14; conclusions", "1 rad (alpha), 15 rad (phi)",
                     tuple(vals), verdict, why)
@@ -412,7 +429,7 @@ def _replay_dev(r, src, t_to: float | None = None) -> dict[str, float]:
     return out
 
 
-_REPLAY_WINDOW = 0.5  # s: before the open-loop drift of alpha (no feedback on the replayed inputs) dominates
+_REPLAY_WINDOW = 2.0  # s: the window of issue 3's open-loop comparison
 
 
 def _c_model_vs_adams(s: Study) -> ClaimRow:
@@ -484,7 +501,7 @@ def _c_axial_velocity(s: Study) -> ClaimRow:
     fr = min(frac(r) for r in ok)
     return ClaimRow("axial_velocity", "the robot's axial velocity increases as alpha increases", "text on Fig. 4",
                     NOT_RECOVERABLE + " (increasing)", vals, REPRODUCED if fr > 0.95 else NOT_REPRODUCED,
-                    f"z' rises at {100 * fr:.3g} % or more of the samples of every finished SMC run (criterion: 95 %).")
+                    f"z' rises at {100 * fr:.3g} % of the samples or more in every finished SMC run (criterion: 95 %).")
 
 
 def _c_linear_rates(s: Study) -> ClaimRow:

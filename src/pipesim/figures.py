@@ -242,7 +242,7 @@ def fig_fluid_input(scenario, results, out_dir):
     rows = [("(a) rotor angle phi [rad]", lambda r: r.x[:, 0], lambda r: r.ref[:, 0]),
             ("(b) motor torque T_m [N m]", lambda r: r.u[:, 0], None)]
     return _series_figure(scenario, results, out_dir, f"{scenario.name}_fluid_input",
-                          f"{scenario.title} (paper Fig. 16)", rows)
+                          f"{scenario.title}: rotor angle and motor torque with and without flow (paper Fig. 16)", rows)
 
 
 # ---- helix, inverse dynamics, comparisons --------------------------------------------------------
@@ -315,29 +315,47 @@ def fig_inverse_dynamics(scenario, results, out_dir):
 
 
 def fig_mujoco_vs_analytic(scenario, results, out_dir):
-    """MuJoCo against the analytic models on the same axes: the MuJoCo run's inputs replayed open loop."""
+    """MuJoCo against the analytic models on the same axes.
+
+    Left: the inputs SMC applied on MuJoCo, replayed open loop on the analytic models (runs with
+    ``inputs_from``). Right: SMC closed loop on each plant (MuJoCo and the analytic plants, with the drag).
+    """
     replays = [s for s in scenario.runs if s.inputs_from and s.id in results]
-    if not replays:
-        return None
-    src_id = replays[0].inputs_from
-    src = results.get(src_id)
-    if src is None:
+    closed = [s for s in scenario.runs if s.controller == "smc" and not s.inputs_from and "drag" in s.tags
+              and s.id in results and (s.plant == "analytic" or s.controller_model == "corrected")]
+    if not replays and not closed:
         return None
     rows = [("phi [rad]", lambda r: r.x[:, 0]), ("alpha [rad]", lambda r: r.x[:, 2]),
             ("axial position z [m]", lambda r: r.channels["z"])]
+    plant_color = {"mujoco": "k", "corrected": "tab:green", "paper": "tab:red"}
     with plt.rc_context(STYLE):
-        fig, axes = _grid(len(rows), 1, w=5.5)
+        fig, axes = _grid(len(rows), 2, w=4.6)
+        src_id = replays[0].inputs_from if replays else None
         for i, (ylabel, fn) in enumerate(rows):
             ax = axes[i, 0]
-            ax.plot(src.t, fn(src), color="k", linewidth=2.0, alpha=0.6,
-                    label=_label(scenario.run(src_id), src))
+            if src_id in results:
+                src = results[src_id]
+                ax.plot(src.t, fn(src), color="k", linewidth=2.2, alpha=0.6, label=_label(scenario.run(src_id), src))
             for s in replays:
                 res = results[s.id]
                 ax.plot(res.t, fn(res), color=_color(s.id), linestyle="--", label=_label(s, res))
             ax.set_ylabel(ylabel)
-        _legend_below(axes[-1, 0])
-        axes[-1, 0].set_xlabel("time t [s]")
-        _finish(fig, f"{scenario.title}: MuJoCo against the analytic models, same inputs")
+            ax = axes[i, 1]
+            ref_done = False
+            for s in closed:
+                res = results[s.id]
+                if not ref_done and i < 2:
+                    ax.plot(res.t, res.ref[:, 0 if i == 0 else 3], **_REF_STYLE)
+                    ref_done = True
+                key = "mujoco" if s.plant == "mujoco" else s.model
+                ax.plot(res.t, fn(res), color=plant_color.get(key, "tab:brown"),
+                        linestyle="-" if key == "mujoco" else "--", label=_label(s, res))
+        axes[0, 0].set_title("same inputs, open loop (MuJoCo SMC's)")
+        axes[0, 1].set_title("SMC closed loop on each plant")
+        for j in range(2):
+            axes[-1, j].set_xlabel("time t [s]")
+            _legend_below(axes[-1, j])
+        _finish(fig, f"{scenario.title}: MuJoCo against the analytic models")
         return _save(fig, out_dir, f"{scenario.name}_mujoco_vs_analytic")
 
 

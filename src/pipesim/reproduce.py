@@ -79,7 +79,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     progress : bool
         Show a tqdm progress bar over the runs.
     wall_limit : float, optional
-        Wall-time limit of one run [s]; default 120 s (20 s quick), sweeps a sixth of it.
+        Wall-time limit of one run [s]; default 120 s (20 s quick), sweep runs half of it.
     video_options : dict, optional
         Keyword options of :func:`pipesim.video.render_run` (fps, width, height).
 
@@ -124,7 +124,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
                 items = []
                 for base, off, spec in sw.runs(sc):
                     bar.set_postfix_str(f"{name}/{spec.id}")
-                    res, rec = _run_one(name, spec, res_s, out / name / "sweeps" / spec.id, wall_limit / 6.0)
+                    res, rec = _run_one(name, spec, res_s, out / name / "sweeps" / spec.id, wall_limit / 2.0)
                     items.append((base, off, res))
                     records.append(rec)
                     bar.update(1)
