@@ -6,8 +6,9 @@
 the user typed. Until they are wired into :mod:`pipesim.cli`, ``python -m pipesim.cli_study``
 runs them (:func:`main`).
 
-Exit status: 0 ok; 1 some runs failed midway (``reproduce``: results kept, the report says
-which); 2 bad input (one line, no traceback); 3 no OpenGL backend (``video``, or ``reproduce
+Exit status: 0 ok (``reproduce``: runs that stop midway, e.g. a diverging controller, are results
+of the study, kept and reported, not errors); 1 ``reproduce``: a run could not run at all (it is
+listed in the report), ``video``: the filmed run stopped midway; 2 bad input (one line, no traceback); 3 no OpenGL backend (``video``, or ``reproduce
 --videos`` when every video failed).
 """
 
@@ -84,7 +85,8 @@ def _cmd_reproduce(args) -> int:
             print(f"  video {name}: {v}")
         if out["videos"] and all(str(v).startswith("failed") for v in out["videos"].values()):
             return 3
-    return 1 if any(r.status.startswith("failed") or r.status == "error" for r in failed) else 0
+    # runs that stop midway are results of the study (kept and reported); a run that could not run is not
+    return 1 if any(r.status == "error" for r in failed) else 0
 
 
 def _cmd_video(args) -> int:
