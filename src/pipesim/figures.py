@@ -38,6 +38,16 @@ _GROUP_TITLE = {"paper": "paper model (Eqs. 14-16)", "corrected": "corrected mod
 _REF_STYLE = {"color": "k", "linestyle": "--", "linewidth": 1.0, "label": "reference"}
 
 
+_PAPER_FIG = {("matlab_study", "states"): "paper Figs. 7-8", ("adams_study", "states"): "paper Fig. 19",
+              ("matlab_study", "inputs"): "paper Figs. 9-10", ("matlab_study", "errors"): "paper Figs. 11-12",
+              ("adams_study", "errors"): "paper Fig. 20"}
+
+
+def _paper_ref(scenario, kind: str) -> str:
+    ref = _PAPER_FIG.get((scenario.name, kind))
+    return f" ({ref})" if ref else ""
+
+
 def _color(run_id: str) -> str:
     """One colour per controller kind, the same in every figure."""
     table = (("lqr_table2", "tab:red"), ("lqr_noff", "tab:purple"), ("lqr", "tab:green"),
@@ -189,7 +199,7 @@ def fig_states(scenario, results, out_dir):
     rows = [("rotor angle phi [rad]", lambda r: r.x[:, 0], lambda r: r.ref[:, 0]),
             ("steering angle alpha [rad]", lambda r: r.x[:, 2], lambda r: r.ref[:, 3])]
     return _series_figure(scenario, results, out_dir, f"{scenario.name}_states",
-                          f"{scenario.title}: states (paper Figs. 7-8, 19)", rows)
+                          f"{scenario.title}: states{_paper_ref(scenario, 'states')}", rows)
 
 
 def fig_inputs(scenario, results, out_dir):
@@ -197,7 +207,7 @@ def fig_inputs(scenario, results, out_dir):
     rows = [("motor torque T_m [N m]", lambda r: r.u[:, 0], None),
             ("steering torque T_s [N m]", lambda r: r.u[:, 1], None)]
     return _series_figure(scenario, results, out_dir, f"{scenario.name}_inputs",
-                          f"{scenario.title}: inputs (paper Figs. 9-10)", rows)
+                          f"{scenario.title}: inputs{_paper_ref(scenario, 'inputs')}", rows)
 
 
 def fig_errors(scenario, results, out_dir):
@@ -205,7 +215,7 @@ def fig_errors(scenario, results, out_dir):
     rows = [("|phi - phi_d| [rad]", lambda r: r.errors()[:, 0], None),
             ("|alpha - alpha_d| [rad]", lambda r: r.errors()[:, 1], None)]
     return _series_figure(scenario, results, out_dir, f"{scenario.name}_errors",
-                          f"{scenario.title}: tracking errors (paper Figs. 11-12, 20)", rows, log=True)
+                          f"{scenario.title}: tracking errors{_paper_ref(scenario, 'errors')}", rows, log=True)
 
 
 def fig_joint_space(scenario, results, out_dir):
