@@ -23,8 +23,7 @@ from . import analysis  # noqa: E402
 
 __all__ = ["FIGURE_KINDS", "make_figures", "STYLE"]
 
-FIGURE_KINDS = ("helix", "axial_velocity", "joint_space", "inverse_dynamics", "states", "inputs", "errors",
-                "wheel_path_error", "mujoco_vs_analytic", "fl_error_split", "fluid_input")
+from .scenarios import FIGURE_KINDS  # noqa: E402  (the one list, kept where scenarios are validated)
 
 #: The one style of every figure.
 STYLE = {

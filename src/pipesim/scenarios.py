@@ -61,6 +61,9 @@ RUN_DEFAULTS: dict[str, Any] = {
     "alpha_margin": 1.4, "tags": [],
 }
 RUN_KEYS = ("id",) + tuple(RUN_DEFAULTS)
+#: Figure kinds a scenario may list in ``outputs.figures`` (drawn by :mod:`pipesim.figures`).
+FIGURE_KINDS = ("helix", "axial_velocity", "joint_space", "inverse_dynamics", "states", "inputs", "errors",
+                "wheel_path_error", "mujoco_vs_analytic", "fl_error_split", "fluid_input")
 _SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps")
 _SWEEP_KEYS = ("id", "bases", "axis", "offsets", "t_end", "tolerance", "quick")
 _OUTPUT_KEYS = ("figures", "video_run")
@@ -288,8 +291,6 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
     ofigs = outputs.get("figures", [])
     if not isinstance(ofigs, list) or not all(isinstance(f, str) for f in ofigs):
         raise ConfigError(f"scenario {name!r}: key 'outputs.figures' must be a list of strings, got {ofigs!r}")
-    from .figures import FIGURE_KINDS  # local: figures imports matplotlib
-
     for f in ofigs:
         if f not in FIGURE_KINDS:
             raise ConfigError(f"scenario {name!r}: key 'outputs.figures' has unknown figure {f!r}; "
