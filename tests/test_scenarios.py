@@ -49,14 +49,14 @@ def test_shipped_scenario_runs_in_quick_form(name):
             build_run(spec)  # every run builds: plant, controller, reference from the factories
         try:
             res, built = execute_run(spec, results=results, scenario=name, wall_limit=60)
-        except PipesimError as exc:  # a plant that raises instead of recording its failure
+        except PipesimError as exc:  # a plant must record a failure in the Result, not raise it
             raised[spec.id] = str(exc)
             continue
         results[spec.id] = res
         assert len(res.t) >= 2 or not res.ok
         assert res.ok or res.failure_cause, f"{spec.id} failed without a cause"
         assert res.manifest["run"]["id"] == spec.id
-    assert len(raised) <= 1, raised
+    assert not raised, raised
     # the corrected-model SMC runs of every study reach the end of the quick horizon
     smc = [s for s in sc.runs if s.controller == "smc" and s.plant == "analytic" and s.model == "corrected"]
     assert smc and all(results[s.id].ok and results[s.id].t[-1] == pytest.approx(s.t_end) for s in smc)
