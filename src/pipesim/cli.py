@@ -1,4 +1,5 @@
-"""Command line: ``pipesim run`` (one closed-loop run, results saved to a folder).
+"""Command line: ``pipesim run`` (one closed-loop run, results saved to a folder), and the study
+commands of :mod:`pipesim.cli_study` (``scenarios``, ``reproduce``, ``video``).
 
 Exit status: 0 ok; 1 the run failed midway (partial results saved, the manifest says why);
 2 a user error (bad option, parameter, reference or file), reported in one line without a
@@ -84,6 +85,15 @@ def build_parser() -> argparse.ArgumentParser:
     a("--hold", default="zoh",
       help="zoh: controller at the control rate, output held (default); continuous: controller "
            "evaluated at every integrator stage (analytic plant; the paper's continuous-time loop)")
+    a("--scenario", default=None,
+      help="take every option not given on the command line from a scenario (NAME or FILE.toml; "
+           "see pipesim scenarios)")
+    a("--run", default=None, help="with --scenario: index of the scenario's run (default 0)")
+    a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
+    from . import cli_study
+
+    cli_study.register(sub)
+    parser.set_defaults(run_parser=run)  # --scenario tells typed options from defaults with it
     return parser
 
 
@@ -152,7 +162,7 @@ def _run(args) -> int:
     controller = make_controller(args.controller, model=cmodel, inputs=args.inputs, loads=loads,
                                  compensate=args.compensate, **ctrl_opts)
 
-    options = {k: v for k, v in vars(args).items() if k != "command"}
+    options = {k: v for k, v in vars(args).items() if k not in ("command", "func", "run_parser")}
     options["out"] = str(out)
     result = simulate(plant, controller, reference, t_end=t_end, x0=x0, torque_limits=limits,
                       alpha_margin=margin, hold=args.hold,
@@ -179,8 +189,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return 2
         if args.command == "run":
+            if args.scenario:
+                from .cli_study import apply_scenario
+
+                args = apply_scenario(args, args.run_parser, quick=args.quick)
+            elif args.run is not None or args.quick:
+                raise ConfigError("--run and --quick apply only with --scenario")
             return _run(args)
-        raise ConfigError(f"unknown command {args.command!r}")
+        return int(args.func(args))
     except (PipesimError, OSError) as exc:  # OSError: an unreadable input or unwritable output
         msg = " ".join(str(exc).split())
         print(f"pipesim: error: {msg}", file=sys.stderr)
