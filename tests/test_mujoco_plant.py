@@ -176,6 +176,21 @@ def test_timestep_halving(params, dynamics_runs):
         assert half["end_mujoco"][i] == pytest.approx(ref["end_mujoco"][i], rel=0.005)
 
 
+def test_sample_is_state_and_channels():
+    """``sample()`` (what the runner records) reads exactly ``state`` and ``channels()``."""
+    from pipesim.disturbances import make_drag
+
+    plant = MujocoPlant(T3, loads=[make_drag("eq60", T3, flow_speed=4.0)])
+    plant.reset(np.array([0.1, 1.0, 0.2, 0.0]))
+    for _ in range(3):
+        plant.step((0.3, 0.0))
+    x, z, z_dot, drag = plant.sample()
+    ch = plant.channels()
+    assert x == tuple(plant.state.tolist()) == plant.state_tuple()
+    assert (z, z_dot, drag) == (ch["z"], ch["z_dot"], ch["drag_force"])
+    assert drag != 0.0 and all(type(v) is float for v in (*x, z, z_dot, drag))
+
+
 # ---- drag plugin ----------------------------------------------------------------------------
 @pytest.mark.parametrize("params", [T1, T3], ids=["table1", "table3"])
 def test_drag_plugin(params):

@@ -113,6 +113,33 @@ def test_scalar_loads_equal_numpy_loads(load_name, model_name):
         np.testing.assert_allclose(qs, [q[0], q[1], f], rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.parametrize("load_name", ["eq60", "eq14", "sin"])
+def test_load_float_methods_equal_numpy_methods(load_name):
+    """``axial_force_scalar`` / ``generalized_force_scalar`` (the MuJoCo plugin's path) are the
+    numpy methods on one state, to the last bit."""
+    p = load_params("table3")
+    m = make_model("corrected", p)
+    load = {"eq60": Eq60Drag(p, flow_speed=4.0), "eq14": Eq14Drag(p), "sin": SinDisturbance()}[load_name]
+    rng = np.random.default_rng(1)
+    for x in rng.uniform([-1, -30, -1.3, -2], [1, 30, 1.3, 2], size=(20, 4)):
+        z_dot = float(rng.uniform(-2, 2))
+        xt = tuple(x.tolist())
+        assert load.axial_force_scalar(0.83, xt, z_dot) == float(load.axial_force(0.83, x, np.float64(z_dot)))
+        q = load.generalized_force(0.83, x, np.float64(z_dot), m)
+        assert load.generalized_force_scalar(0.83, xt, z_dot, m) == (float(q[0]), float(q[1]))
+
+
+def test_analytic_plant_sample_is_state_and_channels():
+    p = load_params("table1")
+    plant = AnalyticPlant(make_model("corrected", p), loads=[Eq60Drag(p)])
+    plant.reset(np.array([0.1, 2.0, 0.3, 0.0]), z0=0.2)
+    plant.step((0.1, 0.0))
+    x, z, z_dot, drag = plant.sample()
+    ch = plant.channels()
+    assert x == plant.state_tuple() == tuple(plant.state.tolist())
+    assert (z, z_dot, drag) == (ch["z"], ch["z_dot"], ch["drag_force"]) and drag != 0.0
+
+
 def test_batch_equals_separate_runs():
     # Same physics, numpy batch vs float path: rounding only (bound 1e-9 after 1 s).
     p = load_params("table1")

@@ -38,6 +38,19 @@ class Load:
         """Direct generalized forces ``(Q_phi, Q_alpha)`` [N m], shape ``x.shape[:-1] + (2,)``."""
         return np.zeros(np.shape(x)[:-1] + (2,))
 
+    def axial_force_scalar(self, t: float, x, z_dot: float) -> float:
+        """:meth:`axial_force` for one state (``x`` 4 floats, ``z_dot`` a float) as a float [N].
+
+        The default goes through the numpy method; laws whose formula works on floats override it
+        with that same formula (the MuJoCo plant evaluates its loads every control interval).
+        """
+        return float(self.axial_force(t, np.asarray(x, dtype=float), np.float64(z_dot)))
+
+    def generalized_force_scalar(self, t: float, x, z_dot: float, model) -> tuple[float, float]:
+        """:meth:`generalized_force` for one state as two floats ``(Q_phi, Q_alpha)`` [N m] (via numpy)."""
+        q = self.generalized_force(t, np.asarray(x, dtype=float), np.float64(z_dot), model)
+        return float(q[0]), float(q[1])
+
     def terms(self, ops, t: float, phid, a, ad, m_phi, R: float):
         """``(Q_phi, Q_alpha, F_axial)`` in the form the analytic plants use, for floats (``ops`` =
         :mod:`math`) or arrays (``ops`` = numpy), with the screw kinematics' ``z_dot = R tan(a) phid``.
@@ -121,6 +134,9 @@ class Eq60Drag(Load):
 
     def axial_force(self, t, x, z_dot):
         return self.force(np.asarray(z_dot, dtype=float))
+
+    def axial_force_scalar(self, t, x, z_dot):
+        return self.force(z_dot)
 
     def terms(self, ops, t, phid, a, ad, m_phi, R):
         ta = ops.tan(a)

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import numpy as np
-
 from .disturbances import Load, NoLoad
 
 __all__ = ["DragPlugin"]
@@ -48,33 +46,45 @@ class DragPlugin:
         self.input_dof = int(input_dof)
         self.force = 0.0                 #: last applied axial force [N, +z]
         self.generalized = (0.0, 0.0)    #: last applied (Q_phi, Q_alpha) [N m]
-        # which loads have a non-trivial method (skip the others: each call costs ~10 us)
-        self._axial = [ld for ld in self.loads if type(ld).axial_force is not Load.axial_force]
-        self._generalized = [ld for ld in self.loads if type(ld).generalized_force is not Load.generalized_force]
+        # float evaluators of the loads with a non-trivial method (the others are skipped)
+        self._axial = [ld.axial_force_scalar for ld in self.loads
+                       if type(ld).axial_force is not Load.axial_force]
+        self._generalized = [ld.generalized_force_scalar for ld in self.loads
+                             if type(ld).generalized_force is not Load.generalized_force]
+        self._data = self._xfrc = self._qfrc = None   # flat views into the last MjData written
+        self._xfrc_adr = 6 * self.stator_body + 2
 
     @property
     def active(self) -> bool:
         """True if any load is attached."""
         return bool(self.loads)
 
-    def compute(self, t: float, x: np.ndarray, z_dot: float) -> tuple[float, float, float]:
-        """``(F_axial [N], Q_phi [N m], Q_alpha [N m])`` summed over the loads at ``(t, x, z_dot)``."""
-        f = 0.0
-        for ld in self._axial:
-            f += float(ld.axial_force(t, x, np.float64(z_dot)))
-        q_phi = q_alpha = 0.0
-        for ld in self._generalized:
-            q = ld.generalized_force(t, x, np.float64(z_dot), self.model)
-            q_phi += float(q[0])
-            q_alpha += float(q[1])
+    def compute(self, t: float, x, z_dot: float) -> tuple[float, float, float]:
+        """``(F_axial [N], Q_phi [N m], Q_alpha [N m])`` summed over the loads at ``(t, x, z_dot)``.
+
+        ``x`` is the state (4 floats or an array (4,)), ``z_dot`` [m/s] a float; each load answers
+        through its float evaluators (``Load.axial_force_scalar``, ``generalized_force_scalar``).
+        """
+        f = q_phi = q_alpha = 0.0
+        for fa in self._axial:
+            f += fa(t, x, z_dot)
+        if self._generalized:
+            model = self.model
+            for fq in self._generalized:
+                q = fq(t, x, z_dot, model)
+                q_phi += q[0]
+                q_alpha += q[1]
         return f, q_phi, q_alpha
 
-    def apply(self, data, t: float, x: np.ndarray, z_dot: float) -> float:
+    def apply(self, data, t: float, x, z_dot: float) -> float:
         """Compute the loads at ``(t, x (4,), z_dot [m/s])`` and write them into ``data``; returns ``F``."""
         f, q_phi, q_alpha = self.compute(t, x, z_dot)
-        data.xfrc_applied[self.stator_body, 2] = f
-        data.qfrc_applied[self.rotor_dof] = q_phi
-        data.qfrc_applied[self.input_dof] = q_alpha
+        if data is not self._data:
+            self._data, self._xfrc, self._qfrc = data, data.xfrc_applied.reshape(-1), data.qfrc_applied
+        self._xfrc[self._xfrc_adr] = f
+        qfrc = self._qfrc
+        qfrc[self.rotor_dof] = q_phi
+        qfrc[self.input_dof] = q_alpha
         self.force = f
         self.generalized = (q_phi, q_alpha)
         return f

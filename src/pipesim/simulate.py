@@ -27,6 +27,7 @@ and ``manifest.json`` (parameters, options, package versions, git revision, wall
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import platform
@@ -41,6 +42,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import ConfigError, SimulationFailure
+from .plants.base import Plant
 from .references import DEFAULT_ALPHA_MARGIN, Reference
 
 __all__ = ["Result", "BatchResult", "simulate", "simulate_batch", "CSV_COLUMNS", "package_versions", "git_revision"]
@@ -308,36 +310,45 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     ts = t0 + dt * np.arange(n + 1)
     refs = reference.sample(ts) if reference is not None else np.full((n + 1, 6), np.nan)
     ref_rows = refs.tolist()
+    t_rows = ts.tolist()
 
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
-    get_state = plant.state_tuple if hasattr(plant, "state_tuple") else (lambda: tuple(plant.state.tolist()))
+    # the loop runs on Python floats and bound methods: per control interval it costs a few
+    # microseconds besides the plant and the controller (the MuJoCo plant's physics is ~30 us)
+    sample = plant.sample if hasattr(plant, "sample") else functools.partial(Plant.sample, plant)
     ctrl = controller.call_scalar
-    if hold == "continuous":
+    if hold == "zoh":
+        advance = plant.step
+    else:
         law = _continuous_law(ctrl, reference, lim)
+
+        def advance(_u):
+            plant.step_feedback(law)
     X, U, UD, Z, ZD, FD = [], [], [], [], [], []
+    x_append, u_append, ud_append = X.append, U.append, UD.append
+    z_append, zd_append, fd_append = Z.append, ZD.append, FD.append
     status, f_time, f_cause, f_msg = "ok", None, "", ""
     wall0 = time.perf_counter()
     isfinite = math.isfinite
     for k in range(n + 1):
-        tk = float(ts[k])
-        x = get_state()
-        ch = plant.channels()
-        X.append(x)
-        Z.append(ch["z"])
-        ZD.append(ch["z_dot"])
-        FD.append(ch["drag_force"])
+        tk = t_rows[k]
+        x, z, zd, fd = sample()
+        x_append(x)
+        z_append(z)
+        zd_append(zd)
+        fd_append(fd)
         try:
             ud = ctrl(tk, x, ref_rows[k])
         except (ValueError, OverflowError, ZeroDivisionError) as exc:
             ud = (math.nan, math.nan)
             f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
-        UD.append(ud)
+        ud_append(ud)
         if lim is not None:
             ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
         else:
             ua = ud
-        U.append(ua)
+        u_append(ua)
         if k == n:
             break
         if not (isfinite(ua[0]) and isfinite(ua[1])):
@@ -345,10 +356,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
             f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
             break
         try:
-            if hold == "zoh":
-                plant.step(ua)
-            else:
-                plant.step_feedback(law)
+            advance(ua)
         except SimulationFailure as exc:
             status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
             break

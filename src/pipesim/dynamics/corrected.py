@@ -87,22 +87,26 @@ class CorrectedModel(AnalyticModel):
         self._M = p.translating_mass
         self._m_alpha = p.steer_total_inertia
         self._Tf_max = p.axle_friction_torque_max
+        # products of constants in the order _terms multiplies them (same rounding, fewer lookups)
+        g = self._gamma
+        self._gId, self._gIs, self._g2Id = g * self._Id, g * self._Is, 2.0 * g * self._Id
+        self._MeR2 = self._Me * self._R**2
+        self._Kf, self._cs = p.rotor_damping, p.steer_damping
 
     # -- the equations, once, for any math namespace (numpy arrays or Python floats) -------
     def _terms(self, ops, phid, a, ad):
         """``(m_phi, h_phi, h_alpha)`` of the module docstring; ``ops`` is numpy or :mod:`math`."""
-        p = self.params
         s, co = ops.sin(a), ops.cos(a)
         sec = 1.0 / co
         t = s * sec
-        g = self._gamma
-        c = co - self._rho * sec                 # axle rate per unit phi_dot
-        dc = -s - self._rho * sec * t            # dc/dalpha
-        m_phi = self._I0 + g * self._Id * s * s + g * self._Is * c * c + self._Me * self._R**2 * t * t
-        coriolis = g * self._Is * c * (dc - s) + 2.0 * g * self._Id * s * co + self._Me * self._R**2 * t * sec * sec
+        rho, gIs, MeR2 = self._rho, self._gIs, self._MeR2   # Gamma I_s, M_e R^2
+        c = co - rho * sec                       # axle rate per unit phi_dot
+        dc = -s - rho * sec * t                  # dc/dalpha
+        m_phi = self._I0 + self._gId * s * s + gIs * c * c + MeR2 * t * t
+        coriolis = gIs * c * (dc - s) + self._g2Id * s * co + MeR2 * t * sec * sec
         friction = self._Tf_max * abs(s) * ops.tanh(phid / self.friction_velocity)
-        h_phi = coriolis * ad * phid + self._R * t * self._M * self.axial_gravity + p.rotor_damping * phid + friction
-        h_alpha = -g * phid * phid * s * (self._Id * co - self._Is * c) + p.steer_damping * ad
+        h_phi = coriolis * ad * phid + self._R * t * self._M * self.axial_gravity + self._Kf * phid + friction
+        h_alpha = -self._gamma * phid * phid * s * (self._Id * co - self._Is * c) + self._cs * ad
         return m_phi, h_phi, h_alpha
 
     # -- pieces, each (...,) ----------------------------------------------------------------

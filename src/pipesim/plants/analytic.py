@@ -154,13 +154,20 @@ class AnalyticPlant(Plant):
                 # m_phi only scales the direct generalized forces, not the axial force: pass 0
                 f = f + self._aload(self._t, phid, a, ad, 0.0)[2]
             return {"z": z.copy(), "z_dot": self._R * np.tan(a) * phid, "drag_force": f}
+        _, z, zd, f = self.sample()
+        return {"z": z, "z_dot": zd, "drag_force": f}
+
+    def sample(self) -> tuple[tuple[float, float, float, float], float, float, float]:
+        """``(x, z, z_dot, drag_force)`` of a single run as floats (see :meth:`Plant.sample`)."""
+        if self._batch:
+            raise ConfigError("sample() reads a single run; a batch has state and channels()")
         y = self._y
         zd = self._R * math.tan(y[2]) * y[1]
         f = 0.0
         if self._sload is not None:
             # m_phi only scales the direct generalized forces, not the axial force: pass 0
             f = self._sload(self._t, y[1], y[2], y[3], 0.0)[2]
-        return {"z": y[4], "z_dot": zd, "drag_force": f}
+        return (y[0], y[1], y[2], y[3]), y[4], zd, f
 
     def step(self, u) -> None:
         t0 = self._t

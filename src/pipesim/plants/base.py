@@ -51,6 +51,16 @@ class Plant(ABC):
         """Other measured quantities at the current time: at least ``z`` [m], ``z_dot`` [m/s] and
         ``drag_force`` [N, along +z]; plants may add more (e.g. wheel normal forces)."""
 
+    def sample(self) -> tuple[tuple[float, float, float, float], float, float, float]:
+        """``(x, z, z_dot, drag_force)`` at the current time: the state as four floats and the
+        :data:`PLANT_CHANNELS`, what the closed-loop runner records at every control instant.
+
+        The default reads :attr:`state` and :meth:`channels`; plants override it with a cheaper
+        read of the same values (it runs once per control interval).
+        """
+        ch = self.channels()
+        return tuple(self.state.tolist()), ch["z"], ch["z_dot"], ch["drag_force"]
+
     def describe(self) -> dict:
         """Options of this plant, for manifests."""
         return {"plant": self.name, "control_dt": self.control_dt}

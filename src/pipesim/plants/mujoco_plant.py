@@ -200,6 +200,7 @@ class MujocoPlant(Plant):
         self.analytic = CorrectedModel(params, pipe=pipe, gravity=gravity)
         self.plugin = DragPlugin(loads, self.analytic, stator_body=self.idx.stator_body,
                                  rotor_dof=self.idx.rotor_dof, input_dof=self.idx.input_dof)
+        self._has_loads = self.plugin.active
         m = self.model
         self._R = params.pipe_radius
         self._tf_max = params.axle_friction_torque_max
@@ -218,6 +219,12 @@ class MujocoPlant(Plant):
         d, ix = self.data, self.idx
         self._qpos, self._qvel, self._xpos, self._sd = d.qpos, d.qvel, d.xpos, d.sensordata
         self._rotor_dof, self._wz_dof = ix.rotor_dof, ix.stator_dof + 5
+        # addresses of x = (phi, phi_dot, alpha, alpha_dot), z and z_dot, read as floats by .item
+        self._adr_x = (int(ix.rotor_qpos), int(ix.rotor_dof), int(ix.input_qpos), int(ix.input_dof))
+        self._adr_z, self._adr_zd = int(ix.stator_qpos) + 2, int(ix.stator_dof) + 2
+        self._ctrl = d.ctrl
+        self._frictionloss = self.model.dof_frictionloss
+        self._warn = d.warning.number      # live view of MuJoCo's warning counters
         self._wheel_bodies = np.ascontiguousarray(ix.wheel_bodies, dtype=np.intp)
         self._xmat = d.xmat
         self._leg_bodies = np.array([self.model.body(f"{kind}_leg_{k}").id for kind in ("rotor", "stator")
@@ -340,10 +347,11 @@ class MujocoPlant(Plant):
     # ------------------------------------------------------------------------------------------
     def _set_friction(self, alpha: float) -> None:
         """Eq. 13 as the rotor hinge's dry friction [N m] (and its softness if ``regularized``)."""
-        m, r = self.model, self.idx.rotor_dof
+        r = self._rotor_dof
         tf = self._tf_max * abs(math.sin(alpha))
-        m.dof_frictionloss[r] = tf
+        self._frictionloss[r] = tf
         if self.axle_friction_law == "regularized" and tf > 0.0:
+            m = self.model
             self._unit[0, r] = 1.0
             mujoco.mj_solveM(m, self.data, self._minv_col, self._unit)
             self._unit[0, r] = 0.0
@@ -409,25 +417,29 @@ class MujocoPlant(Plant):
             np.multiply(np.conjugate(h), -_SQRT_HALF, out=self._mquat_yz)
 
     def _apply_loads(self) -> None:
-        if self.plugin.active:
-            self.plugin.apply(self.data, self.data.time, self.state, self.z_dot)
+        if self._has_loads:
+            q, v = self._qpos.item, self._qvel.item
+            a = self._adr_x
+            self.plugin.apply(self.data, self.data.time, (q(a[0]), v(a[1]), q(a[2]), v(a[3])), v(self._adr_zd))
 
     # ------------------------------------------------------------------------------------------
     def step(self, u: np.ndarray) -> None:
         """Advance ``control_dt`` with ``u = (T_m, T_s)`` [N m] held (zero-order hold)."""
         if self._failed is not None:
             raise self._failed
-        m, d, ix = self.model, self.data, self.idx
-        d.ctrl[0] = u[0]
-        d.ctrl[1] = u[1]
-        self._set_friction(d.qpos[ix.input_qpos])
+        m, d = self.model, self.data
+        ctrl = self._ctrl
+        ctrl[0] = u[0]
+        ctrl[1] = u[1]
+        self._set_friction(self._qpos.item(self._adr_x[2]))
         dt = self.timestep
         if self.wall_update == "native" and self.load_update == "interval":
             self._apply_loads()
-            c0 = self._ud[self._counter]
-            mujoco.mj_step(m, d, self.nstep)
-            if self._ud[self._counter] - c0 != self.nstep:
-                if d.warning.number.any():  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
+            ud, nstep = self._ud, self.nstep
+            c0 = ud.item(self._counter)
+            mujoco.mj_step(m, d, nstep)
+            if ud.item(self._counter) - c0 != nstep:
+                if any(self._warn.tolist()):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
                     self._check()
                 raise ConfigError("the native wall callback did not run (mjcb_control was replaced?); "
                                   "use wall_update='step'")
@@ -460,18 +472,24 @@ class MujocoPlant(Plant):
         raise self._failed
 
     def _check(self) -> None:
-        d, ix = self.data, self.idx
-        t = d.time
-        if d.warning.number.any():
+        """The failure checks of the module docstring (every control interval: scalar reads and
+        comparisons first; a numpy reduction on these small arrays costs ~0.6 us)."""
+        d = self.data
+        if any(self._warn.tolist()):
             names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
             self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
-        if not (math.isfinite(self._qvel.sum()) and math.isfinite(self._qpos.sum())):
-            self._fail("non-finite state (NaN or inf)", "diverged")
         q, v = self._qpos, self._qvel
-        screw = self._R * math.tan(q[ix.input_qpos]) * v[ix.rotor_dof]
-        slip = v[ix.stator_dof + 2] - screw
+        # v.v + q.q is finite iff every entry is, short of an overflow (|entry| > ~1e153): numpy's
+        # sums then decide, as they always did
+        if not math.isfinite(v.dot(v) + q.dot(q)) and not (
+                math.isfinite(v.sum()) and math.isfinite(q.sum())):
+            self._fail("non-finite state (NaN or inf)", "diverged")
+        _, rotor_dof, input_qpos, _ = self._adr_x
+        screw = self._R * math.tan(q.item(input_qpos)) * v.item(rotor_dof)
+        slip = v.item(self._adr_zd) - screw
         limit = self.slip_abs + self.slip_rel * abs(screw)
         if abs(slip) > limit:
+            t = d.time
             if self._slip_since is None:
                 self._slip_since = t
             # sustained for slip_time, or at once if ten times the limit (a wheel losing its wall
@@ -484,7 +502,8 @@ class MujocoPlant(Plant):
             self._slip_since = None
         fn = self._fn
         fmin = self.lost_wall_fraction * self.params.normal_force
-        if fn.min() < fmin:
+        # the float min first (cheap); numpy's min decides (it propagates a NaN)
+        if min(fn.tolist()) < fmin and fn.min() < fmin:
             k = int(np.argmin(fn))
             wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
             self._fail(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
@@ -496,8 +515,20 @@ class MujocoPlant(Plant):
 
     @property
     def state(self) -> np.ndarray:
-        q, v, ix = self.data.qpos, self.data.qvel, self.idx
-        return np.array([q[ix.rotor_qpos], v[ix.rotor_dof], q[ix.input_qpos], v[ix.input_dof]])
+        return np.array(self.state_tuple())
+
+    def state_tuple(self) -> tuple[float, float, float, float]:
+        """Current state as four floats (what :attr:`state` holds)."""
+        q, v = self._qpos.item, self._qvel.item
+        a = self._adr_x
+        return q(a[0]), v(a[1]), q(a[2]), v(a[3])
+
+    def sample(self) -> tuple[tuple[float, float, float, float], float, float, float]:
+        """``(state, z, z_dot, drag_force)`` as floats (see :meth:`Plant.sample`)."""
+        q, v = self._qpos.item, self._qvel.item
+        a = self._adr_x
+        return ((q(a[0]), v(a[1]), q(a[2]), v(a[3])), q(self._adr_z), v(self._adr_zd),
+                float(self.plugin.force))
 
     @property
     def z(self) -> float:
