@@ -230,7 +230,9 @@ def _doa(s: Study, axis: str, base: str):
             elif not r.ok:
                 why = f"{off:g} rad: {r.failure_cause}"
             else:
-                why = f"{off:g} rad: |e| = {abs(r.errors()[-1, k]):.2g} rad at the end"
+                e = np.abs(r.errors()[:, k])
+                why = (f"{off:g} rad: |e| grew to {np.max(e):.2g} rad" if np.max(e) > 1.5 * e[0] + spec.tolerance
+                       else f"{off:g} rad: |e| = {e[-1]:.2g} rad at the end")
             break
         best = off
     return best, pts[-1][0], why
