@@ -325,8 +325,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
 
         def advance(_u):
             plant.step_feedback(law)
-    X, U, UD, Z, ZD, FD = [], [], [], [], [], []
-    x_append, u_append, ud_append = X.append, U.append, UD.append
+    X, U, UD, Z, ZD, FD = [], [], [], [], [], []       # X, U, UD flat: rows of 4, 2, 2 numbers
+    x_extend, u_extend, ud_extend = X.extend, U.extend, UD.extend
     z_append, zd_append, fd_append = Z.append, ZD.append, FD.append
     status, f_time, f_cause, f_msg = "ok", None, "", ""
     wall0 = time.perf_counter()
@@ -334,7 +334,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     for k in range(n + 1):
         tk = t_rows[k]
         x, z, zd, fd = sample()
-        x_append(x)
+        x_extend(x)
         z_append(z)
         zd_append(zd)
         fd_append(fd)
@@ -343,12 +343,12 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         except (ValueError, OverflowError, ZeroDivisionError) as exc:
             ud = (math.nan, math.nan)
             f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
-        ud_append(ud)
+        ud_extend(ud)
         if lim is not None:
             ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
         else:
             ua = ud
-        u_append(ua)
+        u_extend(ua)
         if k == n:
             break
         if not (isfinite(ua[0]) and isfinite(ua[1])):
@@ -361,9 +361,9 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
             status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
             break
     wall = time.perf_counter() - wall0
-    m = len(X)
-    ud = np.asarray(UD, dtype=float).reshape(m, 2)
-    ua = np.asarray(U, dtype=float).reshape(m, 2)
+    m = len(Z)
+    ud = np.array(UD, dtype=float).reshape(m, 2)
+    ua = np.array(U, dtype=float).reshape(m, 2)
     sat = (ua != ud) if lim is not None else np.zeros_like(ua, dtype=bool)
     channels = {
         "z": np.asarray(Z, dtype=float), "z_dot": np.asarray(ZD, dtype=float),
@@ -384,7 +384,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         manifest["parameters"] = params.as_dict()
     if metadata:
         manifest.update(metadata)
-    return Result(t=ts[:m].copy(), x=np.asarray(X, dtype=float).reshape(m, 4), u=ua, ref=refs[:m].copy(),
+    return Result(t=ts[:m].copy(), x=np.array(X, dtype=float).reshape(m, 4), u=ua, ref=refs[:m].copy(),
                   channels=channels, status=status, failure_time=f_time, failure_cause=f_cause,
                   failure_message=f_msg, wall_time=wall, manifest=manifest)
 
