@@ -219,11 +219,13 @@ class MujocoPlant(Plant):
         d, ix = self.data, self.idx
         self._qpos, self._qvel, self._xpos, self._sd = d.qpos, d.qvel, d.xpos, d.sensordata
         self._rotor_dof, self._wz_dof = ix.rotor_dof, ix.stator_dof + 5
-        # addresses of x = (phi, phi_dot, alpha, alpha_dot), z and z_dot, read as floats by .item
+        # addresses of x = (phi, phi_dot, alpha, alpha_dot), z and z_dot; scalars are read and
+        # written through memoryviews (Python floats, ~20 ns an access against ~45 ns for numpy)
         self._adr_x = (int(ix.rotor_qpos), int(ix.rotor_dof), int(ix.input_qpos), int(ix.input_dof))
         self._adr_z, self._adr_zd = int(ix.stator_qpos) + 2, int(ix.stator_dof) + 2
+        self._q_mv, self._v_mv = memoryview(d.qpos), memoryview(d.qvel)
         self._ctrl = d.ctrl
-        self._frictionloss = self.model.dof_frictionloss
+        self._frictionloss = memoryview(self.model.dof_frictionloss)
         self._warn = d.warning.number      # live view of MuJoCo's warning counters
         self._wheel_bodies = np.ascontiguousarray(ix.wheel_bodies, dtype=np.intp)
         self._xmat = d.xmat
@@ -268,7 +270,7 @@ class MujocoPlant(Plant):
         ud[OFFSETS["wheels"]: OFFSETS["wheels"] + 6] = self._wheel_bodies
         ud[OFFSETS["mocap"]: OFFSETS["mocap"] + 6] = self.idx.mocap_ids
         self._ud_config = ud         # written into data.userdata by reset (mj_resetData clears it)
-        self._ud = self.data.userdata
+        self._ud = memoryview(self.data.userdata)
         self._counter = OFFSETS["counter"]
 
     def _calibrate_springs(self) -> None:
@@ -418,9 +420,8 @@ class MujocoPlant(Plant):
 
     def _apply_loads(self) -> None:
         if self._has_loads:
-            q, v = self._qpos.item, self._qvel.item
-            a = self._adr_x
-            self.plugin.apply(self.data, self.data.time, (q(a[0]), v(a[1]), q(a[2]), v(a[3])), v(self._adr_zd))
+            q, v, a = self._q_mv, self._v_mv, self._adr_x
+            self.plugin.apply(self.data, self.data.time, (q[a[0]], v[a[1]], q[a[2]], v[a[3]]), v[self._adr_zd])
 
     # ------------------------------------------------------------------------------------------
     def step(self, u: np.ndarray) -> None:
@@ -431,24 +432,25 @@ class MujocoPlant(Plant):
         ctrl = self._ctrl
         ctrl[0] = u[0]
         ctrl[1] = u[1]
-        self._set_friction(self._qpos.item(self._adr_x[2]))
-        dt = self.timestep
+        self._set_friction(self._q_mv[self._adr_x[2]])
         if self.wall_update == "native" and self.load_update == "interval":
             self._apply_loads()
             ud, nstep = self._ud, self.nstep
-            c0 = ud.item(self._counter)
+            c0 = ud[self._counter]
             mujoco.mj_step(m, d, nstep)
-            if ud.item(self._counter) - c0 != nstep:
+            if ud[self._counter] - c0 != nstep:
                 if any(self._warn.tolist()):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
                     self._check()
                 raise ConfigError("the native wall callback did not run (mjcb_control was replaced?); "
                                   "use wall_update='step'")
         elif self.wall_update == "interval" and self.load_update == "interval":
+            dt = self.timestep
             self._apply_loads()
             # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
             self._place_walls(0.5 * (self.nstep - 1) * dt)
             mujoco.mj_step(m, d, self.nstep)
         else:
+            dt = self.timestep
             if self.load_update == "interval":
                 self._apply_loads()
             if self.wall_update == "interval":
@@ -485,8 +487,9 @@ class MujocoPlant(Plant):
                 math.isfinite(v.sum()) and math.isfinite(q.sum())):
             self._fail("non-finite state (NaN or inf)", "diverged")
         _, rotor_dof, input_qpos, _ = self._adr_x
-        screw = self._R * math.tan(q.item(input_qpos)) * v.item(rotor_dof)
-        slip = v.item(self._adr_zd) - screw
+        qm, vm = self._q_mv, self._v_mv
+        screw = self._R * math.tan(qm[input_qpos]) * vm[rotor_dof]
+        slip = vm[self._adr_zd] - screw
         limit = self.slip_abs + self.slip_rel * abs(screw)
         if abs(slip) > limit:
             t = d.time
@@ -519,16 +522,13 @@ class MujocoPlant(Plant):
 
     def state_tuple(self) -> tuple[float, float, float, float]:
         """Current state as four floats (what :attr:`state` holds)."""
-        q, v = self._qpos.item, self._qvel.item
-        a = self._adr_x
-        return q(a[0]), v(a[1]), q(a[2]), v(a[3])
+        q, v, a = self._q_mv, self._v_mv, self._adr_x
+        return q[a[0]], v[a[1]], q[a[2]], v[a[3]]
 
     def sample(self) -> tuple[tuple[float, float, float, float], float, float, float]:
         """``(state, z, z_dot, drag_force)`` as floats (see :meth:`Plant.sample`)."""
-        q, v = self._qpos.item, self._qvel.item
-        a = self._adr_x
-        return ((q(a[0]), v(a[1]), q(a[2]), v(a[3])), q(self._adr_z), v(self._adr_zd),
-                float(self.plugin.force))
+        q, v, a = self._q_mv, self._v_mv, self._adr_x
+        return (q[a[0]], v[a[1]], q[a[2]], v[a[3]]), q[self._adr_z], v[self._adr_zd], self.plugin.force
 
     @property
     def z(self) -> float:
