@@ -226,7 +226,7 @@ class MujocoPlant(Plant):
         self._q_mv, self._v_mv = memoryview(d.qpos), memoryview(d.qvel)
         self._ctrl = d.ctrl
         self._frictionloss = memoryview(self.model.dof_frictionloss)
-        self._warn = d.warning.number      # live view of MuJoCo's warning counters
+        self._warn = memoryview(d.warning.number)   # live view of MuJoCo's warning counters
         self._wheel_bodies = np.ascontiguousarray(ix.wheel_bodies, dtype=np.intp)
         self._xmat = d.xmat
         self._leg_bodies = np.array([self.model.body(f"{kind}_leg_{k}").id for kind in ("rotor", "stator")
@@ -439,7 +439,7 @@ class MujocoPlant(Plant):
             c0 = ud[self._counter]
             mujoco.mj_step(m, d, nstep)
             if ud[self._counter] - c0 != nstep:
-                if any(self._warn.tolist()):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
+                if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
                     self._check()
                 raise ConfigError("the native wall callback did not run (mjcb_control was replaced?); "
                                   "use wall_update='step'")
@@ -477,7 +477,7 @@ class MujocoPlant(Plant):
         """The failure checks of the module docstring (every control interval: scalar reads and
         comparisons first; a numpy reduction on these small arrays costs ~0.6 us)."""
         d = self.data
-        if any(self._warn.tolist()):
+        if any(self._warn):
             names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
             self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
         q, v = self._qpos, self._qvel
