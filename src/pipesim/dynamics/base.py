@@ -82,27 +82,40 @@ class AnalyticModel(ABC):
         self.axial_gravity = params.gravity * math.sin(self.inclination) if gravity else 0.0
 
     # --- to implement -------------------------------------------------------------------------
+    #: Inertia of the steering degree of freedom [kg m^2] (constant in both models).
+    _m_alpha: float
+
     @abstractmethod
+    def _terms(self, ops, phid, a, ad):
+        """``(m_phi, h_phi, h_alpha)`` from ``phi_dot``, ``alpha``, ``alpha_dot``.
+
+        The model's equations, written once: ``ops`` is numpy (arrays of any shape) or
+        :mod:`math` (Python floats, the single-run fast path; numpy on scalars costs more than
+        the physics).
+        """
+
+    # --- the equations in the forms callers need -------------------------------------------------
     def mass(self, x: np.ndarray) -> np.ndarray:
         """Diagonal of the mass matrix ``(m_phi, m_alpha)`` [kg m^2], shape ``(..., 2)``."""
+        x = np.asarray(x, dtype=float)
+        m_phi, _, _ = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
+        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
 
-    @abstractmethod
     def bias(self, x: np.ndarray) -> np.ndarray:
         """Bias generalized forces ``(h_phi, h_alpha)`` [N m], shape ``(..., 2)``."""
-
-    @abstractmethod
-    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats (fast path of single runs)."""
+        x = np.asarray(x, dtype=float)
+        _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
+        return np.stack([h_phi, h_alpha], axis=-1)
 
     def terms_array(self, phid: np.ndarray, a: np.ndarray, ad: np.ndarray):
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays of shape ``(...)`` in one pass (batch fast path).
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays in one pass (batch fast path; ``m_alpha`` a float)."""
+        m_phi, h_phi, h_alpha = self._terms(np, phid, a, ad)
+        return m_phi, self._m_alpha, h_phi, h_alpha
 
-        Generic version via :meth:`mass` and :meth:`bias`; subclasses may compute it in one pass.
-        """
-        phid, a, ad = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (phid, a, ad)))
-        x = np.stack([np.zeros_like(phid), phid, a, ad], axis=-1)
-        m, h = self.mass(x), self.bias(x)
-        return m[..., 0], m[..., 1], h[..., 0], h[..., 1]
+    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
+        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats (fast path of single runs)."""
+        m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)
+        return m_phi, self._m_alpha, h_phi, h_alpha
 
     # --- derived ------------------------------------------------------------------------------
     def accel(self, x: np.ndarray, u: np.ndarray, q_ext: np.ndarray | None = None) -> np.ndarray:

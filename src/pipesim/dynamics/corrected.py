@@ -40,8 +40,6 @@ turn a resting rotor.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..params import RobotParams
@@ -125,26 +123,6 @@ class CorrectedModel(AnalyticModel):
         x = np.asarray(x, dtype=float)
         return self._Tf_max * np.abs(np.sin(x[..., 2])) * np.tanh(x[..., 1] / self.friction_velocity)
 
-    # -- interface ----------------------------------------------------------------------------
-    def mass(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        m_phi, _, _ = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
-        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
-
-    def bias(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
-        return np.stack([h_phi, h_alpha], axis=-1)
-
-    def terms_array(self, phid, a, ad):
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays in one pass (``m_alpha`` a float)."""
-        m_phi, h_phi, h_alpha = self._terms(np, phid, a, ad)
-        return m_phi, self._m_alpha, h_phi, h_alpha
-
-    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats, without numpy overhead."""
-        m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)
-        return m_phi, self._m_alpha, h_phi, h_alpha
 
     def energy(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Kinetic plus gravitational energy [J] at state ``x`` (..., 4) and axial position ``z`` (...)."""

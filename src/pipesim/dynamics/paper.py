@@ -20,10 +20,6 @@ The mass "matrix" is ``diag(Gamma alpha_m b^2 + I_B + R^2 alpha_M tan^2 a, Gamma
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from ..params import RobotParams
 from .base import AnalyticModel
 
@@ -63,22 +59,3 @@ class PaperModel(AnalyticModel):
         h_alpha = -self._R**2 * self._aM * t * sec2 * phid * phid + lrg * sec2 * phid
         return m_phi, h_phi, h_alpha
 
-    def mass(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        m_phi, _, _ = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
-        return np.stack([m_phi, np.full_like(m_phi, self._m_alpha)], axis=-1)
-
-    def bias(self, x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        _, h_phi, h_alpha = self._terms(np, x[..., 1], x[..., 2], x[..., 3])
-        return np.stack([h_phi, h_alpha], axis=-1)
-
-    def terms_array(self, phid, a, ad):
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for arrays in one pass (``m_alpha`` a float)."""
-        m_phi, h_phi, h_alpha = self._terms(np, phid, a, ad)
-        return m_phi, self._m_alpha, h_phi, h_alpha
-
-    def terms_scalar(self, phid: float, a: float, ad: float) -> tuple[float, float, float, float]:
-        """``(m_phi, m_alpha, h_phi, h_alpha)`` for Python floats, without numpy overhead."""
-        m_phi, h_phi, h_alpha = self._terms(math, phid, a, ad)
-        return m_phi, self._m_alpha, h_phi, h_alpha
