@@ -170,36 +170,21 @@ class AnalyticPlant(Plant):
         return (y[0], y[1], y[2], y[3]), y[4], zd, f
 
     def step(self, u) -> None:
-        t0 = self._t
-        try:
-            if self._batch:
+        if self._batch:
+            ub = np.asarray(u, dtype=float)
+
+            def integrate(t0):
                 with np.errstate(all="ignore"):
-                    self._yb = self._rk4_batch(np.asarray(u, dtype=float), t0)
+                    self._yb = self._rk4_batch(ub, t0)
                 ok = all(bool(np.all(np.isfinite(v))) for v in self._yb)
-                amax = float(np.max(np.abs(self._yb[2]))) if ok else float("nan")
-            else:
-                u0, u1 = float(u[0]), float(u[1])
-                if self.integrator == "rk4":
-                    self._y = self._rk4_scalar(u0, u1, t0)
-                else:
-                    self._y = self._ivp(u0, u1, t0)
-                ok = all(math.isfinite(v) for v in self._y)
-                amax = abs(self._y[2]) if ok else float("nan")
-        except (ValueError, OverflowError, ZeroDivisionError) as exc:
-            # math.sin(inf) and friends: the state ran away inside the interval
-            self._k += 1
-            self._t = self._t0 + self._k * self.control_dt
-            raise SimulationFailure(f"state diverged between t = {t0:.6g} s and {self._t:.6g} s ({exc})",
-                                    time=t0, cause="non-finite state (divergence)") from None
-        self._k += 1
-        self._t = self._t0 + self._k * self.control_dt
-        if not ok:
-            raise SimulationFailure(f"state became non-finite between t = {t0:.6g} s and {self._t:.6g} s",
-                                    time=t0, cause="non-finite state (divergence)")
-        if amax >= self.alpha_limit:
-            raise SimulationFailure(
-                f"|alpha| reached {amax:.4f} rad >= {self.alpha_limit:.4f} rad (screw singular at pi/2) "
-                f"by t = {self._t:.6g} s", time=self._t, cause="alpha reached the singular limit")
+                return ok, float(np.max(np.abs(self._yb[2]))) if ok else float("nan")
+        else:
+            u0, u1 = float(u[0]), float(u[1])
+
+            def integrate(t0):
+                self._y = self._rk4_scalar(u0, u1, t0) if self.integrator == "rk4" else self._ivp(u0, u1, t0)
+                return self._single_checks()
+        self._advance(integrate)
 
     def step_feedback(self, law) -> None:
         """Advance one control interval with the input re-evaluated at every integrator stage.
@@ -211,15 +196,24 @@ class AnalyticPlant(Plant):
         """
         if self._batch:
             raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
+
+        def integrate(t0):
+            self._y = self._rk4_law(law, t0) if self.integrator == "rk4" else self._ivp(None, None, t0, law=law)
+            return self._single_checks()
+        self._advance(integrate)
+
+    def _single_checks(self) -> tuple[bool, float]:
+        ok = all(math.isfinite(v) for v in self._y)
+        return ok, (abs(self._y[2]) if ok else float("nan"))
+
+    def _advance(self, integrate) -> None:
+        """Run ``integrate(t0) -> (finite, max |alpha|)`` over one interval, advance the clock and
+        turn a divergence or the singular limit into a :class:`SimulationFailure`."""
         t0 = self._t
         try:
-            if self.integrator == "rk4":
-                self._y = self._rk4_law(law, t0)
-            else:
-                self._y = self._ivp(None, None, t0, law=law)
-            ok = all(math.isfinite(v) for v in self._y)
-            amax = abs(self._y[2]) if ok else float("nan")
+            ok, amax = integrate(t0)
         except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            # math.sin(inf) and friends: the state ran away inside the interval
             self._k += 1
             self._t = self._t0 + self._k * self.control_dt
             raise SimulationFailure(f"state diverged between t = {t0:.6g} s and {self._t:.6g} s ({exc})",
