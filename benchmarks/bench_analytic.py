@@ -12,8 +12,8 @@ RK4 with 4 substeps.
 
 Usage::
 
-    /tmp/venv/bin/python benchmarks/bench_analytic.py            # full: 1024 separate runs (~2 min)
-    /tmp/venv/bin/python benchmarks/bench_analytic.py --separate 64
+    python benchmarks/bench_analytic.py            # full: 1024 separate runs (~2 min)
+    python benchmarks/bench_analytic.py --separate 64
 """
 
 from __future__ import annotations
