@@ -14,6 +14,7 @@ corrected model (the paper-model controllers on MuJoCo are reported where they m
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
@@ -434,32 +435,71 @@ def _replay_dev(r, src, t_to: float | None = None) -> dict[str, float]:
 _REPLAY_WINDOW = 2.0  # s: the window of issue 3's open-loop comparison
 
 
+def _steered_comparison(s: Study, a: str) -> dict[str, dict | str]:
+    """Issue 3's dynamics test on the study's parameters: the same T_m profile on MuJoCo and on each
+    analytic model, alpha driven by one steering law on both plants (the steering equation is
+    open-loop unstable, so an open-loop replay measures that instability, not the model)."""
+    from .scenarios import build_params
+
+    sc = s.scenarios.get(a)
+    if sc is None:
+        return {}
+    return _steered_runs(build_params(sc.run("smc_corrected")), 0.5 if s.quick else _REPLAY_WINDOW)
+
+
+@functools.lru_cache(maxsize=4)
+def _steered_runs(params, t_end: float) -> dict[str, dict | str]:
+    """The two comparisons of :func:`_steered_comparison` (deterministic, so cached per parameter set)."""
+    from .errors import PipesimError
+    from .mujoco_validation import dynamics_comparison
+
+    out: dict[str, dict | str] = {}
+    for model in ("paper", "corrected"):
+        try:
+            r = dynamics_comparison(params, "vertical", t_end=t_end, against=model)
+            out[model] = {k: r[k] for k in ("phi_rrms", "alpha_rrms", "z_rrms")}
+        except PipesimError as exc:  # a run that fails is a result, reported as such
+            out[model] = f"stopped: {' '.join(str(exc).split())}"
+    out["t_end"] = t_end
+    return out
+
+
 def _c_model_vs_adams(s: Study) -> ClaimRow:
     a = "adams_study"
     src = s.get(a, "smc_corrected")
+    steered = _steered_comparison(s, a)
 
-    def cell(rid):
+    def steered_cell(model):
+        r = steered.get(model)
+        if r is None:
+            return ""
+        if isinstance(r, str):
+            return f"; steered comparison {r}"
+        return (f"; steered comparison (issue 3's test, {steered['t_end']:g} s): phi {r['phi_rrms']:.2g}, "
+                f"alpha {r['alpha_rrms']:.2g}, z {r['z_rrms']:.2g}")
+
+    def cell(rid, model):
         r = s.get(a, rid)
         if r is None or src is None:
-            return "not run"
-        w, full = _replay_dev(r, src, _REPLAY_WINDOW), _replay_dev(r, src)
-        return (f"relative RMS against MuJoCo over the first {_REPLAY_WINDOW:g} s: phi {w['phi']:.2g}, alpha "
-                f"{w['alpha']:.2g}, z {w['z']:.2g}; over {_horizon(r):.3g} s: phi {full['phi']:.2g}, alpha "
-                f"{full['alpha']:.2g}, z {full['z']:.2g}" + _status(r))
+            return "not run" + steered_cell(model)
+        w = _replay_dev(r, src, _REPLAY_WINDOW)
+        return (f"open-loop replay of SMC's MuJoCo inputs, first {_REPLAY_WINDOW:g} s: phi {w['phi']:.2g}, alpha "
+                f"{w['alpha']:.2g}, z {w['z']:.2g}" + _status(r) + steered_cell(model))
 
-    vals = (cell("replay_paper"), cell("replay_corrected"), "the plant itself" + _status(src))
-    rc, rp = s.get(a, "replay_corrected"), s.get(a, "replay_paper")
-    if rc is None or rp is None or src is None:
+    vals = (cell("replay_paper", "paper"), cell("replay_corrected", "corrected"), "the plant itself" + _status(src))
+    sp, sc_ = steered.get("paper"), steered.get("corrected")
+    if not isinstance(sp, dict) or not isinstance(sc_, dict):
         return ClaimRow("model_vs_adams", "the model (Eqs. 14-16) is verified against ADAMS [32]",
-                        "text after Fig. 6", NOT_RECOVERABLE, vals, NOT_CHECKABLE, "the replay runs did not run.")
-    ep = _replay_dev(rp, src, _REPLAY_WINDOW)
-    ec = _replay_dev(rc, src, _REPLAY_WINDOW)
-    good = ep["phi"] < 0.03 and ep["z"] < 0.03
+                        "text after Fig. 6", NOT_RECOVERABLE, vals, NOT_CHECKABLE,
+                        "the steered comparison did not finish on both models.")
+    good = sp["phi_rrms"] < 0.03 and sp["z_rrms"] < 0.03
     return ClaimRow("model_vs_adams", "the model (Eqs. 14-16) is verified against ADAMS [32]", "text after Fig. 6",
                     NOT_RECOVERABLE + " (verified, no number)", vals, REPRODUCED if good else NOT_REPRODUCED,
-                    f"replaying SMC's MuJoCo inputs open loop, the paper model's phi and z deviate from MuJoCo by "
-                    f"{ep['phi']:.2g} and {ep['z']:.2g} (relative RMS, first {_REPLAY_WINDOW:g} s), the corrected "
-                    f"model's by {ec['phi']:.2g} and {ec['z']:.2g} (criterion: 3 %, as in issue 3's open-loop test).")
+                    f"with the same T_m profile and one steering law on both plants, the paper model's phi and z "
+                    f"deviate from MuJoCo by {sp['phi_rrms']:.2g} and {sp['z_rrms']:.2g} (relative RMS over "
+                    f"{steered['t_end']:g} s), the corrected model's by {sc_['phi_rrms']:.2g} and "
+                    f"{sc_['z_rrms']:.2g} (criterion: 3 %, as in issue 3's test). The open-loop replays diverge "
+                    "on both models because the steering equation is open-loop unstable.")
 
 
 def _c_kinematics(s: Study) -> ClaimRow:
