@@ -50,6 +50,9 @@ _CONTROLLERS = ("smc", "fl", "lqr", "none")
 _DRAGS = ("none", "eq60", "eq14")
 _DISTURBANCES = ("none", "sin")
 _HOLDS = ("zoh", "continuous")
+#: Run keys whose value is one of a fixed set of names.
+_CHOICES = {"plant": _PLANTS, "model": _MODELS, "controller_model": _MODELS, "controller": _CONTROLLERS,
+            "drag": _DRAGS, "disturbance": _DISTURBANCES, "hold": _HOLDS}
 
 #: Default value of every run key (``id`` has none and is required).
 RUN_DEFAULTS: dict[str, Any] = {
@@ -119,23 +122,8 @@ def _validate_run_values(scen: str, run: str | None, d: Mapping[str, Any]) -> di
             if key == "id" and not _ID_RE.match(v):
                 raise ConfigError(f"{_where(scen, run, key)} must be a lower-case slug (a-z, 0-9, _ or -), got {v!r}")
             out[key] = v
-        elif key == "plant":
-            _check_choice(scen, run, key, v, _PLANTS)
-            out[key] = v
-        elif key in ("model", "controller_model"):
-            _check_choice(scen, run, key, v, _MODELS)
-            out[key] = v
-        elif key == "controller":
-            _check_choice(scen, run, key, v, _CONTROLLERS)
-            out[key] = v
-        elif key == "drag":
-            _check_choice(scen, run, key, v, _DRAGS)
-            out[key] = v
-        elif key == "disturbance":
-            _check_choice(scen, run, key, v, _DISTURBANCES)
-            out[key] = v
-        elif key == "hold":
-            _check_choice(scen, run, key, v, _HOLDS)
+        elif key in _CHOICES:
+            _check_choice(scen, run, key, v, _CHOICES[key])
             out[key] = v
         elif key in ("set", "plant_options", "controller_options"):
             out[key] = _check_table(scen, run, key, v)
