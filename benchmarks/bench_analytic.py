@@ -26,7 +26,7 @@ import numpy as np
 
 from pipesim import load_params
 from pipesim.controllers import SlidingModeController
-from pipesim.disturbances import make_disturbance, make_drag
+from pipesim.loads.laws import make_disturbance, make_drag
 from pipesim.dynamics import make_model
 from pipesim.plants import AnalyticPlant
 from pipesim.references import eq61_reference

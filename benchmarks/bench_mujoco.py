@@ -54,7 +54,7 @@ def bare(plant: MujocoPlant, nstep: int = BARE_STEPS) -> float:
 
 def open_loop(plant: MujocoPlant, n_intervals: int) -> float:
     # alpha = 0, rotor spinning up in place: an open-loop run that stays physical for seconds
-    # (at alpha > 0 the uncontrolled steering diverges, see pipesim.mujoco_validation)
+    # (at alpha > 0 the uncontrolled steering diverges, see pipesim.study.validation)
     plant.reset(OPEN_LOOP_X0)
     t0 = time.perf_counter()
     for _ in range(n_intervals):
@@ -65,7 +65,7 @@ def open_loop(plant: MujocoPlant, n_intervals: int) -> float:
 def closed_loop_setup(params, controller: str, **plant_opts):
     """``(plant, controller, reference)`` of the issue's closed-loop scenario."""
     from pipesim.controllers import make_controller
-    from pipesim.disturbances import make_drag
+    from pipesim.loads.laws import make_drag
     from pipesim.dynamics import make_model
     from pipesim.references import make_reference
 

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from pipesim.controllers import make_controller  # noqa: E402
-from pipesim.disturbances import make_drag  # noqa: E402
+from pipesim.loads.laws import make_drag  # noqa: E402
 from pipesim.dynamics import make_model  # noqa: E402
 from pipesim.params import load_params  # noqa: E402
 from pipesim.plants import make_plant  # noqa: E402

@@ -1,7 +1,7 @@
 """Print the paper-versus-corrected term table of docs/errata.md for Tables 1 and 3."""
 
 from pipesim import load_params
-from pipesim.errata import TYPICAL_STATES, errata_table, format_table
+from pipesim.study.errata import TYPICAL_STATES, errata_table, format_table
 
 for name, state in TYPICAL_STATES.items():
     print(f"\n### {name}: state (phi, phi_dot, alpha, alpha_dot) = "

@@ -8,8 +8,8 @@ This script loads the shipped scenario and runs two of its runs through the scen
 import sys
 from pathlib import Path
 
-from pipesim import figures
-from pipesim.scenarios import execute_run, load_scenario
+from pipesim.study import figures
+from pipesim.study.scenarios import execute_run, load_scenario
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/fluid_vs_empty_script")
 

@@ -1,6 +1,6 @@
 """MuJoCo plant against the corrected and the paper model: numbers and a figure (issue 3).
 
-Replays the dynamics scenario of :func:`pipesim.mujoco_validation.dynamics_comparison` (T_m
+Replays the dynamics scenario of :func:`pipesim.study.validation.dynamics_comparison` (T_m
 steps, alpha 0.3 -> 0.6 rad, 2 s) on Tables 1 and 3, zero gravity and vertical climbing, against
 both analytic models; prints the relative RMS differences and writes
 ``docs/figures/mujoco_vs_models.png``. The paper-model numbers are reported, not asserted.
@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from pipesim import mujoco_validation as mv  # noqa: E402
+from pipesim.study import validation as mv  # noqa: E402
 from pipesim.params import load_params  # noqa: E402
 
 CASES = [("table1", "horizontal", False), ("table1", "vertical", True),

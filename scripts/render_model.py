@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from pipesim.params import load_params
-from pipesim.mujoco_model import models_root
+from pipesim.multibody.mjcf import models_root
 from pipesim.plants.mujoco_plant import MujocoPlant
 
 

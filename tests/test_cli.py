@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from pipesim.cli import main
+from pipesim.cli.main import main
 from pipesim.simulate import CSV_COLUMNS
 
 
@@ -127,10 +127,10 @@ def test_mujoco_plant_unavailable_is_a_clear_error(tmp_path, capsys, monkeypatch
 
 
 def test_console_script_exit_status(tmp_path):
-    bad = subprocess.run([sys.executable, "-m", "pipesim.cli", "run", "--params", "nope"],
+    bad = subprocess.run([sys.executable, "-m", "pipesim.cli.main", "run", "--params", "nope"],
                          capture_output=True, text=True, cwd=tmp_path)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "params must be one of" in bad.stderr
-    ok = subprocess.run([sys.executable, "-m", "pipesim.cli", "run", "--t-end", "0.05", "--out", "o"],
+    ok = subprocess.run([sys.executable, "-m", "pipesim.cli.main", "run", "--t-end", "0.05", "--out", "o"],
                         capture_output=True, text=True, cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "o" / "results.csv").is_file()

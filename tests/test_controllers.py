@@ -10,7 +10,7 @@ from pipesim.controllers import (
     TABLE2_LQR, FeedbackLinearization, LQRController, OpenLoopReplay, SlidingModeController, design_lqr,
     linearize, make_controller,
 )
-from pipesim.disturbances import make_disturbance, make_drag
+from pipesim.loads.laws import make_disturbance, make_drag
 from pipesim.dynamics import make_model
 from pipesim.errors import ConfigError
 from pipesim.plants import make_plant

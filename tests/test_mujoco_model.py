@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pipesim.dynamics.corrected import CorrectedModel
-from pipesim.mujoco_model import ModelIndex, build_model, build_spec, models_root, rolling_qvel, wall_poses
+from pipesim.multibody.mjcf import ModelIndex, build_model, build_spec, models_root, rolling_qvel, wall_poses
 from pipesim.params import load_params
 from pipesim.plants.mujoco_plant import MujocoPlant
 
@@ -106,7 +106,7 @@ def test_builder_writes_parameters_and_timestep():
     assert m.dof_damping[m.joint("rotor_hinge").dofadr[0]] == p.rotor_damping
     # the builder refuses a contact time constant below 2 x timestep (MuJoCo's stability rule)
     from pipesim.errors import ConfigError
-    from pipesim.mujoco_model import ContactSettings
+    from pipesim.multibody.mjcf import ContactSettings
     with pytest.raises(ConfigError, match="at least 2 x timestep"):
         build_spec(p, timestep=1e-3, contact=ContactSettings(timeconst=1e-3))
 

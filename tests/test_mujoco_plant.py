@@ -1,7 +1,7 @@
 """The MuJoCo plant against the corrected analytic model (issue 3).
 
 Every comparison states its tolerance and the reason beside it. The scenarios are in
-:mod:`pipesim.mujoco_validation` (one definition, also quoted by the model README and the
+:mod:`pipesim.study.validation` (one definition, also quoted by the model README and the
 benchmark). Measured values at the time of writing are in the comments ("measured ...").
 """
 
@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from pipesim import mujoco_validation as mv
-from pipesim.disturbances import SinDisturbance
+from pipesim.study import validation as mv
+from pipesim.loads.laws import SinDisturbance
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.params import load_params, with_overrides
 from pipesim.plants.mujoco_plant import MujocoPlant
@@ -178,7 +178,7 @@ def test_timestep_halving(params, dynamics_runs):
 
 def test_sample_is_state_and_channels():
     """``sample()`` (what the runner records) reads exactly ``state`` and ``channels()``."""
-    from pipesim.disturbances import make_drag
+    from pipesim.loads.laws import make_drag
 
     plant = MujocoPlant(T3, loads=[make_drag("eq60", T3, flow_speed=4.0)])
     plant.reset(np.array([0.1, 1.0, 0.2, 0.0]))
@@ -281,7 +281,7 @@ def test_native_wall_callback_matches_python_per_step_update():
     """The C callback (default where a compiler exists) and the Python per-step update place the
     same planes up to the acceleration change within one step: the Table 3 vertical dynamics run
     ends within 1e-4 (relative, phi) and 1e-4 m (z) of each other (measured 2.4e-5, 3e-6 m)."""
-    from pipesim import native_walls
+    from pipesim.multibody import native_walls
 
     ok, why = native_walls.available()
     if not ok:
@@ -295,7 +295,7 @@ def test_native_wall_callback_matches_python_per_step_update():
 
 def test_native_callback_ignores_other_models():
     """The global mjcb_control acts only on data whose userdata carries the pipesim magic number."""
-    from pipesim import native_walls
+    from pipesim.multibody import native_walls
 
     if not native_walls.available()[0]:
         pytest.skip("native wall callback unavailable")
@@ -328,7 +328,7 @@ def test_drag_per_interval_equals_per_step():
 # ---- closed loop (issue 3: SMC on Eq. 61, Table 3, vertical, Eq. 60 drag at 4 m/s, 4 s) -------
 def _closed_loop(plant_name, params, controller="smc"):
     from pipesim.controllers import make_controller
-    from pipesim.disturbances import make_drag
+    from pipesim.loads.laws import make_drag
     from pipesim.dynamics import make_model
     from pipesim.plants import make_plant
     from pipesim.references import make_reference
@@ -369,7 +369,7 @@ def test_closed_loop_smc_with_regularized_friction_matches_analytic_plant():
     linear-then-saturated in MuJoCo against tanh). This pins the dry-friction disagreement above on
     the friction law near phi_dot = 0."""
     from pipesim.controllers import make_controller
-    from pipesim.disturbances import make_drag
+    from pipesim.loads.laws import make_drag
     from pipesim.dynamics import make_model
     from pipesim.references import make_reference
     from pipesim.simulate import simulate

@@ -8,10 +8,10 @@ import re
 import numpy as np
 import pytest
 
-from pipesim.claims import CLAIMS, COLUMNS, Study, evaluate_claims
+from pipesim.study.claims import CLAIMS, COLUMNS, Study, evaluate_claims
 from pipesim.errors import ConfigError
-from pipesim.reproduce import STUDY_SCENARIOS, reproduce
-from pipesim.scenarios import load_scenario
+from pipesim.study.reproduce import STUDY_SCENARIOS, reproduce
+from pipesim.study.scenarios import load_scenario
 from pipesim.simulate import CSV_COLUMNS
 
 
@@ -79,7 +79,7 @@ def test_claim_values_come_from_the_runs(quick):
     """Doubling FL's phi error on MuJoCo changes the SMC/FL ratio the table reports."""
     out, info = quick
     sc = {n: load_scenario(n, quick=True) for n in STUDY_SCENARIOS}
-    from pipesim.scenarios import execute_run
+    from pipesim.study.scenarios import execute_run
 
     res = {}
     for rid in ("smc_corrected", "fl_corrected"):
@@ -113,14 +113,14 @@ def test_existing_folder_is_not_overwritten(tmp_path):
     (tmp_path / "x").write_text("keep")
     with pytest.raises(ConfigError, match="exists and is not empty; use --force"):
         reproduce(tmp_path, quick=True, progress=False)
-    from pipesim.cli_study import main
+    from pipesim.cli.study import main
 
     assert main(["reproduce", "--out", str(tmp_path), "--quick", "--no-progress"]) == 2
     assert (tmp_path / "x").read_text() == "keep"
 
 
 def test_cli_lists_scenarios(capsys):
-    from pipesim.cli_study import main
+    from pipesim.cli.study import main
 
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out

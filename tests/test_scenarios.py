@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipesim.errors import ConfigError
-from pipesim.scenarios import (
+from pipesim.study.scenarios import (
     builtin_scenarios, execute_run, load_scenario, run_cli_options, apply_to_namespace,
 )
 
@@ -39,7 +39,7 @@ def test_shipped_scenario_validates(name, quick):
 def test_shipped_scenario_runs_in_quick_form(name):
     """Every run of the quick form executes through simulate and returns a Result with samples."""
     from pipesim.errors import PipesimError
-    from pipesim.scenarios import build_run
+    from pipesim.study.scenarios import build_run
 
     sc = load_scenario(name, quick=True)
     results = {}
@@ -149,7 +149,7 @@ def test_run_cli_options_for_pipesim_run():
 
 
 def test_apply_scenario_keeps_what_the_user_typed():
-    from pipesim.cli_study import apply_scenario
+    from pipesim.cli.study import apply_scenario
 
     p = argparse.ArgumentParser()
     p.add_argument("--controller", default="smc")

@@ -13,10 +13,10 @@ from scipy.integrate import solve_ivp
 
 from pipesim import load_params
 from pipesim.controllers import make_controller
-from pipesim.disturbances import Eq14Drag, Eq60Drag, SinDisturbance, make_disturbance, make_drag
+from pipesim.loads.laws import Eq14Drag, Eq60Drag, SinDisturbance, make_disturbance, make_drag
 from pipesim.dynamics import make_model
 from pipesim.errors import ConfigError, SimulationFailure
-from pipesim.loadeval import load_terms, scalar_load_fn
+from pipesim.loads.evaluate import load_terms, scalar_load_fn
 from pipesim.plants import AnalyticPlant, make_plant
 from pipesim.references import eq50_reference, eq61_reference
 from pipesim.simulate import CSV_COLUMNS, simulate, simulate_batch

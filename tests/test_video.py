@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipesim.video import STRIP_FRACTION, NoGLBackend, check_gl, expected_frames, render_scenario
+from pipesim.study.video import STRIP_FRACTION, NoGLBackend, check_gl, expected_frames, render_scenario
 
 try:
     check_gl()
@@ -56,8 +56,8 @@ def test_mp4_opens_with_the_expected_frame_count(tmp_path):
 
 
 def test_no_gl_backend_is_a_clear_error_and_exit_status_3(tmp_path, monkeypatch, capsys):
-    import pipesim.video as video
-    from pipesim.cli_study import main
+    import pipesim.study.video as video
+    from pipesim.cli.study import main
 
     def no_gl(*args, **kwargs):
         raise NoGLBackend("no OpenGL backend for offscreen rendering (test)")
@@ -79,7 +79,7 @@ def test_no_gl_backend_is_a_clear_error_and_exit_status_3(tmp_path, monkeypatch,
 def test_bad_video_options_exit_2(tmp_path, capsys, argv, match):
     import re
 
-    from pipesim.cli_study import main
+    from pipesim.cli.study import main
 
     base = {"--scenario": "adams_study", "--out": str(tmp_path / "v.mp4")}
     args = ["video"]

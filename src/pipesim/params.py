@@ -2,7 +2,7 @@
 
 A :class:`RobotParams` is a frozen, validated dataclass of SI values. It is loaded from a TOML
 file (``table1`` and ``table3`` ship with the package) and feeds the analytic models
-(:mod:`pipesim.dynamics`) and the MJCF builder (:mod:`pipesim.mujoco_model`) alike.
+(:mod:`pipesim.dynamics`) and the MJCF builder (:mod:`pipesim.multibody.mjcf`) alike.
 Derived quantities, both the paper's lumped ones and the exact ones of the corrected model,
 are computed here and nowhere else.
 
@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from .errors import ParameterError
+from pipesim.errors import ParameterError
 
 __all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets"]
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ReferenceError_
+from pipesim.errors import ReferenceError_
 
 __all__ = [
     "Reference", "PolynomialReference", "SplineReference", "eq50_reference", "eq61_reference",

@@ -41,9 +41,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import ConfigError, SimulationFailure
-from .plants.base import Plant
-from .references import DEFAULT_ALPHA_MARGIN, Reference
+from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.plants.base import Plant
+from pipesim.references import DEFAULT_ALPHA_MARGIN, Reference
 
 __all__ = ["Result", "BatchResult", "simulate", "simulate_batch", "CSV_COLUMNS", "package_versions", "git_revision"]
 

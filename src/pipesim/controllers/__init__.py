@@ -6,12 +6,12 @@ scenarios; the classes can be used directly.
 
 from __future__ import annotations
 
-from ..errors import ConfigError
-from .base import Controller, ModelBasedController
-from .fl import FeedbackLinearization
-from .lqr import TABLE2_LQR, LQRController, design_lqr, linearize
-from .openloop import OpenLoopReplay
-from .smc import TABLE2_SMC, SlidingModeController
+from pipesim.errors import ConfigError
+from pipesim.controllers.base import Controller, ModelBasedController
+from pipesim.controllers.fl import FeedbackLinearization
+from pipesim.controllers.lqr import TABLE2_LQR, LQRController, design_lqr, linearize
+from pipesim.controllers.openloop import OpenLoopReplay
+from pipesim.controllers.smc import TABLE2_SMC, SlidingModeController
 
 __all__ = [
     "Controller", "ModelBasedController", "FeedbackLinearization", "SlidingModeController",

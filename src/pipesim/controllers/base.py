@@ -22,9 +22,9 @@ from typing import Sequence
 
 import numpy as np
 
-from ..disturbances import Load
-from ..errors import ConfigError
-from ..loadeval import array_load_fn, load_terms, scalar_load_fn
+from pipesim.loads.laws import Load
+from pipesim.errors import ConfigError
+from pipesim.loads.evaluate import array_load_fn, load_terms, scalar_load_fn
 
 __all__ = ["Controller", "ModelBasedController", "as_pair"]
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ModelBasedController, as_pair
+from pipesim.controllers.base import ModelBasedController, as_pair
 
 __all__ = ["FeedbackLinearization"]
 

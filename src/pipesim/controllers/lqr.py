@@ -47,8 +47,8 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from ..errors import ConfigError
-from .base import ModelBasedController
+from pipesim.errors import ConfigError
+from pipesim.controllers.base import ModelBasedController
 
 __all__ = ["LQRController", "LQRDesign", "linearize", "design_lqr", "TABLE2_LQR", "DEFAULT_OPERATING_POINT",
            "GAIN_SOURCES", "FEEDFORWARDS"]

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
-from .base import Controller
+from pipesim.errors import ConfigError
+from pipesim.controllers.base import Controller
 
 __all__ = ["OpenLoopReplay", "INTERPOLATIONS"]
 
@@ -66,8 +66,8 @@ class OpenLoopReplay(Controller):
     @classmethod
     def from_csv(cls, path, *, interpolation: str = "zoh") -> "OpenLoopReplay":
         """Load ``t,T_m,T_s`` (header row required, extra columns ignored)."""
-        from ..references import _read_csv_columns
-        from ..errors import ReferenceError_
+        from pipesim.references import _read_csv_columns
+        from pipesim.errors import ReferenceError_
 
         p = Path(path)
         if not p.is_file():

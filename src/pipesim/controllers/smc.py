@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from ..errors import ConfigError
-from .base import ModelBasedController, as_pair
+from pipesim.errors import ConfigError
+from pipesim.controllers.base import ModelBasedController, as_pair
 
 __all__ = ["SlidingModeController", "SWITCHING_FUNCTIONS", "TABLE2_SMC"]
 

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from ..errors import ConfigError
-from ..params import RobotParams
-from .base import AnalyticModel, axial_generalized_force, pipe_inclination
-from .corrected import CorrectedModel
-from .paper import PaperModel
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
+from pipesim.dynamics.base import AnalyticModel, axial_generalized_force, pipe_inclination
+from pipesim.dynamics.corrected import CorrectedModel
+from pipesim.dynamics.paper import PaperModel
 
 __all__ = [
     "AnalyticModel", "CorrectedModel", "PaperModel", "make_model", "MODEL_NAMES",

@@ -18,8 +18,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..params import RobotParams
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
 
 __all__ = ["AnalyticModel", "axial_generalized_force", "pipe_inclination"]
 

@@ -42,8 +42,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import RobotParams
-from .base import AnalyticModel
+from pipesim.params import RobotParams
+from pipesim.dynamics.base import AnalyticModel
 
 __all__ = ["CorrectedModel"]
 

@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 from sympy.physics import mechanics as me
 
-from ..params import RobotParams
+from pipesim.params import RobotParams
 
 __all__ = ["Derivation", "derive", "numeric_accel", "SYMBOLS"]
 

@@ -12,7 +12,7 @@ Readings taken where the print is ambiguous or inconsistent:
 * Eq. 13's friction ``Gamma mu b F_N sin(a)`` enters with constant sign, as printed.
 * ``I_wheels`` of Eqs. 15-16 is ``I_wheel`` of Table 1 (one wheel about its leg).
 * The drag term of Eq. 14, ``A C_D b rho sin(a) (R phi' sin(a) + v)^2 / 2``, is an external
-  torque; it lives in :class:`pipesim.disturbances.Eq14Drag` so that any model can be run with
+  torque; it lives in :class:`pipesim.loads.laws.Eq14Drag` so that any model can be run with
   any drag law. The paper's plant is ``PaperModel`` plus ``Eq14Drag``.
 
 The mass "matrix" is ``diag(Gamma alpha_m b^2 + I_B + R^2 alpha_M tan^2 a, Gamma I_wheel)``.
@@ -20,8 +20,8 @@ The mass "matrix" is ``diag(Gamma alpha_m b^2 + I_B + R^2 alpha_M tan^2 a, Gamma
 
 from __future__ import annotations
 
-from ..params import RobotParams
-from .base import AnalyticModel
+from pipesim.params import RobotParams
+from pipesim.dynamics.base import AnalyticModel
 
 __all__ = ["PaperModel"]
 

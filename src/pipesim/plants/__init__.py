@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..disturbances import Load
-from ..errors import ConfigError
-from ..params import RobotParams
-from .analytic import AnalyticPlant
-from .base import PLANT_CHANNELS, Plant
+from pipesim.loads.laws import Load
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
+from pipesim.plants.analytic import AnalyticPlant
+from pipesim.plants.base import PLANT_CHANNELS, Plant
 
 __all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANT_NAMES", "PLANT_CHANNELS"]
 
@@ -41,7 +41,7 @@ def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe
         ``timestep`` for mujoco).
     """
     if name == "analytic":
-        from ..dynamics import make_model
+        from pipesim.dynamics import make_model
 
         m = make_model(model, params, pipe=pipe, gravity=gravity)
         try:
@@ -50,7 +50,7 @@ def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe
             raise ConfigError(f"bad option for the analytic plant: {exc}") from None
     if name == "mujoco":
         try:
-            from .mujoco_plant import MujocoPlant
+            from pipesim.plants.mujoco_plant import MujocoPlant
         except ImportError as exc:
             raise ConfigError(f"plant 'mujoco' is unavailable here: {exc}") from None
         try:

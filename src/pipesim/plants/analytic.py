@@ -2,7 +2,7 @@
 
 State integrated: ``y = (phi, phi', alpha, alpha', z)`` with ``z' = R tan(alpha) phi'``. Over one
 control interval the input is held (ZOH) and the loads are evaluated at every integrator stage
-(``q_ext = R tan(alpha) F_axial + Q``, see :mod:`pipesim.loadeval`).
+(``q_ext = R tan(alpha) F_axial + Q``, see :mod:`pipesim.loads.evaluate`).
 
 Integrators (``integrator=``):
 
@@ -36,10 +36,10 @@ from typing import Sequence
 
 import numpy as np
 
-from ..disturbances import Load
-from ..errors import ConfigError, SimulationFailure
-from ..loadeval import array_load_fn, scalar_load_fn
-from .base import Plant
+from pipesim.loads.laws import Load
+from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.loads.evaluate import array_load_fn, scalar_load_fn
+from pipesim.plants.base import Plant
 
 __all__ = ["AnalyticPlant", "INTEGRATORS", "DEFAULT_MAX_RK4_STEP"]
 

@@ -1,4 +1,4 @@
-"""The MuJoCo plant: the robot of :mod:`pipesim.mujoco_model` stepped through MuJoCo's step API.
+"""The MuJoCo plant: the robot of :mod:`pipesim.multibody.mjcf` stepped through MuJoCo's step API.
 
 One :meth:`MujocoPlant.step` holds ``u = (T_m, T_s)`` for ``control_dt`` and runs
 ``n = control_dt / timestep`` physics steps (refused unless ``n`` is a whole number). Before the
@@ -7,13 +7,13 @@ substeps the plant
 * sets Eq. 13's axle friction ``Gamma b mu F_N |sin(alpha)|`` as the rotor hinge's
   ``dof_frictionloss`` (MuJoCo's native dry friction, opposing the rotor's motion; ``K_f`` is the
   hinge's damping, written by the builder);
-* applies the loads through :class:`~pipesim.drag_plugin.DragPlugin` (axial force on the stator,
+* applies the loads through :class:`~pipesim.multibody.applied_loads.LoadApplier` (axial force on the stator,
   generalized forces on the rotor and steering input);
 * keeps the six tangent wall planes (mocap bodies) on their wheels before every physics step.
 
 ``wall_update`` chooses how the planes follow the wheels:
 
-* ``"native"``: a C ``mjcb_control`` callback (:mod:`pipesim.native_walls`) moves them inside
+* ``"native"``: a C ``mjcb_control`` callback (:mod:`pipesim.multibody.native_walls`) moves them inside
   ``mj_step``, so the substeps run as one ``mj_step(m, d, n)`` call;
 * ``"step"``: Python, vectorised numpy after ``mj_kinematics``, before each ``mj_step``;
 * ``"auto"`` (default): ``"native"`` where a C compiler is available, else ``"step"``;
@@ -60,15 +60,15 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from ..disturbances import Load
-from ..drag_plugin import DragPlugin
-from ..dynamics.corrected import CorrectedModel
-from ..errors import ConfigError, SimulationFailure
-from ..mujoco_model import (
+from pipesim.loads.laws import Load
+from pipesim.multibody.applied_loads import LoadApplier
+from pipesim.dynamics.corrected import CorrectedModel
+from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.multibody.mjcf import (
     DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, rolling_qvel, wall_poses,
 )
-from ..params import RobotParams
-from .base import Plant
+from pipesim.params import RobotParams
+from pipesim.plants.base import Plant
 
 __all__ = ["MujocoPlant"]
 
@@ -85,15 +85,15 @@ class MujocoPlant(Plant):
     Parameters
     ----------
     params : RobotParams
-        Parameter set; the MuJoCo model is built from it (:func:`pipesim.mujoco_model.build_spec`).
+        Parameter set; the MuJoCo model is built from it (:func:`pipesim.multibody.mjcf.build_spec`).
     pipe : "vertical", "horizontal" or float
         Pipe inclination above the horizontal [rad] or its name.
     loads : sequence of Load
-        External loads (drag, disturbances), applied by a :class:`~pipesim.drag_plugin.DragPlugin`.
+        External loads (drag, disturbances), applied by a :class:`~pipesim.multibody.applied_loads.LoadApplier`.
     control_dt : float
         Length of one :meth:`step` [s]; must be a whole number of physics steps.
     timestep : float, optional
-        Physics timestep [s]; default :data:`~pipesim.mujoco_model.DEFAULT_TIMESTEP` (5e-4 s).
+        Physics timestep [s]; default :data:`~pipesim.multibody.mjcf.DEFAULT_TIMESTEP` (5e-4 s).
     gravity : bool
         False switches gravity off.
     wall_update : "auto", "native", "step" or "interval"
@@ -173,7 +173,7 @@ class MujocoPlant(Plant):
             raise ConfigError(f"wall_normal must be 'pipe' or 'leg', got {wall_normal!r}")
         self.wall_normal = wall_normal
         if wall_update in ("auto", "native"):
-            from .. import native_walls
+            from pipesim.multibody import native_walls
 
             ok, why = native_walls.available() if wall_normal == "leg" else (False, "wall_normal='pipe'")
             if wall_update == "native" and not ok:
@@ -198,7 +198,7 @@ class MujocoPlant(Plant):
         self.data = mujoco.MjData(self.model)
         self.idx = ModelIndex.from_model(self.model)
         self.analytic = CorrectedModel(params, pipe=pipe, gravity=gravity)
-        self.plugin = DragPlugin(loads, self.analytic, stator_body=self.idx.stator_body,
+        self.plugin = LoadApplier(loads, self.analytic, stator_body=self.idx.stator_body,
                                  rotor_dof=self.idx.rotor_dof, input_dof=self.idx.input_dof)
         self._has_loads = self.plugin.active
         m = self.model
@@ -256,7 +256,7 @@ class MujocoPlant(Plant):
 
     def _configure_native(self) -> None:
         """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
-        from ..native_walls import MAGIC, NUSERDATA, OFFSETS
+        from pipesim.multibody.native_walls import MAGIC, NUSERDATA, OFFSETS
 
         if self.model.nuserdata < NUSERDATA:
             raise ConfigError(f"model has nuserdata = {self.model.nuserdata}, the wall callback needs {NUSERDATA}")
@@ -378,7 +378,7 @@ class MujocoPlant(Plant):
         rotation about the normal is immaterial for a sphere on a plane with isotropic friction).
         ``wall_normal="pipe"``: the pipe's tangent plane at the wheel centre's azimuth, point
         ``R e_r``, quaternion ``sqrt(0.5) (h, -conj(h))`` with ``h = e^{i psi / 2}`` (see
-        :func:`pipesim.mujoco_model.wall_poses`).
+        :func:`pipesim.multibody.mjcf.wall_poses`).
         """
         if self._stale:
             mujoco.mj_kinematics(self.model, self.data)

@@ -1,5 +1,5 @@
 """Command line: ``pipesim run`` (one closed-loop run, results saved to a folder), and the study
-commands of :mod:`pipesim.cli_study` (``scenarios``, ``reproduce``, ``video``).
+commands of :mod:`pipesim.cli.study` (``scenarios``, ``reproduce``, ``video``).
 
 Exit status: 0 ok; 1 the run failed midway (partial results saved, the manifest says why);
 2 a user error (bad option, parameter, reference or file), reported in one line without a
@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .errors import ConfigError, PipesimError
+from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["main", "build_parser"]
 
@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
            "see pipesim scenarios)")
     a("--run", default=None, help="with --scenario: index of the scenario's run (default 0)")
     a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
-    from . import cli_study
+    from pipesim.cli import study as cli_study
 
     cli_study.register(sub)
     parser.set_defaults(run_parser=run)  # --scenario tells typed options from defaults with it
@@ -98,13 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _run(args) -> int:
-    from . import params as params_mod
-    from .controllers import make_controller
-    from .disturbances import make_disturbance, make_drag
-    from .dynamics import MODEL_NAMES, make_model
-    from .plants import make_plant
-    from .references import make_reference
-    from .simulate import simulate
+    from pipesim import params as params_mod
+    from pipesim.controllers import make_controller
+    from pipesim.loads.laws import make_disturbance, make_drag
+    from pipesim.dynamics import MODEL_NAMES, make_model
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
+    from pipesim.simulate import simulate
 
     t_end = _positive(args.t_end, "--t-end")
     control_dt = _positive(args.control_dt, "--control-dt")
@@ -190,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         if args.command == "run":
             if args.scenario:
-                from .cli_study import apply_scenario
+                from pipesim.cli.main.study import apply_scenario
 
                 args = apply_scenario(args, args.run_parser, quick=args.quick)
             elif args.run is not None or args.quick:

@@ -1,11 +1,11 @@
-"""Evaluation of loads (:mod:`pipesim.disturbances`) in the form an analytic model consumes.
+"""Evaluation of loads (:mod:`pipesim.loads.laws`) in the form an analytic model consumes.
 
 Two paths with one meaning, checked against each other by ``tests/test_simulate.py``:
 
 * :func:`load_terms` -- numpy, batched: ``(q_ext (..., 2), F_axial (...))`` for states ``x (..., 4)``;
 * :func:`scalar_load_fn` -- a closure over Python floats for the single-run fast path (numpy on
   scalars costs more than the physics), and :func:`array_load_fn`, the same for numpy arrays
-  (batch fast path). Both call each load's :meth:`~pipesim.disturbances.Load.terms`, where
+  (batch fast path). Both call each load's :meth:`~pipesim.loads.laws.Load.terms`, where
   the law's formula lives once, shared with the load's numpy methods.
 
 ``q_ext = R tan(alpha) F_axial + Q`` is the generalized force ``(Q_phi, Q_alpha)`` [N m] of the
@@ -20,7 +20,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .disturbances import Load, NoLoad
+from pipesim.loads.laws import Load, NoLoad
 
 __all__ = ["load_terms", "scalar_load_fn", "array_load_fn", "ScalarLoadFn"]
 
@@ -61,7 +61,7 @@ def array_load_fn(loads: Sequence[Load], model):
 def _load_fn(loads, model, ops):
     """``fn(t, phid, a, ad, m_phi) -> (Q_phi, Q_alpha, F_axial)``; ``ops`` is :mod:`math` or numpy.
 
-    Each load's own :meth:`~pipesim.disturbances.Load.terms` holds its formula.
+    Each load's own :meth:`~pipesim.loads.laws.Load.terms` holds its formula.
     """
     R = model.params.pipe_radius
     parts: list[ScalarLoadFn] = []

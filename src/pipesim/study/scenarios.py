@@ -34,7 +34,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .errors import ConfigError
+from pipesim.errors import ConfigError
 
 __all__ = [
     "Scenario", "RunSpec", "load_scenario", "builtin_scenarios", "scenario_path", "execute_run",
@@ -64,7 +64,7 @@ RUN_DEFAULTS: dict[str, Any] = {
     "alpha_margin": 1.4, "tags": [],
 }
 RUN_KEYS = ("id",) + tuple(RUN_DEFAULTS)
-#: Figure kinds a scenario may list in ``outputs.figures`` (drawn by :mod:`pipesim.figures`).
+#: Figure kinds a scenario may list in ``outputs.figures`` (drawn by :mod:`pipesim.study.figures`).
 FIGURE_KINDS = ("helix", "axial_velocity", "joint_space", "inverse_dynamics", "states", "inputs", "errors",
                 "wheel_path_error", "mujoco_vs_analytic", "fl_error_split", "fluid_input")
 _SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps")
@@ -349,7 +349,7 @@ class SweepSpec:
 
     def runs(self, scenario: "Scenario") -> list[tuple[str, float, RunSpec]]:
         """``(base id, offset, RunSpec)`` for every base and offset; ids ``<sweep>_<base>_<k>``."""
-        from .references import make_reference
+        from pipesim.references import make_reference
 
         out = []
         for b in self.bases:
@@ -425,7 +425,7 @@ class BuiltRun:
 
 def build_params(spec: RunSpec):
     """The run's parameter set with its overrides."""
-    from .params import load_params, with_overrides
+    from pipesim.params import load_params, with_overrides
 
     p = load_params(spec.params)
     return with_overrides(p, spec.set) if spec.set else p
@@ -433,7 +433,7 @@ def build_params(spec: RunSpec):
 
 def build_loads(spec: RunSpec, params) -> list:
     """Drag and disturbance loads of the run (``none`` dropped)."""
-    from .disturbances import make_disturbance, make_drag
+    from pipesim.loads.laws import make_disturbance, make_drag
 
     loads = [make_drag(spec.drag, params, flow_speed=spec.flow_speed), make_disturbance(spec.disturbance)]
     return [ld for ld in loads if ld.name != "none"]
@@ -446,11 +446,11 @@ def build_run(spec: RunSpec, *, results: Mapping[str, Any] | None = None) -> Bui
     ``inputs_from`` runs: the recorded ``u`` is replayed with zero-order hold, starting from the
     recorded initial state).
     """
-    from .controllers import make_controller
-    from .controllers.openloop import OpenLoopReplay
-    from .dynamics import make_model
-    from .plants import make_plant
-    from .references import make_reference
+    from pipesim.controllers import make_controller
+    from pipesim.controllers.openloop import OpenLoopReplay
+    from pipesim.dynamics import make_model
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
 
     params = build_params(spec)
     loads = build_loads(spec, params)
@@ -498,7 +498,7 @@ class WallClockGuard:
     def _check(self):
         import time
 
-        from .errors import SimulationFailure
+        from pipesim.errors import SimulationFailure
 
         now = time.perf_counter()
         if self._t0 is None:
@@ -536,7 +536,7 @@ def execute_run(spec: RunSpec, *, results: Mapping[str, Any] | None = None, scen
     ``wall_limit`` [s]: stop the run (recorded as failed, cause ``"wall-time limit"``) after that
     much wall time.
     """
-    from .simulate import simulate
+    from pipesim.simulate import simulate
 
     built = build_run(spec, results=results)
     meta = {"parameters": built.params.as_dict(), "scenario": scenario, "run": spec.as_dict()}

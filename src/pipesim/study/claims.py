@@ -21,7 +21,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from . import analysis
+from pipesim.study import analysis
 
 __all__ = ["ClaimRow", "Study", "evaluate_claims", "CLAIMS", "open_question_rows", "COLUMNS"]
 
@@ -286,7 +286,7 @@ def _c_wheel_path(s: Study) -> ClaimRow:
     sc = s.scenarios.get(m)
     R = None
     if sc is not None:
-        from .scenarios import build_params
+        from pipesim.study.scenarios import build_params
 
         R = build_params(sc.runs[0]).pipe_radius
     cols = (("lqr_table2_paper", "lqr_computed_paper", "smc_paper"),
@@ -308,7 +308,7 @@ def _c_wheel_path(s: Study) -> ClaimRow:
 
 
 def _c_horizon(s: Study) -> ClaimRow:
-    from .references import make_reference
+    from pipesim.references import make_reference
 
     tc = make_reference("eq50").first_crossing(10.0, margin=math.pi / 2 - 1e-12)
     a61 = float(make_reference("eq61").alpha(4.0))
@@ -439,7 +439,7 @@ def _steered_comparison(s: Study, a: str) -> dict[str, dict | str]:
     """Issue 3's dynamics test on the study's parameters: the same T_m profile on MuJoCo and on each
     analytic model, alpha driven by one steering law on both plants (the steering equation is
     open-loop unstable, so an open-loop replay measures that instability, not the model)."""
-    from .scenarios import build_params
+    from pipesim.study.scenarios import build_params
 
     sc = s.scenarios.get(a)
     if sc is None:
@@ -450,8 +450,8 @@ def _steered_comparison(s: Study, a: str) -> dict[str, dict | str]:
 @functools.lru_cache(maxsize=4)
 def _steered_runs(params, t_end: float) -> dict[str, dict | str]:
     """The two comparisons of :func:`_steered_comparison` (deterministic, so cached per parameter set)."""
-    from .errors import PipesimError
-    from .mujoco_validation import dynamics_comparison
+    from pipesim.errors import PipesimError
+    from pipesim.study.validation import dynamics_comparison
 
     out: dict[str, dict | str] = {}
     for model in ("paper", "corrected"):
@@ -508,7 +508,7 @@ def _c_kinematics(s: Study) -> ClaimRow:
     sc = s.scenarios.get(a)
 
     def slip(r):
-        from .scenarios import build_params
+        from pipesim.study.scenarios import build_params
 
         R = build_params(sc.run("smc_corrected")).pipe_radius
         zd = np.asarray(r.channels["z_dot"])
@@ -570,8 +570,8 @@ def _c_inverse_dynamics(s: Study) -> ClaimRow:
     if sc is None:
         return ClaimRow("inverse_dynamics", "the inverse-dynamics inputs are smooth", "text on Fig. 6",
                         NOT_RECOVERABLE, ("not run",) * 3, NOT_CHECKABLE, "the MATLAB study was not loaded.")
-    from .references import make_reference
-    from .scenarios import build_params
+    from pipesim.references import make_reference
+    from pipesim.study.scenarios import build_params
 
     spec = sc.runs[0]
     p = build_params(spec)

@@ -1,6 +1,6 @@
 """The paper's figures from pipesim runs: matplotlib (Agg), PNG and PDF, one style throughout.
 
-Every figure function takes the scenario (:class:`~pipesim.scenarios.Scenario`), the results of
+Every figure function takes the scenario (:class:`~pipesim.study.scenarios.Scenario`), the results of
 its runs (``{run id: Result}``; missing or failed runs are drawn as far as they got, marked
 "failed at t = ..."), and an output folder, writes ``<stem>.png`` and ``<stem>.pdf`` and returns
 the PNG path. :func:`make_figures` draws the kinds a scenario lists in ``outputs.figures``
@@ -19,11 +19,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import analysis  # noqa: E402
+from pipesim.study import analysis  # noqa: E402
 
 __all__ = ["FIGURE_KINDS", "make_figures", "STYLE"]
 
-from .scenarios import FIGURE_KINDS  # noqa: E402  (the one list, kept where scenarios are validated)
+from pipesim.study.scenarios import FIGURE_KINDS  # noqa: E402  (the one list, kept where scenarios are validated)
 
 #: The one style of every figure.
 STYLE = {
@@ -108,7 +108,7 @@ def _longest(items):
 
 
 def _pipe_radius(scenario) -> float:
-    from .scenarios import build_params
+    from pipesim.study.scenarios import build_params
 
     return build_params(scenario.runs[0]).pipe_radius
 
@@ -301,8 +301,8 @@ def fig_helix(scenario, results, out_dir):
 
 def fig_inverse_dynamics(scenario, results, out_dir):
     """Fig. 6: inputs from the inverse dynamics along the reference, no disturbance, both models."""
-    from .references import make_reference
-    from .scenarios import build_params
+    from pipesim.references import make_reference
+    from pipesim.study.scenarios import build_params
 
     spec = scenario.runs[0]
     params = build_params(spec)

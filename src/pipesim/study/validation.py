@@ -24,11 +24,11 @@ from typing import Callable
 
 import numpy as np
 
-from .disturbances import Eq60Drag
-from .dynamics.corrected import CorrectedModel
-from .params import RobotParams, with_overrides
-from .plants.analytic import AnalyticPlant
-from .plants.mujoco_plant import MujocoPlant
+from pipesim.loads.laws import Eq60Drag
+from pipesim.dynamics.corrected import CorrectedModel
+from pipesim.params import RobotParams, with_overrides
+from pipesim.plants.analytic import AnalyticPlant
+from pipesim.plants.mujoco_plant import MujocoPlant
 
 __all__ = [
     "SteeringLaw", "kinematic_ratio", "rolling_resistance", "dynamics_comparison", "rest_normal_forces",
@@ -139,7 +139,7 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     ``against="paper"`` runs the paper's Eqs. 14-16 as the analytic plant instead; its steering
     law then uses the paper model's own ``m_alpha``, ``h_alpha`` (the ``T_m`` profile is unchanged).
     """
-    from .dynamics import make_model
+    from pipesim.dynamics import make_model
 
     plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
     cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
@@ -189,7 +189,7 @@ def open_loop_sensitivity(params: RobotParams, pipe: str, *, gravity: bool = Tru
     """Largest ``|delta alpha(t)| / eps`` of the corrected model fed the open-loop inputs of
     :func:`dynamics_comparison` after ``alpha(0)`` is changed by ``eps`` [rad]; ``inf`` if the
     perturbed run reaches the singularity."""
-    from .errors import SimulationFailure
+    from pipesim.errors import SimulationFailure
 
     cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
     steer = SteeringLaw(cm, profile_alpha_ref)

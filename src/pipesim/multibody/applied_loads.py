@@ -1,15 +1,15 @@
-"""The drag plugin: external loads of :mod:`pipesim.disturbances` applied to a MuJoCo simulation.
+"""The drag plugin: external loads of :mod:`pipesim.loads.laws` applied to a MuJoCo simulation.
 
 Each load answers for the current MuJoCo state (Eq. 60 drag, Eq. 14's torque, Eq. 59's
-disturbance; one definition of each, in :mod:`pipesim.disturbances`):
+disturbance; one definition of each, in :mod:`pipesim.loads.laws`):
 
 * its axial force ``F`` [N, along +z = the pipe axis] goes to ``xfrc_applied`` of the stator
   (applied at the stator's centre of mass), so the screw contact carries it as in the pipe;
 * its generalized forces ``(Q_phi, Q_alpha)`` [N m] go to ``qfrc_applied`` of the rotor hinge and
   of the differential's input hinge.
 
-The sum of the axial forces is recorded (:attr:`DragPlugin.force`) for the plant's
-``drag_force`` channel. The plant calls :meth:`DragPlugin.apply` once per physics step or once
+The sum of the axial forces is recorded (:attr:`LoadApplier.force`) for the plant's
+``drag_force`` channel. The plant calls :meth:`LoadApplier.apply` once per physics step or once
 per control interval (its ``load_update`` option); the force is held until the next call.
 """
 
@@ -17,18 +17,18 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .disturbances import Load, NoLoad
+from pipesim.loads.laws import Load, NoLoad
 
-__all__ = ["DragPlugin"]
+__all__ = ["LoadApplier"]
 
 
-class DragPlugin:
+class LoadApplier:
     """Writes the loads' forces into ``MjData`` (see module docstring).
 
     Parameters
     ----------
     loads : sequence of Load
-        The loads; :class:`~pipesim.disturbances.NoLoad` entries are dropped.
+        The loads; :class:`~pipesim.loads.laws.NoLoad` entries are dropped.
     model : AnalyticModel
         Passed to ``Load.generalized_force`` (Eq. 59 scales by its ``m_phi``); the MuJoCo plant
         passes a :class:`~pipesim.dynamics.corrected.CorrectedModel` of the same parameters.

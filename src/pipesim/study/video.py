@@ -28,7 +28,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from .errors import ConfigError, PipesimError  # noqa: E402
+from pipesim.errors import ConfigError, PipesimError  # noqa: E402
 
 __all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_scenario", "check_gl", "expected_frames"]
 
@@ -191,7 +191,7 @@ class _FilmingPlant:
 
 def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 640, height: int = 480,
                camera: str = "cutaway", progress: bool = True, t_end: float | None = None) -> VideoInfo:
-    """Run ``spec`` (a :class:`~pipesim.scenarios.RunSpec` on the MuJoCo plant) and film it.
+    """Run ``spec`` (a :class:`~pipesim.study.scenarios.RunSpec` on the MuJoCo plant) and film it.
 
     Parameters
     ----------
@@ -212,8 +212,8 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     """
     import dataclasses
 
-    from .scenarios import build_run
-    from .simulate import simulate
+    from pipesim.study.scenarios import build_run
+    from pipesim.simulate import simulate
 
     if spec.plant != "mujoco":
         raise ConfigError(f"a video needs a run on the MuJoCo plant; run {spec.id!r} uses plant {spec.plant!r}")
@@ -266,7 +266,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
 def render_scenario(name_or_file: str, out: str | Path | None, *, run: int | str | None = None, quick: bool = False,
                     **options) -> VideoInfo:
     """Film run ``run`` (index or id; default the scenario's ``outputs.video_run``) of a scenario."""
-    from .scenarios import load_scenario
+    from pipesim.study.scenarios import load_scenario
 
     sc = load_scenario(name_or_file, quick=quick)
     if run is None:

@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from .claims import Study
-from .errors import ConfigError, PipesimError
-from .report import RunRecord, write_report
-from .scenarios import builtin_scenarios, execute_run, load_scenario
+from pipesim.study.claims import Study
+from pipesim.errors import ConfigError, PipesimError
+from pipesim.study.report import RunRecord, write_report
+from pipesim.study.scenarios import builtin_scenarios, execute_run, load_scenario
 
 __all__ = ["reproduce", "STUDY_SCENARIOS"]
 
@@ -81,7 +81,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     wall_limit : float, optional
         Wall-time limit of one run [s]; default 120 s (20 s quick), sweep runs half of it.
     video_options : dict, optional
-        Keyword options of :func:`pipesim.video.render_run` (fps, width, height).
+        Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
 
     Returns
     -------
@@ -134,7 +134,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         bar.close()
 
     figures: dict[str, dict] = {}
-    from . import figures as figmod
+    from pipesim.study import figures as figmod
 
     for name, sc in loaded.items():
         figures[name] = {}
@@ -148,7 +148,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
 
     vids: dict[str, str] = {}
     if videos:
-        from .video import render_run
+        from pipesim.study.video import render_run
 
         for name, sc in loaded.items():
             spec = sc.run(sc.video_run)

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigError
-from .params import RobotParams
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
 
 __all__ = ["Load", "NoLoad", "Eq60Drag", "Eq14Drag", "SinDisturbance", "make_drag", "make_disturbance", "DRAG_NAMES", "DISTURBANCE_NAMES"]
 

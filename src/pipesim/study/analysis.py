@@ -49,7 +49,7 @@ def wheel_path_error(result, pipe_radius: float) -> np.ndarray:
 def inverse_dynamics_inputs(params, model_name: str, reference, t: np.ndarray, *, pipe="vertical",
                             gravity: bool = True) -> np.ndarray:
     """Inputs ``(T_m, T_s)`` (n, 2) [N m] that make ``model_name`` follow ``reference`` exactly, no loads (Fig. 6)."""
-    from .dynamics import make_model
+    from pipesim.dynamics import make_model
 
     m = make_model(model_name, params, pipe=pipe, gravity=gravity)
     r = reference.sample(np.asarray(t, dtype=float))

@@ -31,9 +31,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .dynamics.base import pipe_inclination
-from .errors import ConfigError, ParameterError
-from .params import RobotParams
+from pipesim.dynamics.base import pipe_inclination
+from pipesim.errors import ConfigError, ParameterError
+from pipesim.params import RobotParams
 
 __all__ = [
     "ContactSettings", "ModelIndex", "models_root", "scene_path", "build_spec", "build_model",
@@ -175,7 +175,7 @@ def models_root() -> Path:
     packaged = resources.files("pipesim") / "_models"
     if packaged.is_dir():
         return Path(str(packaged))
-    repo = Path(__file__).resolve().parents[2] / "models"
+    repo = Path(__file__).resolve().parents[3] / "models"
     if not (repo / "pipesim_robot").is_dir():
         raise ConfigError(f"cannot find the MJCF models: neither {packaged} nor {repo}/pipesim_robot exists")
     return repo
@@ -305,7 +305,7 @@ def build_spec(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = float(contact.impratio)
     spec.option.noslip_iterations = int(contact.noslip_iterations)
-    from .native_walls import NUSERDATA
+    from pipesim.multibody.native_walls import NUSERDATA
     spec.nuserdata = NUSERDATA   # configuration of the optional native wall callback
 
     # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .disturbances import Eq14Drag, Eq60Drag
-from .dynamics import CorrectedModel, PaperModel
-from .params import RobotParams
+from pipesim.loads.laws import Eq14Drag, Eq60Drag
+from pipesim.dynamics import CorrectedModel, PaperModel
+from pipesim.params import RobotParams
 
 __all__ = ["ErratumRow", "errata_table", "TYPICAL_STATES", "format_table"]
 

@@ -1,6 +1,6 @@
 """``report.md`` and ``report.html`` of a reproduction: runs, claims table, open question, figures.
 
-:func:`write_report` takes the :class:`~pipesim.claims.Study` just computed, the figure paths and
+:func:`write_report` takes the :class:`~pipesim.study.claims.Study` just computed, the figure paths and
 the run log, and writes both files into the output folder. The HTML embeds every figure as a
 base64 PNG, so it is one self-contained file.
 """
@@ -13,7 +13,7 @@ import html
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from .claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
+from pipesim.study.claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
 
 __all__ = ["write_report", "claims_markdown", "RunRecord"]
 

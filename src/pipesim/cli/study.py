@@ -3,7 +3,7 @@
 :func:`register` adds the three subcommands to an ``argparse`` subparsers object (each sets
 ``func`` on the namespace: ``args.func(args) -> exit status``). :func:`apply_scenario` turns
 ``pipesim run --scenario NAME|FILE [--run INDEX]`` into the run's options, keeping the options
-the user typed. Until they are wired into :mod:`pipesim.cli`, ``python -m pipesim.cli_study``
+the user typed. Until they are wired into :mod:`pipesim.cli.main`, ``python -m pipesim.cli.study``
 runs them (:func:`main`).
 
 Exit status: 0 ok (``reproduce``: runs that stop midway, e.g. a diverging controller, are results
@@ -19,7 +19,7 @@ import math
 import sys
 from typing import Sequence
 
-from .errors import ConfigError, PipesimError
+from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["register", "apply_scenario", "main", "build_parser"]
 
@@ -52,7 +52,7 @@ def _fps(text: str) -> float:
 # ---- commands --------------------------------------------------------------------------------
 
 def _cmd_scenarios(args) -> int:
-    from .scenarios import builtin_scenarios, load_scenario
+    from pipesim.study.scenarios import builtin_scenarios, load_scenario
 
     for name in builtin_scenarios():
         sc = load_scenario(name)
@@ -67,7 +67,7 @@ def _cmd_scenarios(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .reproduce import STUDY_SCENARIOS, reproduce
+    from pipesim.study.reproduce import STUDY_SCENARIOS, reproduce
 
     scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
     vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
@@ -92,7 +92,7 @@ def _cmd_reproduce(args) -> int:
 def _cmd_video(args) -> int:
     from pathlib import Path
 
-    from .video import NoGLBackend, render_scenario
+    from pipesim.study.video import NoGLBackend, render_scenario
 
     out = Path(args.out)
     if out.suffix.lower() != ".mp4":
@@ -167,7 +167,7 @@ def apply_scenario(args, parser: argparse.ArgumentParser | None = None, *, quick
     the user and is kept; every other option comes from the scenario's run ``args.run`` (default 0).
     Returns ``args``. Needs ``args.scenario``; ``args.run`` is optional.
     """
-    from .scenarios import apply_to_namespace
+    from pipesim.study.scenarios import apply_to_namespace
 
     name = getattr(args, "scenario", None)
     if not name:
@@ -192,7 +192,7 @@ def apply_scenario(args, parser: argparse.ArgumentParser | None = None, *, quick
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """Parser with only the study commands (for ``python -m pipesim.cli_study``)."""
+    """Parser with only the study commands (for ``python -m pipesim.cli.study``)."""
     parser = _Parser(prog="pipesim", description="Study commands of pipesim: scenarios, reproduce, video.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     register(sub)
@@ -200,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m pipesim.cli_study``; returns the exit status."""
+    """Entry point of ``python -m pipesim.cli.study``; returns the exit status."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
