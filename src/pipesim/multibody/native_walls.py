@@ -21,20 +21,22 @@ per-step update (``wall_normal="leg"``) places it after ``mj_kinematics``, up to
 the acceleration within one step.
 
 :func:`install` returns False (and the plant falls back to the Python update) if no compiler is
-found or compilation fails; set ``PIPESIM_NO_NATIVE=1`` to refuse it.
+found or compilation fails; set ``PIPESIM_NO_NATIVE=1`` to refuse it. The library is kept in a
+private per-user cache (``$PIPESIM_CACHE``, else ``$XDG_CACHE_HOME/pipesim`` or
+``~/.cache/pipesim``) and loaded only after its owner, mode and hash are checked
+(:mod:`pipesim.multibody.native_cache`).
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import mujoco
+
+from pipesim.multibody.native_cache import NativeBuild, load_library
 
 __all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS"]
 
@@ -84,7 +86,7 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
 _STATE: dict = {"tried": False, "lib": None, "error": ""}
 
 
-def _compile() -> ctypes.CDLL:
+def _build_description() -> NativeBuild:
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
         raise RuntimeError("no C compiler found")
@@ -92,20 +94,13 @@ def _compile() -> ctypes.CDLL:
     if not (include / "mujoco" / "mujoco.h").is_file():
         raise RuntimeError(f"MuJoCo headers not found under {include}")
     src = _SOURCE % {"magic": MAGIC, "nuser": NUSERDATA}
-    key = hashlib.sha256((src + mujoco.__version__ + cc).encode()).hexdigest()[:16]
-    cache = Path(os.environ.get("PIPESIM_CACHE", Path(tempfile.gettempdir()) / f"pipesim-native-{os.getuid()}"))
-    cache.mkdir(parents=True, exist_ok=True)
-    so = cache / f"pipewall_{key}.so"
-    if not so.is_file():
-        c_file = cache / f"pipewall_{key}.c"
-        c_file.write_text(src)
-        tmp = so.with_suffix(f".{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-I{include}", "-o", str(tmp), str(c_file), "-lm"],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise RuntimeError(f"compilation failed: {proc.stderr.strip()[:500]}")
-        os.replace(tmp, so)
-    return ctypes.CDLL(str(so))
+    return NativeBuild(name="pipewall", source=src, compiler=cc, flags=("-O2", "-shared", "-fPIC", f"-I{include}"),
+                       libs=("-lm",), depends_on=(f"mujoco {mujoco.__version__}",))
+
+
+def _compile() -> ctypes.CDLL:
+    """The callback library, from the verified per-user cache (:mod:`pipesim.multibody.native_cache`)."""
+    return load_library(_build_description())
 
 
 def install() -> bool:
