@@ -3,15 +3,15 @@
 Every figure function takes the scenario (:class:`~pipesim.study.scenarios.Scenario`), the results of
 its runs (``{run id: Result}``; missing or failed runs are drawn as far as they got, marked
 "failed at t = ..."), and an output folder, writes ``<stem>.png`` and ``<stem>.pdf`` and returns
-the PNG path. :func:`make_figures` draws the kinds a scenario lists in ``outputs.figures``
-(:data:`FIGURE_KINDS`). Panels are grouped by plant: the paper's equations, the corrected
+the PNG path. :func:`make_figures` draws the kinds a scenario lists in ``outputs.figures``;
+the kinds, their functions and paper figures are registered in :mod:`pipesim.study.figure_registry`. Panels are grouped by plant: the paper's equations, the corrected
 model, MuJoCo (a run's first tag among ``paper``, ``corrected``, ``mujoco``).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Mapping
 
 import matplotlib
 
@@ -21,9 +21,9 @@ import numpy as np  # noqa: E402
 
 from pipesim.study import analysis  # noqa: E402
 
-__all__ = ["FIGURE_KINDS", "make_figures", "STYLE"]
+from pipesim.study.figure_registry import FIGURE_KINDS, figure_function, paper_reference  # noqa: E402
 
-from pipesim.study.scenarios import FIGURE_KINDS  # noqa: E402  (the one list, kept where scenarios are validated)
+__all__ = ["FIGURE_KINDS", "make_figures", "STYLE"]
 
 #: The one style of every figure.
 STYLE = {
@@ -37,13 +37,8 @@ _GROUP_TITLE = {"paper": "paper model (Eqs. 14-16)", "corrected": "corrected mod
 _REF_STYLE = {"color": "k", "linestyle": "--", "linewidth": 1.0, "label": "reference"}
 
 
-_PAPER_FIG = {("matlab_study", "states"): "paper Figs. 7-8", ("adams_study", "states"): "paper Fig. 19",
-              ("matlab_study", "inputs"): "paper Figs. 9-10", ("matlab_study", "errors"): "paper Figs. 11-12",
-              ("adams_study", "errors"): "paper Fig. 20"}
-
-
 def _paper_ref(scenario, kind: str) -> str:
-    ref = _PAPER_FIG.get((scenario.name, kind))
+    ref = paper_reference(kind, scenario.paper_figures)
     return f" ({ref})" if ref else ""
 
 
@@ -394,15 +389,7 @@ def fig_fl_error_split(scenario, results, out_dir):
         return _save(fig, out_dir, f"{scenario.name}_fl_error_split")
 
 
-_FUNCS: dict[str, Callable] = {
-    "helix": fig_helix, "axial_velocity": fig_axial_velocity, "joint_space": fig_joint_space,
-    "inverse_dynamics": fig_inverse_dynamics, "states": fig_states, "inputs": fig_inputs, "errors": fig_errors,
-    "wheel_path_error": fig_wheel_path_error, "mujoco_vs_analytic": fig_mujoco_vs_analytic,
-    "fl_error_split": fig_fl_error_split, "fluid_input": fig_fluid_input,
-}
-
-
 def make_figures(scenario, results: Mapping[str, object], out_dir: str | Path) -> dict[str, Path | None]:
     """Draw every figure listed in ``scenario.figures``; returns ``{kind: PNG path or None if nothing to draw}``."""
     out = Path(out_dir)
-    return {kind: _FUNCS[kind](scenario, results, out) for kind in scenario.figures}
+    return {kind: figure_function(kind)(scenario, results, out) for kind in scenario.figures}

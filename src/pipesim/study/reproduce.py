@@ -134,13 +134,13 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         bar.close()
 
     figures: dict[str, dict] = {}
-    from pipesim.study import figures as figmod
+    from pipesim.study.figure_registry import figure_function
 
     for name, sc in loaded.items():
         figures[name] = {}
         for kind in sc.figures:
             try:
-                figures[name][kind] = figmod._FUNCS[kind](sc, results[name], out / "figures")
+                figures[name][kind] = figure_function(kind)(sc, results[name], out / "figures")
             except Exception as exc:  # noqa: BLE001 - a figure that cannot be drawn is reported, not fatal
                 figures[name][kind] = None
                 records.append(RunRecord(name, f"figure:{kind}", "figure", "error", None, 0.0,

@@ -35,6 +35,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from pipesim.errors import ConfigError
+from pipesim.study.figure_registry import FIGURE_KINDS
 
 __all__ = [
     "Scenario", "RunSpec", "load_scenario", "builtin_scenarios", "scenario_path", "execute_run",
@@ -64,9 +65,6 @@ RUN_DEFAULTS: dict[str, Any] = {
     "alpha_margin": 1.4, "tags": [],
 }
 RUN_KEYS = ("id",) + tuple(RUN_DEFAULTS)
-#: Figure kinds a scenario may list in ``outputs.figures`` (drawn by :mod:`pipesim.study.figures`).
-FIGURE_KINDS = ("helix", "axial_velocity", "joint_space", "inverse_dynamics", "states", "inputs", "errors",
-                "wheel_path_error", "mujoco_vs_analytic", "fl_error_split", "fluid_input")
 _SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps")
 _SWEEP_KEYS = ("id", "bases", "axis", "offsets", "t_end", "tolerance", "quick")
 _OUTPUT_KEYS = ("figures", "video_run")
