@@ -117,15 +117,6 @@ def test_failed_run_saves_partial_results_and_exits_1(tmp_path, capsys):
     assert 2 < len(rows) < 1002
 
 
-def test_mujoco_plant_unavailable_is_a_clear_error(tmp_path, capsys, monkeypatch):
-    # Simulate a machine without the MuJoCo plant: the import fails, the CLI says so (exit 2),
-    # and the analytic plant keeps working.
-    monkeypatch.setitem(sys.modules, "pipesim.plants.mujoco_plant", None)
-    status, _, stderr = _run(capsys, "--plant", "mujoco", "--t-end", "0.1", "--out", str(tmp_path / "m"))
-    assert status == 2 and "plant 'mujoco' is unavailable here" in stderr
-    assert _run(capsys, "--plant", "analytic", "--t-end", "0.1", "--out", str(tmp_path / "a"))[0] == 0
-
-
 def test_console_script_exit_status(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "pipesim.cli.main", "run", "--params", "nope"],
                          capture_output=True, text=True, cwd=tmp_path)

@@ -2,6 +2,7 @@
 
 __all__ = [
     "PipesimError", "ParameterError", "ReferenceError_", "ConfigError", "SimulationFailure",
+    "MissingDependency",
 ]
 
 
@@ -28,3 +29,7 @@ class SimulationFailure(PipesimError, RuntimeError):
         super().__init__(message)
         self.time = time
         self.cause = cause
+
+
+class MissingDependency(PipesimError, ImportError):
+    """An optional package (an extra of the ``pipesim`` distribution) is needed but not installed."""

@@ -7,7 +7,8 @@ method as *velocity* constraints (nonholonomic), and Kane's equations are solved
 ``(phi_ddot, alpha_ddot)``. Nothing from the hand derivation is used here.
 
 Use :func:`derive` to get the symbolic result and :func:`numeric_accel` to evaluate it for a
-parameter set. Deriving takes a few seconds; results are cached per (n_wheels,).
+parameter set. Deriving takes a few seconds; results are cached per (n_wheels,). Needs sympy, the
+``derivation`` extra (``pip install 'pipesim[derivation]'``); nothing else in pipesim imports it.
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import sympy as sp
-from sympy.physics import mechanics as me
 
+from pipesim.extras import require
 from pipesim.params import RobotParams
+
+sp = require("sympy", "the symbolic derivation (pipesim.dynamics.derivation)")
+from sympy.physics import mechanics as me  # noqa: E402 - after the check that sympy is installed
 
 __all__ = ["Derivation", "derive", "numeric_accel", "SYMBOLS"]
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from pipesim.dynamics.base import pipe_inclination
 from pipesim.errors import ConfigError, ParameterError
+from pipesim.extras import installed, require
 from pipesim.params import RobotParams
 
 __all__ = [
@@ -224,8 +225,7 @@ def _pipe_mesh(radius: float) -> tuple[np.ndarray, np.ndarray]:
     The half facing the overview cameras (face centroids within 90 degrees of azimuth -pi/4) is
     removed so the robot can be seen. Returns ``(vertices (n, 3) [m], faces (f, 3))``.
     """
-    import trimesh
-
+    trimesh = require("trimesh", "the visual pipe shell (visual_pipe=True)")
     z0, z1 = _PIPE_LENGTH
     mesh = trimesh.creation.annulus(r_min=radius + 0.001, r_max=radius + 0.005, height=z1 - z0, sections=96)
     mesh.apply_translation([0.0, 0.0, 0.5 * (z0 + z1)])
@@ -257,7 +257,7 @@ def build_spec(
     timestep: float = DEFAULT_TIMESTEP,
     contact: ContactSettings | None = None,
     actuator_limits: tuple[float, float] | None = None,
-    visual_pipe: bool = True,
+    visual_pipe: bool | None = None,
 ) -> mujoco.MjSpec:
     """The scene for ``pipe`` with every parameter-derived value written from ``params``.
 
@@ -275,8 +275,10 @@ def build_spec(
         Contact and equality softness; default :class:`ContactSettings()`.
     actuator_limits : (T_m_max, T_s_max), optional
         Symmetric force and control limits of the two motors [N m]; default none.
-    visual_pipe : bool
-        Add the trimesh cut-away pipe (visual only).
+    visual_pipe : bool or None
+        Add the trimesh cut-away pipe (visual only: group 1, no contact, no mass; the physics is
+        the same without it). None (default): add it if trimesh (the ``video`` extra) is
+        installed; True: require it.
     """
     if params.n_wheels != _N:
         raise ParameterError(f"the MuJoCo model has {_N} wheels per ring, got n_wheels = {params.n_wheels}")
@@ -391,6 +393,8 @@ def build_spec(
     key = spec.key("home")
     key.mpos = wpos.ravel().tolist()
     key.mquat = wquat.ravel().tolist()
+    if visual_pipe is None:
+        visual_pipe = installed("trimesh")
     if visual_pipe:
         v, f = _pipe_mesh(R)
         mesh = spec.add_mesh(name="pipe_shell", uservert=v.ravel().tolist(), userface=f.ravel().tolist())

@@ -1,7 +1,8 @@
 """Plants: the analytic plant here; the MuJoCo plant (:mod:`pipesim.plants.mujoco_plant`) on demand.
 
-:func:`make_plant` builds one by name. The MuJoCo plant is imported lazily, so the analytic
-plant works where MuJoCo (or the MuJoCo plant module) is unavailable.
+:func:`make_plant` builds one by name. ``mujoco`` is a hard dependency; the MuJoCo plant module is
+imported on first use only because importing ``mujoco`` costs about 0.25 s that analytic runs
+do not need.
 """
 
 from __future__ import annotations
@@ -49,10 +50,8 @@ def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe
         except TypeError as exc:
             raise ConfigError(f"bad option for the analytic plant: {exc}") from None
     if name == "mujoco":
-        try:
-            from pipesim.plants.mujoco_plant import MujocoPlant
-        except ImportError as exc:
-            raise ConfigError(f"plant 'mujoco' is unavailable here: {exc}") from None
+        from pipesim.plants.mujoco_plant import MujocoPlant
+
         try:
             return MujocoPlant(params, pipe=pipe, loads=list(loads), control_dt=control_dt, gravity=gravity,
                                **options)

@@ -91,6 +91,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     out = Path(out_dir)
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
         raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --force to overwrite it")
+    if videos:
+        from pipesim.study.video import check_packages
+
+        check_packages()          # before the runs, not after them
     out.mkdir(parents=True, exist_ok=True)
     known = builtin_scenarios()
     for s in scenarios:

@@ -29,8 +29,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from pipesim.errors import ConfigError, PipesimError  # noqa: E402
+from pipesim.extras import require  # noqa: E402
 
-__all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_scenario", "check_gl", "expected_frames"]
+__all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_scenario", "check_gl", "check_packages",
+           "expected_frames"]
 
 STRIP_FRACTION = 0.16  # height of the text strip relative to the image
 CUTAWAY_DISTANCE_PER_RADIUS = 6.0  # distance of the "cutaway" camera from the stator, in pipe radii
@@ -84,6 +86,13 @@ def _make_renderer(model, width: int, height: int):
     except Exception as exc:  # noqa: BLE001 - any GL failure means no backend
         raise NoGLBackend(f"no OpenGL backend for offscreen rendering (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}): "
                           f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+
+def check_packages() -> None:
+    """Raise :class:`~pipesim.errors.MissingDependency` unless the ``video`` extra is installed
+    (trimesh for the pipe shell in the picture, imageio-ffmpeg for the MP4 encoder)."""
+    require("trimesh", "a video (the pipe shell in the picture)")
+    require("imageio_ffmpeg", "a video (the MP4 encoder)")
 
 
 def check_gl() -> None:
@@ -215,6 +224,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     from pipesim.study.scenarios import build_run
     from pipesim.simulate import simulate
 
+    check_packages()
     if spec.plant != "mujoco":
         raise ConfigError(f"a video needs a run on the MuJoCo plant; run {spec.id!r} uses plant {spec.plant!r}")
     if spec.inputs_from:
@@ -231,8 +241,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     images: list | None = [] if out is None else None
     writer = None
     if out is not None:
-        import imageio_ffmpeg
-
+        imageio_ffmpeg = require("imageio_ffmpeg", "a video (the MP4 encoder)")
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
         writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, codec="libx264",
