@@ -73,7 +73,7 @@ def test_run_paper_model_continuous_and_lqr_options(tmp_path, capsys):
     (["--x0", "1,2,3"], r"--x0 expects 4 comma-separated finite numbers, got '1,2,3'"),
     (["--drag", "stokes"], r"drag must be one of none, eq60, eq14, got 'stokes'"),
     (["--disturbance", "cos"], r"disturbance must be one of none, sin, got 'cos'"),
-    (["--pipe", "diagonal"], r"pipe must be 'vertical', 'horizontal' or an inclination in rad, got 'diagonal'"),
+    (["--pipe", "diagonal"], r"pipe must be 'vertical', 'horizontal', an inclination in rad, a \[pipe\] table or a TOML file, got 'diagonal'"),
     (["--controller", "none"], r"needs --inputs FILE.csv"),
     (["--inputs", "u.csv"], r"--inputs is only used with --controller none"),
     (["--switching", "cube"], r"switching must be one of tanh, sat, sign, got 'cube'"),

@@ -35,8 +35,10 @@ _STRICTLY_POSITIVE = {
     "rotor_polar_inertia", "wheel_spin_inertia", "wheel_diametral_inertia", "steer_inertia",
     "steer_input_inertia", "steer_input_mass", "stator_wheel_spin_inertia", "spring_stiffness",
 }
+#: Fields a parameter file may leave out (the dataclass default holds).
+_OPTIONAL_FIELDS = {"leg_travel"}
 _NON_NEGATIVE = {
-    "normal_force", "axle_friction", "wall_friction", "rotor_damping", "steer_damping",
+    "normal_force", "leg_travel", "axle_friction", "wall_friction", "rotor_damping", "steer_damping",
     "gravity", "fluid_density", "drag_coefficient", "drag_area",
 }
 
@@ -49,6 +51,8 @@ class RobotParams:
     ``r``, ``n_wheels`` is ``Gamma``, ``normal_force`` is ``F_N``, ``axle_friction`` is the ``mu``
     of Eq. 13, ``rotor_damping`` is ``K_f``, ``steer_inertia`` is ``I_wheel``.
     ``flow_speed`` is the speed of the fluid *downward* (towards -z, against climbing).
+    ``leg_travel`` bounds the compression of the legs in a narrower pipe
+    (:meth:`pipesim.pipe.Pipe.seated_params`).
     """
 
     name: str
@@ -82,6 +86,8 @@ class RobotParams:
     drag_coefficient: float
     drag_area: float
     flow_speed: float
+    #: How far a leg can be pushed in from its nominal length [m] (optional in files: 10 mm).
+    leg_travel: float = 0.01
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -116,6 +122,10 @@ class RobotParams:
             raise ParameterError(
                 f"wheel_radius r = {self.wheel_radius} must be smaller than the pipe radius "
                 f"R = b + r = {self.pipe_radius}{self._where()}"
+            )
+        if self.leg_travel >= self.leg_length:
+            raise ParameterError(
+                f"leg_travel {self.leg_travel} must be smaller than leg_length b = {self.leg_length}{self._where()}"
             )
         if self.steer_inertia <= self.wheel_diametral_inertia:
             raise ParameterError(
@@ -239,12 +249,12 @@ def params_from_mapping(data: Mapping[str, Any], *, source: str = "") -> RobotPa
             f"unknown parameter(s) {', '.join(unknown)} in {source or 'parameter mapping'}; "
             f"known: {', '.join(sorted(names))}"
         )
-    missing = sorted(names - set(data) - {"description"})
+    missing = sorted(names - set(data) - {"description"} - _OPTIONAL_FIELDS)
     if missing:
         raise ParameterError(f"missing parameter(s) {', '.join(missing)} in {source or 'parameter mapping'}")
     values = dict(data)
     values.setdefault("description", "")
-    for key in names:
+    for key in names & set(values):
         v = values[key]
         if key not in _INT_FIELDS and key not in ("name", "description") and isinstance(v, int) and not isinstance(v, bool):
             values[key] = float(v)

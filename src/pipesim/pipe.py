@@ -2,32 +2,163 @@
 
 A pipe is straight along its axis (world z in the MuJoCo scenes) with an inclination above the
 horizontal and an inner radius. ``radius = None`` means the robot's own ``R = b + r`` (the legs
-at their nominal length), which is the only radius the analytic models can represent.
+at their nominal length). In a pipe of another radius ``rho`` every leg is compressed by
+``R - rho`` (extended if negative): the robot then sits in the pipe as a robot of leg length
+``b - (R - rho)`` whose springs press each wheel with ``F_N + k (R - rho)``
+(:meth:`Pipe.seated_params`), which is what the analytic models and the MuJoCo plant's imposed
+laws use.
+
+Besides these, a pipe holds what the straight, uniform pipe cannot: a radius profile, wall
+deposits, weld beads and friction zones. They are parsed and validated here; a plant or model
+that cannot represent a non-empty one refuses it (:meth:`Pipe.refuse_features`).
 
 Accepted spellings (:meth:`Pipe.parse`): ``"vertical"``, ``"horizontal"``, an inclination in rad
 (number or numeric string), a mapping with the keys of a TOML ``[pipe]`` table, a path to a TOML
-file holding a ``[pipe]`` table, or a :class:`Pipe`.
+file holding a ``[pipe]`` table, or a :class:`Pipe`. The ``[pipe]`` table::
+
+    [pipe]
+    inclination = "vertical"                 # or "horizontal" or rad in [-pi/2, pi/2]
+    radius = 0.109                           # inner radius [m]; absent: the robot's R = b + r
+    radius_profile = [[0.0, 0.11], [0.05, 0.109]]   # [axial position, inner radius] [m]
+    [[pipe.deposits]]                        # z, angle, height, length, width, shape
+    [[pipe.weld_beads]]                      # z, height, width
+    [[pipe.friction_zones]]                  # z, length, wall_friction (angle, width optional)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 from pipesim.errors import ConfigError
 
-__all__ = ["Pipe", "PIPE_INCLINATIONS", "PIPE_KEYS"]
+__all__ = [
+    "Pipe", "Deposit", "WeldBead", "FrictionZone", "PIPE_INCLINATIONS", "PIPE_KEYS", "DEPOSIT_SHAPES",
+]
 
 #: Named inclinations [rad] above the horizontal.
 PIPE_INCLINATIONS = {"vertical": math.pi / 2, "horizontal": 0.0}
 #: Keys of a ``[pipe]`` table.
-PIPE_KEYS = ("inclination", "radius")
+PIPE_KEYS = ("inclination", "radius", "radius_profile", "deposits", "weld_beads", "friction_zones")
+#: Shapes of a wall deposit.
+DEPOSIT_SHAPES = ("cap", "box", "ellipsoid")
+
+
+def _number(where: str, key: str, value: Any, *, positive: bool = False, unit: str = "") -> float:
+    """``value`` as a finite float (``> 0`` if ``positive``), or a ConfigError naming ``key``."""
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    if ok and positive:
+        ok = value > 0
+    if not ok:
+        need = "a finite number > 0" if positive else "a finite number"
+        raise ConfigError(f"{where}: key {key!r} must be {need}{' ' + unit if unit else ''}, got {value!r}")
+    return float(value)
+
+
+def _table(where: str, data: Any, keys: tuple[str, ...], required: tuple[str, ...]) -> Mapping[str, Any]:
+    """Check a sub-table: a mapping with only ``keys`` and every ``required`` key."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where} must be a table with keys {', '.join(keys)}, got {data!r}")
+    for key in data:
+        if key not in keys:
+            raise ConfigError(f"{where}: key {key!r} is unknown; keys are: {', '.join(keys)}")
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ConfigError(f"{where}: missing key(s) {', '.join(missing)}")
+    return data
+
+
+@dataclass(frozen=True)
+class Deposit:
+    """A solid deposit on the wall (pipe frame: z along the axis from the robot's start, angle as phi).
+
+    ``z`` centre [m], ``angle`` centre [rad], ``height`` radial protrusion [m] (> 0), ``length``
+    axial extent [m] (> 0), ``width`` angular extent [rad] (> 0), ``shape`` one of
+    :data:`DEPOSIT_SHAPES`.
+    """
+
+    z: float
+    angle: float
+    height: float
+    length: float
+    width: float
+    shape: str = "cap"
+
+    KEYS = ("z", "angle", "height", "length", "width", "shape")
+
+    @classmethod
+    def from_mapping(cls, data: Any, *, where: str) -> "Deposit":
+        d = _table(where, data, cls.KEYS, cls.KEYS[:5])
+        shape = d.get("shape", "cap")
+        if shape not in DEPOSIT_SHAPES:
+            raise ConfigError(f"{where}: key 'shape' must be one of {', '.join(DEPOSIT_SHAPES)}, got {shape!r}")
+        return cls(
+            z=_number(where, "z", d["z"], unit="m"), angle=_number(where, "angle", d["angle"], unit="rad"),
+            height=_number(where, "height", d["height"], positive=True, unit="m"),
+            length=_number(where, "length", d["length"], positive=True, unit="m"),
+            width=_number(where, "width", d["width"], positive=True, unit="rad"), shape=shape,
+        )
+
+
+@dataclass(frozen=True)
+class WeldBead:
+    """A ring bump around the whole wall: ``z`` centre [m], ``height`` [m] (> 0), axial ``width`` [m] (> 0)."""
+
+    z: float
+    height: float
+    width: float
+
+    KEYS = ("z", "height", "width")
+
+    @classmethod
+    def from_mapping(cls, data: Any, *, where: str) -> "WeldBead":
+        d = _table(where, data, cls.KEYS, cls.KEYS)
+        return cls(z=_number(where, "z", d["z"], unit="m"),
+                   height=_number(where, "height", d["height"], positive=True, unit="m"),
+                   width=_number(where, "width", d["width"], positive=True, unit="m"))
+
+
+@dataclass(frozen=True)
+class FrictionZone:
+    """A patch of the wall with its own friction coefficient.
+
+    ``z`` centre [m], ``length`` axial extent [m] (> 0), ``wall_friction`` (>= 0), ``angle``
+    centre [rad] and ``width`` angular extent [rad] (default the whole circumference).
+    """
+
+    z: float
+    length: float
+    wall_friction: float
+    angle: float = 0.0
+    width: float = 2.0 * math.pi
+
+    KEYS = ("z", "length", "wall_friction", "angle", "width")
+
+    @classmethod
+    def from_mapping(cls, data: Any, *, where: str) -> "FrictionZone":
+        d = _table(where, data, cls.KEYS, cls.KEYS[:3])
+        mu = _number(where, "wall_friction", d["wall_friction"])
+        if mu < 0:
+            raise ConfigError(f"{where}: key 'wall_friction' must be >= 0, got {mu!r}")
+        return cls(z=_number(where, "z", d["z"], unit="m"),
+                   length=_number(where, "length", d["length"], positive=True, unit="m"), wall_friction=mu,
+                   angle=_number(where, "angle", d.get("angle", 0.0), unit="rad"),
+                   width=_number(where, "width", d.get("width", 2.0 * math.pi), positive=True, unit="rad"))
+
+
+_FEATURES = (  # (attribute, singular, plural) of the features beyond a straight uniform pipe
+    ("radius_profile", "a radius profile of {n} point", "a radius profile of {n} points"),
+    ("deposits", "{n} deposit", "{n} deposits"),
+    ("weld_beads", "{n} weld bead", "{n} weld beads"),
+    ("friction_zones", "{n} friction zone", "{n} friction zones"),
+)
 
 
 @dataclass(frozen=True)
 class Pipe:
-    """A straight pipe.
+    """A pipe.
 
     Attributes
     ----------
@@ -36,10 +167,18 @@ class Pipe:
         vertical pipe (the robot climbs along +z against gravity).
     radius : float or None
         Inner radius [m]; None: the robot's ``R = b + r``.
+    radius_profile : tuple of (z, radius)
+        Piecewise-linear inner radius along the axis [m], z strictly increasing; empty: none.
+        Exclusive with ``radius``.
+    deposits, weld_beads, friction_zones : tuples of :class:`Deposit`, :class:`WeldBead`, :class:`FrictionZone`
     """
 
     inclination: float = math.pi / 2
     radius: float | None = None
+    radius_profile: tuple[tuple[float, float], ...] = ()
+    deposits: tuple[Deposit, ...] = ()
+    weld_beads: tuple[WeldBead, ...] = ()
+    friction_zones: tuple[FrictionZone, ...] = ()
 
     def __post_init__(self):
         inc = self.inclination
@@ -53,7 +192,28 @@ class Pipe:
             if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
                 raise ConfigError(f"pipe radius must be a finite number > 0 m, got {r!r}")
             object.__setattr__(self, "radius", float(r))
+        prof = tuple(tuple(pt) for pt in self.radius_profile)
+        for i, pt in enumerate(prof):
+            if len(pt) != 2:
+                raise ConfigError(f"pipe radius_profile point {i} must be [z, radius], got {list(pt)!r}")
+            _number(f"pipe radius_profile point {i}", "z", pt[0], unit="m")
+            _number(f"pipe radius_profile point {i}", "radius", pt[1], positive=True, unit="m")
+            if i and not pt[0] > prof[i - 1][0]:
+                raise ConfigError(f"pipe radius_profile: z must increase strictly, got {prof[i - 1][0]!r} "
+                                  f"then {pt[0]!r} at point {i}")
+        if prof and len(prof) < 2:
+            raise ConfigError(f"pipe radius_profile needs at least 2 points, got {len(prof)}")
+        if prof and r is not None:
+            raise ConfigError("pipe: give 'radius' or 'radius_profile', not both")
+        object.__setattr__(self, "radius_profile", tuple((float(z), float(rr)) for z, rr in prof))
+        for attr, kind in (("deposits", Deposit), ("weld_beads", WeldBead), ("friction_zones", FrictionZone)):
+            items = tuple(getattr(self, attr))
+            for i, item in enumerate(items):
+                if not isinstance(item, kind):
+                    raise ConfigError(f"pipe {attr}[{i}] must be a {kind.__name__}, got {item!r}")
+            object.__setattr__(self, attr, items)
 
+    # ---- reading -----------------------------------------------------------------------------
     @property
     def name(self) -> str:
         """``vertical``, ``horizontal`` or the inclination in rad as text (for labels and scenes)."""
@@ -62,10 +222,73 @@ class Pipe:
                 return nm
         return f"{self.inclination:g}"
 
-    def as_dict(self) -> dict[str, Any]:
-        """The ``[pipe]`` table of this pipe (for manifests and TOML)."""
-        return {"inclination": self.inclination, "radius": self.radius}
+    def radius_for(self, params) -> float:
+        """Inner radius [m] of this (uniform) pipe for the robot ``params``: ``radius`` or ``R = b + r``."""
+        return params.pipe_radius if self.radius is None else self.radius
 
+    def leg_compression(self, params) -> float:
+        """``R - rho`` [m]: how far each leg is pushed in from its nominal length (negative: extended)."""
+        return params.pipe_radius - self.radius_for(params)
+
+    def seated_params(self, params, *, where: str = "pipe"):
+        """The robot ``params`` as it sits in this pipe: leg length ``b - (R - rho)``, so that
+        ``R`` becomes ``rho``, and normal force ``F_N + k (R - rho)``.
+
+        Every derived quantity follows (``pipe_radius``, ``radius_ratio``, ``rotor_base_inertia``,
+        Eq. 13's ``axle_friction_torque_max``). A radius the legs cannot reach is refused with the
+        numbers: compression beyond ``leg_travel``, or an extension that leaves the spring no
+        force (``F_N + k (R - rho) <= 0``). Returns ``params`` itself when ``rho = R``.
+        """
+        if self.radius is None or self.radius == params.pipe_radius:
+            return params
+        rho, R, k = self.radius, params.pipe_radius, params.spring_stiffness
+        dr = R - rho
+        if dr > params.leg_travel:
+            raise ConfigError(
+                f"{where}: radius {rho:g} m needs every leg compressed by {1e3 * dr:.4g} mm (R = b + r = {R:g} m), "
+                f"beyond the leg travel of {1e3 * params.leg_travel:.4g} mm (smallest radius "
+                f"{R - params.leg_travel:g} m)")
+        fn = params.normal_force + k * dr
+        if fn <= 0:
+            raise ConfigError(
+                f"{where}: radius {rho:g} m extends every leg by {-1e3 * dr:.4g} mm (R = b + r = {R:g} m): "
+                f"the spring force F_N + k (R - rho) = {params.normal_force:g} + {k:g} x ({dr:.4g}) = {fn:.4g} N "
+                f"<= 0, the wheels leave the wall (largest radius below {R + params.normal_force / k:g} m)")
+        return dataclasses.replace(params, leg_length=params.leg_length - dr, normal_force=fn)
+
+    def features(self) -> list[str]:
+        """Descriptions of the features beyond a straight pipe of one radius (empty if none)."""
+        out = []
+        for attr, one, many in _FEATURES:
+            n = len(getattr(self, attr))
+            if n:
+                out.append((one if n == 1 else many).format(n=n))
+        return out
+
+    def refuse_features(self, who: str, represents: str, *, allowed: tuple[str, ...] = ()) -> None:
+        """Raise a ConfigError if this pipe has a feature (other than ``allowed`` attribute names)
+        that ``who`` cannot represent: "``who`` represents ``represents``; got ...".
+        """
+        got = []
+        for attr, one, many in _FEATURES:
+            n = len(getattr(self, attr))
+            if n and attr not in allowed:
+                got.append((one if n == 1 else many).format(n=n))
+        if got:
+            raise ConfigError(f"{who} represent{'' if who.endswith('s') else 's'} {represents}; "
+                              f"got {' and '.join(got)}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The ``[pipe]`` table of this pipe, every key (for manifests; :meth:`parse` reads it back)."""
+        return {
+            "inclination": self.inclination, "radius": self.radius,
+            "radius_profile": [list(pt) for pt in self.radius_profile],
+            "deposits": [dataclasses.asdict(d) for d in self.deposits],
+            "weld_beads": [dataclasses.asdict(b) for b in self.weld_beads],
+            "friction_zones": [dataclasses.asdict(f) for f in self.friction_zones],
+        }
+
+    # ---- parsing -----------------------------------------------------------------------------
     @classmethod
     def parse(cls, value: Any, *, where: str = "pipe") -> "Pipe":
         """A :class:`Pipe` from any accepted spelling (see module docstring).
@@ -116,9 +339,26 @@ class Pipe:
                     raise ConfigError(f"{where}: key 'inclination' must be 'vertical', 'horizontal' or a number "
                                       f"of rad, got {inc!r}")
                 inc = PIPE_INCLINATIONS[inc]
+            elif isinstance(inc, bool) or not isinstance(inc, (int, float)):
+                raise ConfigError(f"{where}: key 'inclination' must be 'vertical', 'horizontal' or a number "
+                                  f"of rad, got {inc!r}")
             kw["inclination"] = inc
-        if "radius" in data:
-            kw["radius"] = data["radius"]
+        if data.get("radius") is not None:
+            kw["radius"] = _number(where, "radius", data["radius"], positive=True, unit="m")
+        if "radius_profile" in data:
+            prof = data["radius_profile"]
+            if not isinstance(prof, (list, tuple)) or any(
+                    not isinstance(pt, (list, tuple)) or len(pt) != 2 for pt in prof):
+                raise ConfigError(f"{where}: key 'radius_profile' must be a list of [z, radius] pairs [m], "
+                                  f"got {prof!r}")
+            kw["radius_profile"] = prof
+        for key, kind in (("deposits", Deposit), ("weld_beads", WeldBead), ("friction_zones", FrictionZone)):
+            if key in data:
+                items = data[key]
+                if not isinstance(items, (list, tuple)):
+                    raise ConfigError(f"{where}: key {key!r} must be a list of tables ([[pipe.{key}]]), "
+                                      f"got {items!r}")
+                kw[key] = tuple(kind.from_mapping(it, where=f"{where}: {key}[{i}]") for i, it in enumerate(items))
         return cls._make(where, **kw)
 
     @classmethod
@@ -132,6 +372,8 @@ class Pipe:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise ConfigError(f"{where}: no such file {path!r}") from None
+        except IsADirectoryError:
+            raise ConfigError(f"{where}: {path!r} is a folder, not a TOML file") from None
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ConfigError(f"{where}: cannot read {path!r} as TOML: {exc}") from None
         table = data.get("pipe")

@@ -18,34 +18,10 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 
-__all__ = ["AnalyticModel", "axial_generalized_force", "pipe_inclination"]
-
-PIPE_INCLINATIONS = {"vertical": math.pi / 2, "horizontal": 0.0}
-
-
-def pipe_inclination(pipe: str | float) -> float:
-    """Angle of the pipe axis above the horizontal [rad] from ``"vertical"``, ``"horizontal"`` or a number.
-
-    ``vertical`` (pi/2) is the paper's case: the robot climbs along +z against gravity.
-    """
-    if isinstance(pipe, str):
-        if pipe in PIPE_INCLINATIONS:
-            return PIPE_INCLINATIONS[pipe]
-        try:
-            value = float(pipe)
-        except ValueError:
-            raise ConfigError(
-                f"pipe must be 'vertical', 'horizontal' or an inclination in rad, got {pipe!r}"
-            ) from None
-    else:
-        value = float(pipe)
-    if not (-math.pi / 2 <= value <= math.pi / 2):
-        raise ConfigError(f"pipe inclination must lie in [-pi/2, pi/2] rad, got {value}")
-    return value
-
+__all__ = ["AnalyticModel", "axial_generalized_force"]
 
 def axial_generalized_force(params: RobotParams, x: np.ndarray, force: np.ndarray | float) -> np.ndarray:
     """Generalized forces ``(Q_phi, Q_alpha)`` of an axial force ``force`` [N, along +z] on the robot.
@@ -65,20 +41,32 @@ class AnalyticModel(ABC):
     Parameters
     ----------
     params : RobotParams
-        The parameter set.
-    pipe : str or float
-        ``"vertical"`` (default, the paper's climbing case), ``"horizontal"`` or the inclination of
-        the pipe axis above the horizontal in rad. Only the axial component of gravity,
-        ``g sin(inclination)``, enters the 4-state model.
+        The parameter set (the robot at its nominal leg length).
+    pipe : Pipe or any spelling of :meth:`pipesim.pipe.Pipe.parse`
+        Default ``"vertical"`` (the paper's climbing case). Only the axial component of gravity,
+        ``g sin(inclination)``, enters the 4-state model. A radius ``rho`` other than
+        ``R = b + r`` is represented by the robot seated in it
+        (:meth:`~pipesim.pipe.Pipe.seated_params`: ``R`` becomes ``rho`` in the kinematics and
+        inertias, ``F_N`` becomes ``F_N + k (R - rho)`` in Eq. 13's friction); a radius profile,
+        deposits, weld beads or friction zones are refused.
     gravity : bool
         Set False to switch gravity off (zero-g comparisons).
+
+    Attributes
+    ----------
+    params : RobotParams
+        The robot seated in the pipe (what the equations use); ``nominal_params`` the one given.
+    pipe : Pipe
     """
 
     name: str = "abstract"
 
-    def __init__(self, params: RobotParams, *, pipe: str | float = "vertical", gravity: bool = True):
-        self.params = params
-        self.inclination = pipe_inclination(pipe)
+    def __init__(self, params: RobotParams, *, pipe: Pipe | str | float = "vertical", gravity: bool = True):
+        self.pipe = Pipe.parse(pipe)
+        self.pipe.refuse_features("the analytic models", "a straight pipe of one radius")
+        self.nominal_params = params
+        self.params = self.pipe.seated_params(params)
+        self.inclination = self.pipe.inclination
         self.axial_gravity = params.gravity * math.sin(self.inclination) if gravity else 0.0
 
     # --- to implement -------------------------------------------------------------------------
@@ -166,4 +154,5 @@ class AnalyticModel(ABC):
 
     def describe(self) -> dict:
         """Options of this model, for manifests."""
-        return {"model": self.name, "inclination_rad": self.inclination, "axial_gravity": self.axial_gravity}
+        return {"model": self.name, "inclination_rad": self.inclination, "axial_gravity": self.axial_gravity,
+                "pipe": self.pipe.as_dict()}

@@ -43,6 +43,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 from pipesim.dynamics.base import AnalyticModel
 
 __all__ = ["CorrectedModel"]
@@ -66,15 +67,16 @@ class CorrectedModel(AnalyticModel):
         self,
         params: RobotParams,
         *,
-        pipe: str | float = "vertical",
+        pipe: Pipe | str | float = "vertical",
         gravity: bool = True,
         friction_velocity: float = 1e-2,
     ):
         super().__init__(params, pipe=pipe, gravity=gravity)
+        # from here on self.params: the robot seated in the pipe
         if not friction_velocity > 0:
             raise ValueError(f"friction_velocity must be > 0 rad/s, got {friction_velocity}")
         self.friction_velocity = float(friction_velocity)
-        p = params
+        p = self.params
         self._gamma = p.n_wheels
         self._R = p.pipe_radius
         self._rho = p.radius_ratio

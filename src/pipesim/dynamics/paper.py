@@ -21,6 +21,7 @@ The mass "matrix" is ``diag(Gamma alpha_m b^2 + I_B + R^2 alpha_M tan^2 a, Gamma
 from __future__ import annotations
 
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 from pipesim.dynamics.base import AnalyticModel
 
 __all__ = ["PaperModel"]
@@ -31,9 +32,10 @@ class PaperModel(AnalyticModel):
 
     name = "paper"
 
-    def __init__(self, params: RobotParams, *, pipe: str | float = "vertical", gravity: bool = True):
+    def __init__(self, params: RobotParams, *, pipe: Pipe | str | float = "vertical", gravity: bool = True):
         super().__init__(params, pipe=pipe, gravity=gravity)
-        p = params
+        # from here on self.params: the robot seated in the pipe
+        p = self.params
         self._R = p.pipe_radius
         self._aM = p.paper_alpha_M
         self._am = p.paper_alpha_m

@@ -31,14 +31,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from pipesim.dynamics.base import pipe_inclination
 from pipesim.errors import ConfigError, ParameterError
 from pipesim.extras import installed, require
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 
 __all__ = [
     "ContactSettings", "ModelIndex", "models_root", "scene_path", "build_spec", "build_model",
-    "rolling_qvel", "wall_poses", "DEFAULT_TIMESTEP",
+    "rolling_qvel", "wall_poses", "model_pipe_radius", "leg_slide_offset", "DEFAULT_TIMESTEP",
+    "MUJOCO_PIPE_SCOPE",
 ]
 
 #: Default physics timestep [s]; see :mod:`pipesim.plants.mujoco_plant` for the reasons.
@@ -182,9 +183,10 @@ def models_root() -> Path:
     return repo
 
 
-def scene_path(pipe: str | float) -> Path:
+def scene_path(pipe: Pipe | str | float) -> Path:
     """Scene file for ``pipe``: ``scene_vertical.xml``, ``scene_horizontal.xml`` or ``scene_inclined.xml``."""
-    name = pipe if pipe in ("vertical", "horizontal") else "inclined"
+    name = Pipe.parse(pipe).name
+    name = name if name in ("vertical", "horizontal") else "inclined"
     return models_root() / "pipesim_robot" / f"scene_{name}.xml"
 
 
@@ -249,10 +251,14 @@ def _set_body(spec: mujoco.MjSpec, name: str, mass: float, inertia, pos=None) ->
         b.pos = [float(v) for v in pos]
 
 
+#: What the MuJoCo scenes can represent (other pipe features are refused).
+MUJOCO_PIPE_SCOPE = "a straight pipe of one radius (no radius profile, deposits, weld beads or friction zones yet)"
+
+
 def build_spec(
     params: RobotParams,
     *,
-    pipe: str | float = "vertical",
+    pipe: Pipe | str | float = "vertical",
     gravity: bool = True,
     timestep: float = DEFAULT_TIMESTEP,
     contact: ContactSettings | None = None,
@@ -265,8 +271,12 @@ def build_spec(
     ----------
     params : RobotParams
         Parameter set (must have ``n_wheels == 3``: the MJCF has three legs per ring).
-    pipe : "vertical", "horizontal" or float
-        Pipe inclination above the horizontal [rad] or its name.
+    pipe : Pipe or any spelling of :meth:`pipesim.pipe.Pipe.parse`
+        The pipe: its inclination sets gravity, its radius ``rho`` the wall planes and the visual
+        pipe. The robot is built at its nominal leg length; in a pipe of ``rho != R = b + r`` the
+        keyframe puts every leg slide at ``rho - R``, where its spring (preloaded to ``F_N`` at
+        the nominal length) pushes with ``F_N + k (R - rho)``. The radius is stored in the model
+        as the custom numeric ``pipe_radius`` (read by the plant and its wall updates).
     gravity : bool
         False switches gravity off.
     timestep : float
@@ -291,7 +301,11 @@ def build_spec(
             raise ConfigError(
                 f"contact {key} = {tc} s must be at least 2 x timestep = {2 * timestep} s (MuJoCo's stability rule)"
             )
-    incl = pipe_inclination(pipe)
+    pipe = Pipe.parse(pipe)
+    pipe.refuse_features("the MuJoCo plant", MUJOCO_PIPE_SCOPE)
+    pipe.seated_params(params)   # refuses a radius the legs cannot reach, with the numbers
+    incl = pipe.inclination
+    rho = pipe.radius_for(params)
     spec = mujoco.MjSpec.from_file(str(scene_path(pipe)))
     p = params
     R, r, rs = p.pipe_radius, p.wheel_radius, p.stator_wheel_radius
@@ -385,7 +399,8 @@ def build_spec(
     psi = np.concatenate([_azimuths(), _azimuths()])
     zc = np.concatenate([np.full(_N, p.ring_spacing), np.zeros(_N)])
     centres = np.stack([np.cos(psi), np.sin(psi), zc], axis=1)
-    wpos, wquat = wall_poses(centres, R)
+    wpos, wquat = wall_poses(centres, rho)
+    spec.add_numeric(name="pipe_radius", data=[float(rho)])
     names = [f"wall_rotor_{k}" for k in range(_N)] + [f"wall_stator_{k}" for k in range(_N)]
     for name, pos, q in zip(names, wpos, wquat):
         spec.body(name).pos = pos.tolist()
@@ -396,7 +411,7 @@ def build_spec(
     if visual_pipe is None:
         visual_pipe = installed("trimesh")
     if visual_pipe:
-        v, f = _pipe_mesh(R)
+        v, f = _pipe_mesh(rho)
         mesh = spec.add_mesh(name="pipe_shell", uservert=v.ravel().tolist(), userface=f.ravel().tolist())
         mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL  # open shell; visual only
         spec.worldbody.add_geom(
@@ -407,8 +422,27 @@ def build_spec(
 
 
 def build_model(params: RobotParams, **kwargs) -> mujoco.MjModel:
-    """Compile :func:`build_spec` (same keyword arguments)."""
-    return build_spec(params, **kwargs).compile()
+    """Compile :func:`build_spec` (same keyword arguments); the keyframe's leg slides sit at
+    ``rho - R`` (:func:`leg_slide_offset`)."""
+    m = build_spec(params, **kwargs).compile()
+    q0 = leg_slide_offset(m, params)
+    if q0 != 0.0:
+        key = int(m.key("home").id)
+        for kind in ("rotor", "stator"):
+            for k in range(_N):
+                m.key_qpos[key, m.joint(f"{kind}_leg_{k}_slide").qposadr[0]] = q0
+    return m
+
+
+def model_pipe_radius(m: mujoco.MjModel) -> float:
+    """Inner pipe radius [m] the model was built for (its custom numeric ``pipe_radius``)."""
+    return float(m.numeric("pipe_radius").data[0])
+
+
+def leg_slide_offset(m: mujoco.MjModel, params: RobotParams) -> float:
+    """Slide position ``rho - R`` [m] of every leg whose wheel touches the model's pipe wall
+    (spring preloaded to ``F_N`` at slide 0); negative: compressed."""
+    return model_pipe_radius(m) - params.pipe_radius
 
 
 def rolling_qvel(m: mujoco.MjModel, idx: ModelIndex, params: RobotParams, phi_dot: float,
@@ -417,9 +451,10 @@ def rolling_qvel(m: mujoco.MjModel, idx: ModelIndex, params: RobotParams, phi_do
 
     Rotor hinge ``phi_dot``, stator axial velocity ``R tan(alpha) phi_dot``, steering joints and
     input ``alpha_dot``, rotor wheel spins ``-(R/r) phi_dot / cos(alpha)``, stator wheel spins
-    ``z_dot / r_s``; everything else zero.
+    ``z_dot / r_s``; everything else zero. ``R`` is the model's pipe radius (the wheels' contact
+    radius, :func:`model_pipe_radius`).
     """
-    R = params.pipe_radius
+    R = model_pipe_radius(m)
     qvel = np.zeros(m.nv)
     zd = R * math.tan(alpha) * phi_dot
     qvel[idx.rotor_dof] = phi_dot

@@ -9,7 +9,7 @@ computation inside ``mj_step``, so a control interval runs as one ``mj_step(m, d
 The callback is global to the process (MuJoCo has one ``mjcb_control``); it acts only on models
 whose ``mjData.userdata`` starts with :data:`MAGIC` and has the enable flag set, which only
 :class:`~pipesim.plants.mujoco_plant.MujocoPlant` writes. Layout of ``userdata`` (``NUSERDATA``
-numbers): ``[MAGIC, R, rotor_dof, stator_wz_dof, enabled, leg_body x6, wheel_body x6,
+numbers): ``[MAGIC, rho (the pipe radius of the model), rotor_dof, stator_wz_dof, enabled, leg_body x6, wheel_body x6,
 mocap_id x6, call_counter]``.
 
 Inside ``mj_forward`` the callback sees the kinematics of the current state; the planes it

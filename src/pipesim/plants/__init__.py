@@ -12,6 +12,7 @@ from typing import Sequence
 from pipesim.loads.laws import Load
 from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 from pipesim.plants.analytic import AnalyticPlant
 from pipesim.plants.base import PLANT_CHANNELS, Plant
 
@@ -20,7 +21,7 @@ __all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANT_NAMES", "PLANT_CHANNEL
 PLANT_NAMES = ("analytic", "mujoco")
 
 
-def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe: str | float = "vertical",
+def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe: Pipe | str | float = "vertical",
                loads: Sequence[Load] = (), control_dt: float = 1e-3, gravity: bool = True,
                **options) -> Plant:
     """Plant by name.
@@ -31,8 +32,10 @@ def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe
     params : RobotParams
     model : {"corrected", "paper"}
         Equations of the analytic plant (ignored by ``mujoco``).
-    pipe, gravity
-        Pipe inclination and gravity switch.
+    pipe : Pipe or any spelling of :meth:`pipesim.pipe.Pipe.parse`
+        The pipe (default ``"vertical"``).
+    gravity : bool
+        Gravity switch.
     loads : sequence of Load
         Loads on the plant.
     control_dt : float
@@ -41,6 +44,7 @@ def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe
         Further keyword options of the plant class (``integrator``, ``substeps`` for analytic;
         ``timestep`` for mujoco).
     """
+    pipe = Pipe.parse(pipe)
     if name == "analytic":
         from pipesim.dynamics import make_model
 

@@ -85,6 +85,7 @@ class AnalyticPlant(Plant):
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ConfigError(f"substeps must be an integer >= 1, got {substeps!r}")
         self.model = model
+        self.pipe = model.pipe           # the model's pipe (it represents the pipe or refused it)
         self.loads = tuple(ld for ld in loads if ld is not None)
         self.control_dt = float(control_dt)
         self.integrator = integrator
@@ -230,7 +231,7 @@ class AnalyticPlant(Plant):
 
     def describe(self) -> dict:
         d = super().describe()
-        d.update({"model": self.model.describe(), "integrator": self.integrator,
+        d.update({"model": self.model.describe(), "pipe": self.pipe.as_dict(), "integrator": self.integrator,
                   "substeps": self.substeps if self.integrator == "rk4" else None,
                   "rtol": self.rtol if self.integrator != "rk4" else None,
                   "atol": self.atol if self.integrator != "rk4" else None,

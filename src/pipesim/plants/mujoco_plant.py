@@ -65,9 +65,11 @@ from pipesim.multibody.applied_loads import LoadApplier
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.multibody.mjcf import (
-    DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, rolling_qvel, wall_poses,
+    DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, leg_slide_offset, model_pipe_radius, rolling_qvel,
+    wall_poses,
 )
 from pipesim.params import RobotParams
+from pipesim.pipe import Pipe
 from pipesim.plants.base import Plant
 
 __all__ = ["MujocoPlant"]
@@ -86,8 +88,11 @@ class MujocoPlant(Plant):
     ----------
     params : RobotParams
         Parameter set; the MuJoCo model is built from it (:func:`pipesim.multibody.mjcf.build_spec`).
-    pipe : "vertical", "horizontal" or float
-        Pipe inclination above the horizontal [rad] or its name.
+    pipe : Pipe or any spelling of :meth:`pipesim.pipe.Pipe.parse`
+        The pipe (default ``"vertical"``): a straight pipe of one radius ``rho`` (default
+        ``R = b + r``). At ``rho != R`` the legs sit compressed by ``R - rho`` and their springs
+        press with ``F_N + k (R - rho)``; Eq. 13's friction and the lost-wall threshold use that
+        force and the kinematics ``rho`` (:meth:`~pipesim.pipe.Pipe.seated_params`).
     loads : sequence of Load
         External loads (drag, disturbances), applied by a :class:`~pipesim.multibody.applied_loads.LoadApplier`.
     control_dt : float
@@ -128,7 +133,7 @@ class MujocoPlant(Plant):
         self,
         params: RobotParams,
         *,
-        pipe: str | float = "vertical",
+        pipe: Pipe | str | float = "vertical",
         loads: Sequence[Load] = (),
         control_dt: float = 0.001,
         timestep: float | None = None,
@@ -163,6 +168,7 @@ class MujocoPlant(Plant):
                                   ("load_update", load_update, _LOAD_UPDATES)):
             if val not in allowed:
                 raise ConfigError(f"{key} must be one of {', '.join(allowed)}, got {val!r}")
+        pipe = Pipe.parse(pipe)
         self.params = params
         self.pipe = pipe
         self.control_dt = control_dt
@@ -198,12 +204,14 @@ class MujocoPlant(Plant):
         self.data = mujoco.MjData(self.model)
         self.idx = ModelIndex.from_model(self.model)
         self.analytic = CorrectedModel(params, pipe=pipe, gravity=gravity)
+        self.seated = self.analytic.params   # the robot seated in the pipe (R -> rho, F_N + k (R - rho))
         self.plugin = LoadApplier(loads, self.analytic, stator_body=self.idx.stator_body,
                                  rotor_dof=self.idx.rotor_dof, input_dof=self.idx.input_dof)
         self._has_loads = self.plugin.active
         m = self.model
-        self._R = params.pipe_radius
-        self._tf_max = params.axle_friction_torque_max
+        self._R = model_pipe_radius(m)
+        self._leg_q0 = leg_slide_offset(m, params)
+        self._tf_max = self.seated.axle_friction_torque_max
         self._key_home = int(m.key("home").id)
         self._stale = True        # data.xpos etc. older than qpos (true after mj_step)
         self._slip_since = None
@@ -278,7 +286,8 @@ class MujocoPlant(Plant):
 
         The soft contact lets a wheel sink a little into the wall (0.05-0.15 mm with the default
         contact settings), which moves the slide outwards and relaxes the spring by ``k q``; a
-        settle at zero gravity measures the slide positions ``q`` and adds them to ``springref``.
+        settle at zero gravity measures the slide positions ``q`` and adds their departure from
+        the keyframe's ``rho - R`` to ``springref`` (the compression by the pipe is kept).
         """
         m, d, ix = self.model, self.data, self.idx
         g = m.opt.gravity.copy()
@@ -286,7 +295,7 @@ class MujocoPlant(Plant):
         self.reset(np.zeros(4), _settle_only=True)
         m.opt.gravity[:] = g
         for adr in np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]):
-            m.qpos_spring[adr] += d.qpos[adr]
+            m.qpos_spring[adr] += d.qpos[adr] - self._leg_q0
 
     # ------------------------------------------------------------------------------------------
     def reset(self, x0: np.ndarray, *, z0: float = 0.0, t0: float = 0.0, _settle_only: bool = False) -> None:
@@ -504,7 +513,7 @@ class MujocoPlant(Plant):
         else:
             self._slip_since = None
         fn = self._fn
-        fmin = self.lost_wall_fraction * self.params.normal_force
+        fmin = self.lost_wall_fraction * self.seated.normal_force
         # the float min first (cheap); numpy's min decides (it propagates a NaN)
         if min(fn.tolist()) < fmin and fn.min() < fmin:
             k = int(np.argmin(fn))
@@ -571,7 +580,7 @@ class MujocoPlant(Plant):
         c = self.contact
         return {
             "plant": self.name, "control_dt": self.control_dt, "timestep": self.timestep,
-            "substeps": self.nstep, "pipe": self.pipe, "gravity": self.gravity,
+            "substeps": self.nstep, "pipe": self.pipe.as_dict(), "gravity": self.gravity,
             "wall_update": self.wall_update, "wall_normal": self.wall_normal, "load_update": self.load_update,
             "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},

@@ -27,6 +27,7 @@ import numpy as np
 from pipesim.loads.laws import Eq60Drag
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.params import RobotParams, with_overrides
+from pipesim.pipe import Pipe
 from pipesim.plants.analytic import AnalyticPlant
 from pipesim.plants.mujoco_plant import MujocoPlant
 
@@ -55,9 +56,11 @@ class SteeringLaw:
         return h_alpha + m_alpha * (w * w * (self.alpha_ref(t) - x[2]) - 2.0 * w * x[3])
 
 
-def kinematic_ratio(params: RobotParams, pipe: str, alpha: float, *, phi_dot: float = 5.0,
+def kinematic_ratio(params: RobotParams, pipe: Pipe | str, alpha: float, *, phi_dot: float = 5.0,
                     t_end: float = 0.4, t_skip: float = 0.1, **plant_opts) -> dict:
     """Hold ``alpha``, drive the rotor at ``phi_dot`` [rad/s]; mean ``z_dot`` over mean ``R tan(alpha) phi_dot``.
+
+    ``R`` is the pipe's radius (``rho``, the contact radius of the seated robot).
 
     ``T_m`` = the corrected model's bias plus ``50 m_phi (phi_dot_ref - phi_dot)``; averages
     over ``t > t_skip``. Returns ``ratio``, ``alpha_err_max`` [rad] and ``phi_dot_mean``.
@@ -75,7 +78,7 @@ def kinematic_ratio(params: RobotParams, pipe: str, alpha: float, *, phi_dot: fl
         if plant.t > t_skip:
             x = plant.state
             zd.append(plant.z_dot)
-            screw.append(params.pipe_radius * math.tan(x[2]) * x[1])
+            screw.append(cm.params.pipe_radius * math.tan(x[2]) * x[1])   # rho: the seated robot
             aerr.append(abs(x[2] - alpha))
             pd.append(x[1])
     return {"ratio": float(np.mean(zd) / np.mean(screw)), "alpha_err_max": float(max(aerr)),
@@ -210,7 +213,7 @@ def open_loop_sensitivity(params: RobotParams, pipe: str, *, gravity: bool = Tru
     return worst
 
 
-def rest_normal_forces(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 0.2,
+def rest_normal_forces(params: RobotParams, pipe: Pipe | str, *, gravity: bool = True, t_end: float = 0.2,
                        **plant_opts) -> np.ndarray:
     """Wheel normal forces (6,) [N] after ``t_end`` at rest (``x0 = 0``, zero inputs)."""
     plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
