@@ -1,0 +1,143 @@
+"""The MuJoCo plant in steady screw motion with the rotor speed and the steering angle held.
+
+:class:`HeldScrew` wraps a :class:`~pipesim.plants.mujoco_plant.MujocoPlant` and makes its
+closed loop autonomous, inside the engine, so that a physics step is a smooth map of the state
+``(qpos, qvel)`` alone (what a linearisation needs):
+
+* rotor speed: the rotor motor becomes a velocity servo ``T_m = k_v (u - phi_dot)`` with
+  ``k_v = speed_bandwidth * m_phi`` (MuJoCo's implicit integrator handles the damping-like gain)
+  and the feed-forward ``u = omega + h_phi / k_v`` from the corrected model, so the steady speed
+  is ``omega`` (to 1e-5 relative, measured);
+* steering: the three leg steering joints are held at ``alpha`` by the differential's own joint
+  equalities, rewritten from ``steer_k = input`` to ``steer_k = alpha`` (same stiff ``solref``).
+  A PD servo on the differential's input gear (1e-8 kg m^2 on Table 3) is not used: any gain
+  stiff enough to hold ``alpha`` against the gyroscopic torque is explicit in MuJoCo's
+  integrator and unstable on that inertia at 5e-4 s. The input gear is then free (a neutral
+  direction of the linearisation).
+
+The wall planes move with the state: :meth:`HeldScrew.set_state` places them on the wheels of
+the state it sets (as the plant's per-step update does) before any step; during steps the
+plant's wall update (the native callback by default) moves them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
+from pipesim.plants.mujoco_plant import MujocoPlant
+
+__all__ = ["HeldScrew", "OperatingPoint"]
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Steady screw motion: rotor speed ``omega`` [rad/s] and steering angle ``alpha`` [rad] held.
+
+    ``pipe`` and ``gravity`` as for :class:`~pipesim.plants.mujoco_plant.MujocoPlant`.
+    """
+
+    omega: float
+    alpha: float
+    pipe: str | float = "horizontal"
+    gravity: bool = False
+
+    def __post_init__(self):
+        if not (math.isfinite(self.omega) and self.omega > 0):
+            raise ConfigError(f"speed must be a finite rotor speed > 0 rad/s, got {self.omega}")
+        if not (math.isfinite(self.alpha) and 0 <= self.alpha < 0.5 * math.pi - 1e-3):
+            raise ConfigError(f"alpha must lie in [0, pi/2) rad, got {self.alpha}")
+
+
+@dataclass
+class HeldScrew:
+    """A MuJoCo plant at an :class:`OperatingPoint`, speed and steering held in the engine.
+
+    Parameters
+    ----------
+    params : RobotParams
+    point : OperatingPoint
+    speed_bandwidth : float
+        ``k_v / m_phi`` of the speed servo [1/s].
+    plant_options : dict
+        Extra keyword arguments of :class:`MujocoPlant` (``contact``, ``timestep``, ``wall_update``...).
+    """
+
+    params: RobotParams
+    point: OperatingPoint
+    speed_bandwidth: float = 50.0
+    plant_options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        opts = {"check_failures": False, **self.plant_options}
+        self.plant = MujocoPlant(self.params, pipe=self.point.pipe, gravity=self.point.gravity, **opts)
+        pl, m = self.plant, self.plant.model
+        self.model, self.data, self.idx = m, pl.data, pl.idx
+        w, a = self.point.omega, self.point.alpha
+        m_phi, _, h_phi, _ = pl.analytic.terms_scalar(w, a, 0.0)
+        kv = self.speed_bandwidth * m_phi
+        m.actuator_gaintype[0] = mujoco.mjtGain.mjGAIN_FIXED
+        m.actuator_gainprm[0, 0] = kv
+        m.actuator_biastype[0] = mujoco.mjtBias.mjBIAS_AFFINE
+        m.actuator_biasprm[0, :3] = (0.0, 0.0, -kv)
+        # joint equalities steer_k = polycoef[0] + polycoef[1] * input: hold steer_k = alpha
+        for k in range(3):
+            e = m.equality(f"steer_{k}_follow").id
+            m.eq_data[e, 0], m.eq_data[e, 1] = a, 0.0
+        self._ctrl = (w + h_phi / kv, 0.0)
+        self.dt = float(m.opt.timestep)
+
+    # ------------------------------------------------------------------------------------------
+    def start(self, settle: float = 0.3) -> None:
+        """Reset to rolling at the operating point and run ``settle`` seconds [s] to steady motion."""
+        w, a = self.point.omega, self.point.alpha
+        self.plant.reset(np.array([0.0, w, a, 0.0]))
+        self.plant._set_friction(a)          # Eq. 13 axle friction for the held alpha (constant)
+        self.data.ctrl[:] = self._ctrl
+        self.advance(int(round(settle / self.dt)))
+
+    def advance(self, n: int) -> None:
+        """``n`` physics steps (the plant's wall update moves the planes)."""
+        pl, m, d = self.plant, self.model, self.data
+        d.ctrl[:] = self._ctrl
+        if pl.wall_update == "native":
+            mujoco.mj_step(m, d, n)
+        else:
+            for _ in range(n):
+                pl._stale = True
+                pl._place_walls(0.0)
+                mujoco.mj_step(m, d)
+        pl._stale = True
+
+    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(qpos, qvel, qacc_warmstart, time)`` copies."""
+        d = self.data
+        return d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), float(d.time)
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray, warm: np.ndarray | None = None,
+                  time: float | None = None) -> None:
+        """Set the state and place the wall planes on its wheels (the planes are not state)."""
+        d = self.data
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        if warm is not None:
+            d.qacc_warmstart[:] = warm
+        if time is not None:
+            d.time = time
+        d.ctrl[:] = self._ctrl
+        self.plant._stale = True
+        self.plant._place_walls(0.0)
+
+    # ------------------------------------------------------------------------------------------
+    def transverse(self) -> np.ndarray:
+        """Stator offset and tilt (4,): ``x, y`` [m] of the stator origin, tilt about world x, y [rad]."""
+        q = self.data.qpos[self.idx.stator_qpos: self.idx.stator_qpos + 7]
+        w, qx, qy, qz = q[3:7]
+        # small-angle rotation vector of the stator quaternion
+        s = 2.0 * math.copysign(1.0, w) if w != 0 else 2.0
+        return np.array([q[0], q[1], s * qx, s * qy])

@@ -1,0 +1,78 @@
+"""Stability of steady screw motion: the independent rolling model and MuJoCo's linearisation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pipesim.dynamics.corrected import CorrectedModel
+from pipesim.params import load_params
+from pipesim.stability.held import OperatingPoint
+from pipesim.stability.rolling import RollingGeometry, axis_velocities, floquet_exponents, transverse_rates
+
+
+@pytest.mark.parametrize("table", ["table1", "table3"])
+@pytest.mark.parametrize("alpha", [0.0, 0.3, 0.8, 1.2])
+def test_rolling_model_on_the_axis_has_the_corrected_models_constraints(table, alpha):
+    """Stator on the axis, no tilt: the six rolling constraints give the corrected model's screw
+    kinematics (z_dot = R tan(alpha) phi_dot, axle rate c(alpha) phi_dot) and no transverse motion.
+    1e-10: the constraints are solved by one 6x6 linear solve, rounding only."""
+    p = load_params(table)
+    geo = RollingGeometry.from_params(p)
+    cm = CorrectedModel(p, pipe="horizontal", gravity=False)
+    w = 7.0
+    for phi in (0.0, 0.4, 2.0):
+        v = axis_velocities(geo, alpha, phi_dot=w, phi=phi)
+        x = np.array([phi, w, alpha, 0.0])
+        assert abs(v["V"][2] - cm.axial_velocity(x)) < 1e-10 * max(1.0, abs(cm.axial_velocity(x)))
+        np.testing.assert_allclose(v["V"][:2], 0.0, atol=1e-10)
+        np.testing.assert_allclose(v["Omega"], 0.0, atol=1e-10)
+        # spin relative to the fork plus the fork's own rate about the axle, phi_dot cos(alpha)
+        axle_rate = v["spins"] + w * math.cos(alpha)
+        np.testing.assert_allclose(axle_rate, cm.axle_rate_factor(alpha) * w, rtol=1e-10)
+        np.testing.assert_allclose(transverse_rates(geo, np.zeros(5), phi, alpha), 0.0, atol=1e-12)
+
+
+def test_rolling_model_growth_reverses_with_the_screw_direction():
+    """Kinematic growth: the exponents per radian of rotor angle at alpha and at -alpha (the
+    robot screwing the other way for the same rotor sense) are mirror images, and alpha = 0
+    (no axial motion, the rotor spins in place) is neutral. 1e-8: RK4 and the differences."""
+    geo = RollingGeometry.from_params(load_params("table3"))
+    plus = floquet_exponents(geo, 0.3).kappa
+    minus = floquet_exponents(geo, -0.3).kappa
+    np.testing.assert_allclose(np.sort(plus.real), np.sort(-minus.real), atol=1e-8)
+    assert np.abs(floquet_exponents(geo, 0.0).kappa.real).max() < 1e-8
+
+
+@pytest.fixture(scope="module")
+def table3_10():
+    from pipesim.stability.mujoco_linear import floquet
+
+    p = load_params("table3")
+    return p, floquet(p, OperatingPoint(10.0, 0.3))
+
+
+def test_mujoco_linearisation_predicts_the_measured_growth(table3_10):
+    """The Floquet exponent of MuJoCo's own linearisation against the growth of a 10 um stator
+    offset in a MuJoCo run (same plant, same hold). 3 %: the fit window starts 0.6 s after the
+    kick, when the next mode (-1.9 1/s) still carries about 2 % of the amplitude."""
+    from pipesim.stability.measured import measure_growth
+
+    p, fl = table3_10
+    top = fl.physical()[0]
+    assert fl.kinds[top] in ("leg", "offset/tilt")
+    g = measure_growth(p, OperatingPoint(fl.omega, 0.3))
+    assert g.rate > 1.0                       # unstable: the offset grows
+    assert abs(g.rate / fl.rates[top].real - 1.0) < 0.03
+
+
+def test_independent_model_matches_mujoco_at_10_rad_s(table3_10):
+    """Growth rate and frequency of the whirl: the rolling model (no contact model at all)
+    against MuJoCo's linearisation. 10 %: MuJoCo's soft friction lets the wheels creep, which
+    lowers the growth by 3-8 % at 5-20 rad/s (more at lower speed, where creep dominates)."""
+    p, fl = table3_10
+    top = fl.physical()[0]
+    kin = floquet_exponents(RollingGeometry.from_params(p), 0.3)
+    s = kin.kappa[0] * fl.omega
+    assert abs(fl.rates[top].real / s.real - 1.0) < 0.10
+    assert abs(abs(fl.rates[top].imag) / abs(s.imag) - 1.0) < 0.10
