@@ -181,30 +181,36 @@ class KinematicResult:
         return self.kappa * omega
 
 
-def floquet_exponents(geo: RollingGeometry, alpha: float, *, n_phi: int = 60) -> KinematicResult:
-    """Transition matrix of ``dq/dphi = A(phi) q`` over a third of a turn (RK4, ``n_phi`` steps;
-    ``A`` is evaluated on a grid, the step error of RK4 on this smooth problem is below 1e-9)."""
+def floquet_exponents(geo: RollingGeometry, alpha: float, *, n_phi: int = 12) -> KinematicResult:
+    """Floquet exponents of ``dq/dphi = A(phi) q`` over a third of a turn.
+
+    With three wheels per ring ``A`` does not depend on ``phi`` (the linear terms are sums like
+    ``sum_k n_k n_k^T = 3/2 I``; measured: ``|A(0.7) - A(0)| < 4e-11``), so the exponents are the
+    eigenvalues of ``A(0)``. That is checked at three angles; if it failed the transition matrix
+    is integrated (RK4, ``n_phi`` steps over the third of a turn).
+    """
     third = 2.0 * math.pi / _N
-    hphi = third / n_phi
-    Phi = np.eye(5)
-    cache = {}
-
-    def A(ph):
-        key = round(ph / (0.5 * hphi))
-        if key not in cache:
-            cache[key] = linear_matrix(geo, ph, alpha)
-        return cache[key]
-
-    for i in range(n_phi):
-        ph = i * hphi
-        k1 = A(ph) @ Phi
-        k2 = A(ph + 0.5 * hphi) @ (Phi + 0.5 * hphi * k1)
-        k3 = A(ph + 0.5 * hphi) @ (Phi + 0.5 * hphi * k2)
-        k4 = A(ph + hphi) @ (Phi + hphi * k3)
-        Phi = Phi + hphi / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    mu, vec = np.linalg.eig(Phi)
-    kappa = np.log(mu.astype(complex)) / third
+    A0 = linear_matrix(geo, 0.0, alpha)
+    scale = max(1.0, float(np.abs(A0).max()))
+    constant = all(np.abs(linear_matrix(geo, ph, alpha) - A0).max() < 1e-8 * scale
+                   for ph in (0.3 * third, 0.55 * third, 0.8 * third))
+    if constant:
+        kappa, vec = np.linalg.eig(A0)
+    else:
+        hphi = third / n_phi
+        Phi = np.eye(5)
+        for i in range(n_phi):
+            ph = i * hphi
+            Am, Ah = linear_matrix(geo, ph + 0.5 * hphi, alpha), linear_matrix(geo, ph + hphi, alpha)
+            k1 = linear_matrix(geo, ph, alpha) @ Phi
+            k2 = Am @ (Phi + 0.5 * hphi * k1)
+            k3 = Am @ (Phi + 0.5 * hphi * k2)
+            k4 = Ah @ (Phi + hphi * k3)
+            Phi = Phi + hphi / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        mu, vec = np.linalg.eig(Phi)
+        kappa = np.log(mu.astype(complex)) / third
+    kappa = kappa.astype(complex)
     S = np.diag([1.0, 1.0, geo.L, geo.L, geo.L])
     vec = S @ vec
     order = np.argsort(-kappa.real)
-    return KinematicResult(alpha=alpha, kappa=kappa[order], vectors=vec[:, order], A0=A(0.0))
+    return KinematicResult(alpha=alpha, kappa=kappa[order], vectors=vec[:, order], A0=A0)
