@@ -148,12 +148,14 @@ class _FilmingPlant:
     def _cam(self):
         import mujoco
 
+        from pipesim.multibody.mjcf import model_pipe_radius
+
         if self._camera != "cutaway":
             return self._camera
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         cam.trackbodyid = int(self._plant.model.body("stator").id)
-        cam.distance = CUTAWAY_DISTANCE_PER_RADIUS * float(self._plant.params.pipe_radius)
+        cam.distance = CUTAWAY_DISTANCE_PER_RADIUS * model_pipe_radius(self._plant.model)
         cam.azimuth = 225.0      # camera on the cut-away side (azimuth 45 deg), looking at the axis
         cam.elevation = -12.0
         cam.lookat[:] = self._plant.data.xpos[cam.trackbodyid]
