@@ -138,3 +138,21 @@ def test_closed_loop_axial_advance_changes_as_rho_tan_alpha_phi(closed_loop_runs
     assert abs(dz_an[-1]) > 5e-4            # the radius changes the advance measurably
     assert _rrms(dz_mj, dz_an) < 0.02, (dz_mj[-1], dz_an[-1])
     assert np.sign(dz_an[-1]) == np.sign(dz_mj[-1])
+
+
+@pytest.mark.parametrize("plant_name", ["analytic", "mujoco"])
+def test_manifest_records_the_pipe_the_seated_robot_and_the_given_parameters(plant_name):
+    from pipesim.controllers import make_controller
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
+    from pipesim.simulate import simulate
+
+    pipe = _pipe(-1e-3)
+    res = simulate(make_plant(plant_name, T3, pipe=pipe),
+                   make_controller("smc", model=make_model("corrected", T3, pipe=pipe)),
+                   make_reference("eq61"), t_end=0.01)
+    m = res.full_manifest()
+    assert m["plant"]["pipe"] == pipe.as_dict()
+    assert m["plant"]["seated"] == pytest.approx({"pipe_radius": R - 1e-3, "leg_compression": 1e-3,
+                                                  "normal_force": 18.0}, rel=1e-12)
+    assert m["parameters"] == T3.as_dict()      # the parameter set as given, not the seated one

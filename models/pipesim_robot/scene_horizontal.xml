@@ -1,6 +1,6 @@
 <!--
   Horizontal pipe. Pipe axis = world z (as in every pipesim scene); gravity along -x, so the pipe axis is horizontal and x points up in the overview camera.
-  Structure only: the builder (pipesim.mujoco_model.build_spec) writes the pipe radius R = b + r
+  Structure only: the builder (pipesim.multibody.mjcf.build_spec) writes the pipe radius (default R = b + r)
   into the wall planes and the keyframe, the visual pipe mesh (trimesh), gravity, the timestep
   and the contact settings from a RobotParams. Placeholder numbers are Table 1's (R = 0.12 m).
 

@@ -256,6 +256,13 @@ class Pipe:
                 f"<= 0, the wheels leave the wall (largest radius below {R + params.normal_force / k:g} m)")
         return dataclasses.replace(params, leg_length=params.leg_length - dr, normal_force=fn)
 
+    def seated_summary(self, params) -> dict[str, float]:
+        """``pipe_radius`` rho [m], ``leg_compression`` R - rho [m] and ``normal_force``
+        F_N + k (R - rho) [N] of the robot ``params`` in this pipe (for manifests)."""
+        seated = self.seated_params(params)
+        return {"pipe_radius": seated.pipe_radius, "leg_compression": self.leg_compression(params),
+                "normal_force": seated.normal_force}
+
     def features(self) -> list[str]:
         """Descriptions of the features beyond a straight pipe of one radius (empty if none)."""
         out = []

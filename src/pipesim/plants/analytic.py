@@ -86,6 +86,7 @@ class AnalyticPlant(Plant):
             raise ConfigError(f"substeps must be an integer >= 1, got {substeps!r}")
         self.model = model
         self.pipe = model.pipe           # the model's pipe (it represents the pipe or refused it)
+        self.params = model.nominal_params   # as given (the model holds the robot seated in the pipe)
         self.loads = tuple(ld for ld in loads if ld is not None)
         self.control_dt = float(control_dt)
         self.integrator = integrator
@@ -231,7 +232,8 @@ class AnalyticPlant(Plant):
 
     def describe(self) -> dict:
         d = super().describe()
-        d.update({"model": self.model.describe(), "pipe": self.pipe.as_dict(), "integrator": self.integrator,
+        d.update({"model": self.model.describe(), "pipe": self.pipe.as_dict(),
+                  "seated": self.pipe.seated_summary(self.params), "integrator": self.integrator,
                   "substeps": self.substeps if self.integrator == "rk4" else None,
                   "rtol": self.rtol if self.integrator != "rk4" else None,
                   "atol": self.atol if self.integrator != "rk4" else None,

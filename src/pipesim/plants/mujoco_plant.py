@@ -581,6 +581,7 @@ class MujocoPlant(Plant):
         return {
             "plant": self.name, "control_dt": self.control_dt, "timestep": self.timestep,
             "substeps": self.nstep, "pipe": self.pipe.as_dict(), "gravity": self.gravity,
+            "seated": self.pipe.seated_summary(self.params),
             "wall_update": self.wall_update, "wall_normal": self.wall_normal, "load_update": self.load_update,
             "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},

@@ -103,9 +103,12 @@ def _longest(items):
 
 
 def _pipe_radius(scenario) -> float:
+    """Inner radius [m] of the first run's pipe (the wheels' contact radius)."""
+    from pipesim.pipe import Pipe
     from pipesim.study.scenarios import build_params
 
-    return build_params(scenario.runs[0]).pipe_radius
+    run = scenario.runs[0]
+    return Pipe.parse(run.pipe).radius_for(build_params(run))
 
 
 def _grid(nrows, ncols, *, w=4.0, h=2.3, sharex=True):
