@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -25,6 +27,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from pipesim.errors import ParameterError
+from pipesim.inputfiles import read_text
 
 __all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets"]
 
@@ -91,19 +94,30 @@ class RobotParams:
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
+        for f in ("name", "description", "source"):
+            value = getattr(self, f)
+            if not isinstance(value, str):
+                raise ParameterError(
+                    f"parameter {f} must be a string, got {value!r} ({type(value).__name__}){self._where()}"
+                )
         for f in dataclasses.fields(self):
             if f.name in ("name", "description", "source"):
                 continue
             value = getattr(self, f.name)
             if f.name in _INT_FIELDS:
-                if isinstance(value, bool) or not isinstance(value, int):
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
                     raise ParameterError(
-                        f"parameter {f.name} must be an integer, got {value!r}{self._where()}"
+                        f"parameter {f.name} must be an integer, got {value!r} ({type(value).__name__})"
+                        f"{self._where()}"
                     )
-            elif isinstance(value, bool) or not isinstance(value, (int, float)):
+                value = int(value)
+            elif isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise ParameterError(
-                    f"parameter {f.name} must be a number, got {value!r}{self._where()}"
+                    f"parameter {f.name} must be a number, got {value!r} ({type(value).__name__}){self._where()}"
                 )
+            else:
+                value = float(value)          # numpy scalars (float32, int64, ...) become Python floats
+            object.__setattr__(self, f.name, value)
             if not math.isfinite(value):
                 raise ParameterError(
                     f"parameter {f.name} must be finite, got {value!r}{self._where()}"
@@ -142,7 +156,10 @@ class RobotParams:
             )
 
     def _where(self) -> str:
-        return f" (in parameter set {self.name!r})" if self.name else ""
+        source = self.source if isinstance(self.source, str) else ""
+        if source:
+            return f" (in {source})"
+        return f" (in parameter set {self.name!r})" if isinstance(self.name, str) and self.name else ""
 
     # ---- derived quantities: geometry -----------------------------------------------------
     @property
@@ -271,12 +288,12 @@ def load_params(name_or_path: str | Path) -> RobotParams:
         text_source = f"built-in {s}"
     else:
         path = Path(s)
-        if not path.is_file():
+        if not os.path.lexists(path):
             raise ParameterError(
                 f"params must be one of {', '.join(builtin_param_sets())} or a TOML file, "
                 f"got {s!r} (no such file)"
             )
-        text = path.read_text(encoding="utf-8")
+        text = read_text(path, what="params file", expected="a UTF-8 TOML parameter set", error=ParameterError)
         text_source = str(path)
     try:
         data = tomllib.loads(text)

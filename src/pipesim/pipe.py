@@ -374,14 +374,12 @@ class Pipe:
         import tomllib
         from pathlib import Path
 
-        p = Path(path)
+        from pipesim.inputfiles import read_text
+
+        text = read_text(Path(path), what=f"{where} file", expected="a UTF-8 TOML file with a [pipe] table")
         try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ConfigError(f"{where}: no such file {path!r}") from None
-        except IsADirectoryError:
-            raise ConfigError(f"{where}: {path!r} is a folder, not a TOML file") from None
-        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{where}: cannot read {path!r} as TOML: {exc}") from None
         table = data.get("pipe")
         if not isinstance(table, dict):

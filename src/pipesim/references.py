@@ -26,14 +26,15 @@ and the rotor's effective inertia ``M R^2 tan^2(alpha)`` diverges.
 
 from __future__ import annotations
 
-import csv
 import math
+import os
 from abc import ABC, abstractmethod
 from pathlib import Path
 
 import numpy as np
 
 from pipesim.errors import ReferenceError_
+from pipesim.inputfiles import read_csv_columns
 
 __all__ = [
     "Reference", "PolynomialReference", "SplineReference", "eq50_reference", "eq61_reference",
@@ -200,7 +201,7 @@ class SplineReference(Reference):
                 f"{t.shape}, {phi.shape}, {alpha.shape}"
             )
         if t.size < 4:
-            raise ReferenceError_(f"a sampled reference needs at least 4 samples, got {t.size}")
+            raise ReferenceError_(f"reference {name!r}: a sampled reference needs at least 4 samples, got {t.size}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(phi)) and np.all(np.isfinite(alpha))):
             raise ReferenceError_(f"reference {name!r} contains non-finite values")
         if np.any(np.diff(t) <= 0):
@@ -218,9 +219,9 @@ class SplineReference(Reference):
     def from_csv(cls, path: str | Path) -> "SplineReference":
         """Load ``t,phi,alpha`` samples from a CSV file with that header (extra columns ignored)."""
         path = Path(path)
-        if not path.is_file():
+        if not os.path.lexists(path):
             raise ReferenceError_(f"reference must be eq50, eq61 or a CSV file, got {str(path)!r} (no such file)")
-        cols = _read_csv_columns(path, ("t", "phi", "alpha"), what="reference")
+        cols = read_csv_columns(path, ("t", "phi", "alpha"), what="reference file", error=ReferenceError_)
         return cls(cols["t"], cols["phi"], cols["alpha"], name=path.name)
 
     def sample(self, t):
@@ -241,36 +242,6 @@ class SplineReference(Reference):
                 "t_range": [self.t0, self.t1]}
 
 
-def _read_csv_columns(path: Path, names: tuple[str, ...], *, what: str) -> dict[str, np.ndarray]:
-    """Read named numeric columns of a CSV file with a header row; errors name file, row and column."""
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ReferenceError_(f"{what} file {str(path)!r} is empty") from None
-        missing = [n for n in names if n not in header]
-        if missing:
-            raise ReferenceError_(
-                f"{what} file {str(path)!r} must have columns {','.join(names)}; missing "
-                f"{', '.join(missing)} (header: {','.join(header)})"
-            )
-        idx = [header.index(n) for n in names]
-        rows = []
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                rows.append([float(row[i]) for i in idx])
-            except (ValueError, IndexError):
-                raise ReferenceError_(
-                    f"{what} file {str(path)!r}, line {lineno}: expected numbers in columns "
-                    f"{','.join(names)}, got {row!r}"
-                ) from None
-    data = np.array(rows, dtype=float).reshape(-1, len(names))
-    return {n: data[:, k] for k, n in enumerate(names)}
-
-
 def make_reference(spec: str | Path) -> Reference:
     """Reference by name (``eq50``, ``eq61``) or from a CSV file of ``t,phi,alpha`` samples."""
     s = str(spec)
@@ -278,6 +249,6 @@ def make_reference(spec: str | Path) -> Reference:
         return eq50_reference()
     if s == "eq61":
         return eq61_reference()
-    if s.lower().endswith(".csv") or Path(s).is_file():
+    if s.lower().endswith(".csv") or os.path.lexists(s):
         return SplineReference.from_csv(s)
     raise ReferenceError_(f"reference must be one of {', '.join(REFERENCE_NAMES)} or a CSV file, got {s!r}")

@@ -66,16 +66,10 @@ class OpenLoopReplay(Controller):
     @classmethod
     def from_csv(cls, path, *, interpolation: str = "zoh") -> "OpenLoopReplay":
         """Load ``t,T_m,T_s`` (header row required, extra columns ignored)."""
-        from pipesim.references import _read_csv_columns
-        from pipesim.errors import ReferenceError_
+        from pipesim.inputfiles import read_csv_columns
 
         p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"--inputs must be a CSV file with columns t,T_m,T_s, got {str(path)!r} (no such file)")
-        try:
-            cols = _read_csv_columns(p, ("t", "T_m", "T_s"), what="inputs")
-        except ReferenceError_ as exc:
-            raise ConfigError(str(exc)) from None
+        cols = read_csv_columns(p, ("t", "T_m", "T_s"), what="inputs file")
         return cls(cols["t"], cols["T_m"], cols["T_s"], interpolation=interpolation, source=str(p))
 
     def check_horizon(self, t_end: float) -> None:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from pipesim.errors import ConfigError
+from pipesim.inputfiles import read_text
 from pipesim.study.figure_registry import FIGURE_KINDS
 
 __all__ = [
@@ -236,8 +238,8 @@ def scenario_path(name_or_file: str | Path) -> tuple[str, str]:
     if s in builtin_scenarios():
         return (resources.files("pipesim") / _SCENARIO_DIR / f"{s}.toml").read_text(encoding="utf-8"), f"built-in {s}"
     p = Path(s)
-    if p.is_file():
-        return p.read_text(encoding="utf-8"), str(p)
+    if os.path.lexists(p):
+        return read_text(p, what="scenario file", expected="a UTF-8 TOML scenario"), str(p)
     raise ConfigError(f"scenario must be one of {', '.join(builtin_scenarios())} or a TOML file, got {s!r} (no such file)")
 
 
