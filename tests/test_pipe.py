@@ -83,7 +83,7 @@ def test_refusals_name_the_key(value, message):
 
 
 def test_toml_file_refusals_name_the_file(tmp_path):
-    with pytest.raises(ConfigError, match=r"--pipe: no such file"):
+    with pytest.raises(ConfigError, match=r"--pipe file .*none.toml': no such file"):
         Pipe.parse(str(tmp_path / "none.toml"), where="--pipe")
     bad = tmp_path / "bad.toml"
     bad.write_text("[pipe\n")
@@ -99,7 +99,7 @@ def test_toml_file_refusals_name_the_file(tmp_path):
         Pipe.parse(str(wrong), where="--pipe")
     binary = tmp_path / "bin.toml"
     binary.write_bytes(b"\xff\xfe\x00[")
-    with pytest.raises(ConfigError, match=r"cannot read .* as TOML"):
+    with pytest.raises(ConfigError, match=r"--pipe file .*bin.toml' is UTF-16 text; expected a UTF-8 TOML"):
         Pipe.parse(str(binary), where="--pipe")
 
 
