@@ -9,14 +9,15 @@ import sys
 from pathlib import Path
 
 from pipesim.study import figures
-from pipesim.study.scenarios import execute_run, load_scenario
+from pipesim.runs import execute
+from pipesim.study.scenarios import load_scenario
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/fluid_vs_empty_script")
 
 scenario = load_scenario("fluid_vs_empty")
 results = {}
 for run_id in ("smc_flow_corrected", "smc_empty_corrected"):
-    results[run_id], _ = execute_run(scenario.run(run_id), scenario=scenario.name)
+    results[run_id] = execute(scenario.run(run_id), metadata={"scenario": scenario.name})
     print(f"{run_id}: {results[run_id].summary_line()}")
     results[run_id].save(out / run_id, overwrite=True)
 

@@ -79,11 +79,11 @@ def test_claim_values_come_from_the_runs(quick):
     """Doubling FL's phi error on MuJoCo changes the SMC/FL ratio the table reports."""
     out, info = quick
     sc = {n: load_scenario(n, quick=True) for n in STUDY_SCENARIOS}
-    from pipesim.study.scenarios import execute_run
+    from pipesim.runs import execute
 
     res = {}
     for rid in ("smc_corrected", "fl_corrected"):
-        res[rid], _ = execute_run(sc["adams_study"].run(rid))
+        res[rid] = execute(sc["adams_study"].run(rid))
     study = Study(results={"adams_study": res}, scenarios=sc, quick=True)
     row = next(r for r in evaluate_claims(study) if r.key == "adams_ratio")
     fl = res["fl_corrected"]

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 import textwrap
 
 import numpy as np
 import pytest
 
 from pipesim.errors import ConfigError
-from pipesim.study.scenarios import (
-    builtin_scenarios, execute_run, load_scenario, run_cli_options, apply_to_namespace,
-)
+from pipesim.runs import build_run, execute
+from pipesim.study.scenarios import builtin_scenarios, load_scenario
 
 SHIPPED = ("adams_study", "fluid_vs_empty", "matlab_study")
 
@@ -39,7 +37,6 @@ def test_shipped_scenario_validates(name, quick):
 def test_shipped_scenario_runs_in_quick_form(name):
     """Every run of the quick form executes through simulate and returns a Result with samples."""
     from pipesim.errors import PipesimError
-    from pipesim.study.scenarios import build_run
 
     sc = load_scenario(name, quick=True)
     results = {}
@@ -48,14 +45,14 @@ def test_shipped_scenario_runs_in_quick_form(name):
         if not spec.inputs_from:
             build_run(spec)  # every run builds: plant, controller, reference from the factories
         try:
-            res, built = execute_run(spec, results=results, scenario=name, wall_limit=60)
+            res = execute(spec, results=results, metadata={"scenario": name}, wall_limit=60)
         except PipesimError as exc:  # a plant must record a failure in the Result, not raise it
             raised[spec.id] = str(exc)
             continue
         results[spec.id] = res
         assert len(res.t) >= 2 or not res.ok
         assert res.ok or res.failure_cause, f"{spec.id} failed without a cause"
-        assert res.manifest["run"]["id"] == spec.id
+        assert res.manifest["run"] == spec.as_dict() and res.manifest["scenario"] == name
     assert not raised, raised
     # the corrected-model SMC runs of every study reach the end of the quick horizon
     smc = [s for s in sc.runs if s.controller == "smc" and s.plant == "analytic" and s.model == "corrected"]
@@ -69,12 +66,10 @@ def test_quick_overrides_reach_every_run():
 
 
 def test_replay_run_reuses_recorded_inputs():
-    import dataclasses
-
     sc = load_scenario("adams_study", quick=True)
-    src, _ = execute_run(dataclasses.replace(sc.run("smc_analytic_corrected"), hold="zoh"), scenario="t")
-    spec = dataclasses.replace(sc.run("replay_corrected"), inputs_from="smc_analytic_corrected", hold="zoh")
-    rep, _ = execute_run(spec, results={"smc_analytic_corrected": src})
+    src = execute(sc.run("smc_analytic_corrected").replace(hold="zoh"))
+    spec = sc.run("replay_corrected").replace(inputs_from="smc_analytic_corrected", hold="zoh")
+    rep = execute(spec, results={"smc_analytic_corrected": src})
     # same plant equations, same held inputs, same start: the replay is the closed-loop run (to rounding)
     n = min(len(rep.t), len(src.t))
     assert n == len(src.t)
@@ -84,7 +79,7 @@ def test_replay_run_reuses_recorded_inputs():
 
 def test_wall_clock_guard_stops_a_run_cleanly():
     sc = load_scenario("matlab_study", quick=True)
-    res, _ = execute_run(sc.run("smc_corrected"), wall_limit=0.0)
+    res = execute(sc.run("smc_corrected"), wall_limit=0.0)
     assert not res.ok and res.failure_cause == "wall-time limit"
     assert len(res.t) >= 1
 
@@ -133,31 +128,3 @@ def test_bad_scenarios_are_refused_with_key_expected_and_found(tmp_path, body, m
 def test_unknown_scenario_name():
     with pytest.raises(ConfigError, match=r"scenario must be one of .*matlab_study.* got 'nope'"):
         load_scenario("nope")
-
-
-def test_run_cli_options_for_pipesim_run():
-    o = run_cli_options("adams_study", index=1)
-    assert o["controller"] == "fl" and o["plant"] == "mujoco" and o["params"] == "table3"
-    assert o["reference"] == "eq61" and o["drag"] == "eq60" and float(o["flow_speed"]) == 4.0
-    assert float(o["t_end"]) == 4.0
-    o = run_cli_options("matlab_study", index=1)
-    assert o["lqr_gains"] == "table2" and o["model"] == "paper" and o["hold"] == "continuous"
-    with pytest.raises(ConfigError, match="replays the inputs"):
-        run_cli_options("adams_study", index=load_scenario("adams_study").ids.index("replay_corrected"))
-    with pytest.raises(ConfigError, match=r"--run must be an index 0\.\.12"):
-        run_cli_options("adams_study", index=99)
-
-
-def test_apply_scenario_keeps_what_the_user_typed():
-    from pipesim.cli.study import apply_scenario
-
-    p = argparse.ArgumentParser()
-    p.add_argument("--controller", default="smc")
-    p.add_argument("--t-end", default="3.5")
-    p.add_argument("--scenario", default=None)
-    p.add_argument("--run", default=None)
-    args = p.parse_args(["--scenario", "adams_study", "--run", "1", "--t-end", "0.5"])
-    apply_scenario(args, p)
-    assert args.controller == "fl" and args.t_end == "0.5" and args.params == "table3"
-    ns = apply_to_namespace(argparse.Namespace(), "fluid_vs_empty", index=2)
-    assert ns.drag == "eq60" and ns.model == "corrected"

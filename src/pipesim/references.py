@@ -33,18 +33,18 @@ from pathlib import Path
 
 import numpy as np
 
+from pipesim.checks import found
 from pipesim.errors import ReferenceError_
 from pipesim.inputfiles import read_csv_columns
+from pipesim.registry import Entry, Registry
 
 __all__ = [
     "Reference", "PolynomialReference", "SplineReference", "eq50_reference", "eq61_reference",
-    "make_reference", "REFERENCE_NAMES", "DEFAULT_ALPHA_MARGIN",
+    "make_reference", "REFERENCES", "REFERENCE_NAMES", "DEFAULT_ALPHA_MARGIN",
 ]
 
 #: Default singular margin on ``|alpha_d|`` [rad] (pi/2 is the screw's singularity).
 DEFAULT_ALPHA_MARGIN = 1.4
-
-REFERENCE_NAMES = ("eq50", "eq61")
 
 
 class Reference(ABC):
@@ -242,13 +242,21 @@ class SplineReference(Reference):
                 "t_range": [self.t0, self.t1]}
 
 
+#: Named references (a CSV file of ``t,phi,alpha`` samples is the other spelling of a reference).
+REFERENCES = Registry.of("reference", [
+    Entry("eq50", eq50_reference, "Eqs. 50-51: phi_d = 0.35 t^2, alpha_d = 0.1 t^2 (the MATLAB study's)"),
+    Entry("eq61", eq61_reference, "Eq. 61: the ADAMS study's polynomials"),
+])
+REFERENCE_NAMES = REFERENCES.names
+
+
 def make_reference(spec: str | Path) -> Reference:
-    """Reference by name (``eq50``, ``eq61``) or from a CSV file of ``t,phi,alpha`` samples."""
+    """Reference by name (:data:`REFERENCES`: ``eq50``, ``eq61``) or from a CSV file of ``t,phi,alpha`` samples."""
+    if not isinstance(spec, (str, Path)):
+        raise ReferenceError_(f"reference must be one of {', '.join(REFERENCES.names)} or a CSV file, got {found(spec)}")
     s = str(spec)
-    if s == "eq50":
-        return eq50_reference()
-    if s == "eq61":
-        return eq61_reference()
+    if s in REFERENCES:
+        return REFERENCES.get(s).factory()
     if s.lower().endswith(".csv") or os.path.lexists(s):
         return SplineReference.from_csv(s)
-    raise ReferenceError_(f"reference must be one of {', '.join(REFERENCE_NAMES)} or a CSV file, got {s!r}")
+    raise ReferenceError_(f"reference must be one of {', '.join(REFERENCES.names)} or a CSV file, got {s!r}")

@@ -1,6 +1,13 @@
 """Command line: ``pipesim run`` (one closed-loop run, results saved to a folder), and the study
 commands of :mod:`pipesim.cli.study` (``scenarios``, ``reproduce``, ``video``).
 
+``pipesim run`` builds one :class:`~pipesim.runs.RunSpec` and calls :func:`pipesim.runs.execute`.
+Every run flag defaults to "not typed": the description starts from the defaults of
+:class:`RunSpec` (or from a scenario's run with ``--scenario``) and every flag the user typed
+replaces its key, even when the typed value equals the default. Choices, defaults and help come
+from the registries (:mod:`pipesim.registry`); a flag that does not apply to the chosen run
+(``--switching`` with FL, ``--flow-speed`` without drag) is refused.
+
 Exit status: 0 ok; 1 the run failed midway (partial results saved, the manifest says why);
 2 a user error (bad option, parameter, reference or file), reported in one line without a
 traceback.
@@ -11,13 +18,14 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import math
+import re
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from pipesim.errors import ConfigError, PipesimError
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "spec_from_args"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,130 +56,248 @@ def _positive(text: str, name: str) -> float:
     return v
 
 
+def _positive_int(text: str, name: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise ConfigError(f"{name} expects an integer >= 1, got {text!r}")
+    return v
+
+
+def _run_flags():
+    """``(flag, run key, parse(text) -> value, help)`` of the flags that set a RunSpec key directly."""
+    from pipesim.controllers import CONTROLLERS
+    from pipesim.dynamics import MODELS
+    from pipesim.loads import DISTURBANCES, DRAGS
+    from pipesim.plants import PLANTS
+    from pipesim.references import REFERENCES
+    from pipesim.runs import RUN_DEFAULTS as D
+
+    same = lambda text: text  # noqa: E731 - checked by RunSpec against the registries
+    return [
+        ("--params", "params", same, "table1 | table3 | FILE.toml (default table1)"),
+        ("--plant", "plant", same, f"{PLANTS.choices_help()} (default {D['plant']})"),
+        ("--model", "model", same, f"equations of the analytic plant: {MODELS.choices_help()} (default {D['model']})"),
+        ("--controller", "controller", same, f"{CONTROLLERS.choices_help()} (default {D['controller']})"),
+        ("--controller-model", "controller_model", same,
+         f"controller's internal model: {MODELS.choices_help()} (default {D['controller_model']})"),
+        ("--reference", "reference", same,
+         f"{REFERENCES.choices_help()} | FILE.csv with t,phi,alpha | none (default {D['reference']}; none with "
+         "--controller none)"),
+        ("--inputs", "inputs", same, "CSV t,T_m,T_s replayed by --controller none"),
+        ("--drag", "drag", same, f"{DRAGS.choices_help()} (default {D['drag']})"),
+        ("--flow-speed", "flow_speed", lambda t: _floats(t, 1, "--flow-speed")[0],
+         "downward fluid speed V [m/s] of the drag (default: the parameter set's)"),
+        ("--disturbance", "disturbance", same,
+         f"{DISTURBANCES.choices_help()} (sin: Eq. 59, d(t) = sin t on phi'') (default {D['disturbance']})"),
+        ("--pipe", "pipe", same, "vertical | horizontal | RAD (inclination) | FILE.toml with a [pipe] table "
+                                 "(default vertical)"),
+        ("--x0", "x0", lambda t: _floats(t, 4, "--x0"),
+         "PHI,PHIDOT,ALPHA,ALPHADOT initial state (default: reference at t=0, zeros in open loop)"),
+        ("--t-end", "t_end", lambda t: _positive(t, "--t-end"), f"horizon [s] (default {D['t_end']})"),
+        ("--control-dt", "control_dt", lambda t: _positive(t, "--control-dt"),
+         f"control interval [s] (default {D['control_dt']})"),
+        ("--hold", "hold", same, "zoh: controller at the control rate, output held (default); continuous: "
+                                 "controller evaluated at every integrator stage (analytic plant; the paper's "
+                                 "continuous-time loop)"),
+        ("--torque-limit", "torque_limits", lambda t: _floats(t, 2, "--torque-limit"),
+         "TM,TS actuator limits |T_m|, |T_s| [N m]; saturation is recorded"),
+        ("--alpha-margin", "alpha_margin", lambda t: _positive(t, "--alpha-margin"),
+         f"refuse references reaching |alpha| >= this [rad] (default {D['alpha_margin']})"),
+    ]
+
+
+def _option_flags():
+    """``{flag: (registry, run key of its options table or None, [(entry, option), ...])}``."""
+    from pipesim.controllers import CONTROLLERS
+    from pipesim.plants import PLANTS
+
+    out = {}
+    for reg, key in ((CONTROLLERS, "controller_options"), (PLANTS, "plant_options")):
+        for flag, pairs in reg.flagged_options().items():
+            out[flag] = (reg, key, pairs)
+    return out
+
+
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
-    run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json")
+    run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json",
+                         description="One closed-loop run. Every flag typed replaces the default (or, with "
+                                     "--scenario, the scenario's value), even when equal to it.")
     a = run.add_argument
-    a("--params", default="table1", help="table1 | table3 | FILE.toml (default table1)")
-    a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-      help="override one parameter (repeatable), e.g. --set normal_force=20")
-    a("--plant", default="analytic", help="analytic | mujoco (default analytic)")
-    a("--model", default="corrected", help="equations of the analytic plant: corrected | paper (default corrected)")
-    a("--controller", default="smc", help="smc | fl | lqr | none (default smc)")
-    a("--controller-model", default="corrected", help="controller's internal model: corrected | paper (default corrected)")
-    a("--reference", default=None, help="eq50 | eq61 | FILE.csv with t,phi,alpha (default eq50; none in open loop)")
-    a("--inputs", default=None, help="CSV t,T_m,T_s replayed by --controller none")
-    a("--drag", default="none", help="none | eq60 | eq14 (default none)")
-    a("--flow-speed", default=None, help="downward fluid speed V [m/s] (default: the parameter set's)")
-    a("--disturbance", default="none", help="none | sin (Eq. 59, d(t) = sin t on phi'') (default none)")
-    a("--pipe", default="vertical", help="vertical | horizontal | inclination in rad (default vertical)")
-    a("--x0", default=None, help="PHI,PHIDOT,ALPHA,ALPHADOT initial state (default: reference at t=0, zeros in open loop)")
-    a("--t-end", default="3.5", help="horizon [s] (default 3.5)")
-    a("--control-dt", default="1e-3", help="control interval [s] (default 1e-3)")
+    for flag, _key, _parse, help_ in _run_flags():
+        a(flag, dest=_dest(flag), default=None, help=help_)
+        if flag == "--params":
+            a("--set", dest="overrides", action="append", default=None, metavar="KEY=VALUE",
+              help="override one parameter (repeatable), e.g. --set normal_force=20")
+    a("--compensate", action=argparse.BooleanOptionalAction, default=None,
+      help="let the controller compensate the drag and disturbance with its model (default off)")
+    a("--gravity", action=argparse.BooleanOptionalAction, default=None, help="gravity on or off (default on)")
+    for flag, (reg, _key, pairs) in _option_flags().items():
+        o = pairs[0][1]
+        names = ", ".join(e.name for e, _ in pairs)
+        default = "" if o.default is None else f"; default {o.default}"
+        a(flag, dest=_dest(flag), default=None,
+          help=f"{reg.kind} {names}: {o.help}: {o.expected()}{default}")
     a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS)")
     a("--force", action="store_true", help="overwrite an existing output folder")
-    a("--compensate", action="store_true",
-      help="let the controller compensate the drag and disturbance with its model (default off)")
-    a("--switching", default="tanh", help="SMC switching function: tanh | sat | sign (default tanh)")
-    a("--boundary-layer", default="0.1", help="SMC boundary layer Phi [rad/s] (default 0.1)")
-    a("--lqr-gains", default="continuous", help="LQR gains: continuous | discrete | table2 (default continuous)")
-    a("--feedforward", default="inverse", help="LQR feedforward: inverse | none (default inverse)")
-    a("--interpolation", default="zoh", help="open-loop inputs: zoh | linear (default zoh)")
-    a("--torque-limit", default=None, metavar="TM,TS", help="actuator limits |T_m|, |T_s| [N m]; saturation is recorded")
-    a("--alpha-margin", default="1.4", help="refuse references reaching |alpha| >= this [rad] (default 1.4)")
-    a("--integrator", default=None, help="analytic plant: rk4 | LSODA | Radau | BDF (default rk4 corrected, LSODA paper)")
-    a("--no-gravity", action="store_true", help="switch gravity off")
-    a("--hold", default="zoh",
-      help="zoh: controller at the control rate, output held (default); continuous: controller "
-           "evaluated at every integrator stage (analytic plant; the paper's continuous-time loop)")
+    a("--max-steps", default=None, help="refuse runs of more control intervals than this (default 2000000, "
+                                        "about 1.8 GB of recorded series at 0.9 kB per interval)")
+    a("--wall-limit", default=None, metavar="SECONDS",
+      help="stop the run after this much wall time (kept and saved as failed, exit 1)")
+    a("--progress", action=argparse.BooleanOptionalAction, default=None,
+      help="progress bar over simulated time, shown once a run has taken 1 s (default: on a terminal)")
     a("--scenario", default=None,
-      help="take every option not given on the command line from a scenario (NAME or FILE.toml; "
-           "see pipesim scenarios)")
-    a("--run", default=None, help="with --scenario: index of the scenario's run (default 0)")
+      help="start from a scenario's run (NAME or FILE.toml; see pipesim scenarios); typed flags replace its keys")
+    a("--run", default=None, help="with --scenario: index or id of the scenario's run (default 0)")
     a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
     from pipesim.cli import study as cli_study
 
     cli_study.register(sub)
-    parser.set_defaults(run_parser=run)  # --scenario tells typed options from defaults with it
     return parser
 
 
-def _run(args) -> int:
-    from pipesim import params as params_mod
-    from pipesim.controllers import make_controller
-    from pipesim.loads.laws import make_disturbance, make_drag
-    from pipesim.dynamics import MODEL_NAMES, make_model
-    from pipesim.plants import make_plant
-    from pipesim.references import make_reference
-    from pipesim.simulate import simulate
+def _scenario_run(args):
+    """The scenario run that ``--scenario``/``--run``/``--quick`` name, and its source label."""
+    from pipesim.study.scenarios import load_scenario
 
-    t_end = _positive(args.t_end, "--t-end")
-    control_dt = _positive(args.control_dt, "--control-dt")
-    margin = _positive(args.alpha_margin, "--alpha-margin")
-    flow = None if args.flow_speed is None else _floats(args.flow_speed, 1, "--flow-speed")[0]
-    bl = _positive(args.boundary_layer, "--boundary-layer")
-    limits = None if args.torque_limit is None else _floats(args.torque_limit, 2, "--torque-limit")
-    x0 = None if args.x0 is None else _floats(args.x0, 4, "--x0")
-    for name, value in (("--model", args.model), ("--controller-model", args.controller_model)):
-        if value not in MODEL_NAMES:
-            raise ConfigError(f"{name} must be one of {', '.join(MODEL_NAMES)}, got {value!r}")
+    sc = load_scenario(args.scenario, quick=args.quick)
+    sel = args.run
+    if sel is None:
+        spec = sc.runs[0]
+    elif re.fullmatch(r"\d+", sel):
+        k = int(sel)
+        if not 0 <= k < len(sc.runs):
+            raise ConfigError(f"--run must be an index 0..{len(sc.runs) - 1} or a run id of scenario {sc.name!r}, "
+                              f"got {sel!r}")
+        spec = sc.runs[k]
+    else:
+        spec = sc.run(sel)
+    if spec.inputs_from:
+        raise ConfigError(f"run {spec.id!r} of scenario {sc.name!r} replays the inputs of run {spec.inputs_from!r}; "
+                          "use 'pipesim reproduce' for it")
+    return sc, spec
 
-    overrides = {}
-    for item in args.overrides:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-        overrides[key.strip()] = value.strip()
-    params = params_mod.load_params(args.params)
-    if overrides:
-        params = params_mod.with_overrides(params, overrides)
 
+def spec_from_args(args):
+    """The :class:`~pipesim.runs.RunSpec` of a parsed ``pipesim run`` command line.
+
+    Starts from the defaults, or from the scenario's run; every flag typed (not None) replaces
+    its key. Returns ``(spec, typed)`` where ``typed`` maps each typed flag to its text.
+    """
+    from pipesim.loads import DRAGS
+    from pipesim.runs import RUN_DEFAULTS, RunSpec
+
+    flags = _run_flags()
+    typed: dict[str, Any] = {}
+    values: dict[str, Any] = {}
+    names: dict[str, str] = {}
+    for flag, key, parse, _help in flags:
+        text = getattr(args, _dest(flag))
+        if text is not None:
+            typed[flag] = text
+            values[key] = parse(text)
+            names[key] = flag
+    for flag, key in (("--compensate", "compensate"), ("--gravity", "gravity")):
+        v = getattr(args, key)
+        if v is not None:
+            typed[flag if v else f"--no-{flag[2:]}"] = True
+            values[key] = v
+            names[key] = flag
+    if args.overrides is not None:
+        typed["--set"] = list(args.overrides)
+        names["set"] = "--set"
+
+    if args.scenario:
+        sc, base_spec = _scenario_run(args)
+        base = base_spec.as_dict()
+        where = f"scenario {sc.name!r}, run {base_spec.id!r}"
+    else:
+        if args.run is not None or args.quick:
+            raise ConfigError("--run and --quick apply only with --scenario")
+        base = {}
+        where = ""
+        names.update({key: flag for flag, key, _p, _h in flags})
+        names.update({"set": "--set", "compensate": "--compensate", "gravity": "--gravity"})
+    mapping = dict(base)
+    # a typed choice starts that choice's options afresh: the scenario's belong to its own choice
+    for key, opts in (("controller", "controller_options"), ("plant", "plant_options")):
+        if key in values and values[key] != base.get(key, RUN_DEFAULTS[key]):
+            mapping[opts] = {}
+    mapping.update(values)
+    if args.overrides is not None:
+        sets = dict(mapping.get("set", {}))
+        for item in args.overrides:
+            k, sep, v = item.partition("=")
+            if not sep or not k.strip():
+                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+            sets[k.strip()] = v.strip()
+        mapping["set"] = sets
+    resolved = {**RUN_DEFAULTS, **mapping}
+    controller, plant, drag = resolved["controller"], resolved["plant"], resolved["drag"]
+    if controller == "none" and "reference" not in values and not args.scenario:
+        mapping["reference"] = "none"
+
+    def refuse(flag, applies, choice_flag, got):
+        raise ConfigError(f"{flag} applies to {choice_flag} {', '.join(applies)} only, got {choice_flag} {got}")
+
+    from pipesim.controllers import CONTROLLERS
+
+    model_based = [e.name for e in CONTROLLERS if e.name != "none"]
+    for flag, applies, choice_flag, got in (
+            ("--inputs", ["none"], "--controller", controller),
+            ("--model", ["analytic"], "--plant", plant),
+            ("--controller-model", model_based, "--controller", controller),
+            ("--compensate", model_based, "--controller", controller),
+            ("--flow-speed", [e.name for e in DRAGS if e.option("flow_speed")], "--drag", drag)):
+        if flag in typed and got not in applies:
+            refuse(flag, applies, choice_flag, got)
+    for flag, (reg, key, pairs) in _option_flags().items():
+        text = getattr(args, _dest(flag))
+        if text is None:
+            continue
+        typed[flag] = text
+        chosen = controller if key == "controller_options" else plant
+        match = [o for e, o in pairs if e.name == chosen]
+        if not match:
+            refuse(flag, [e.name for e, _ in pairs], f"--{reg.kind}", chosen)
+        opts = dict(mapping.get(key, {}))
+        opts[match[0].name] = match[0].parse(text, flag)
+        mapping[key] = opts
+    spec = RunSpec.from_mapping(mapping, where=where, names=names)
+    return spec, typed
+
+
+def _run(args, argv: Sequence[str]) -> int:
+    from pipesim.runs import execute
+    from pipesim.runs.execute import MAX_STEPS, check_run_size
+
+    spec, typed = spec_from_args(args)
+    max_steps = MAX_STEPS if args.max_steps is None else _positive_int(args.max_steps, "--max-steps")
+    wall_limit = None if args.wall_limit is None else _positive(args.wall_limit, "--wall-limit")
+    check_run_size(spec, max_steps)
     out = Path(args.out) if args.out else Path("runs") / _dt.datetime.now().strftime("run-%Y%m%d-%H%M%S")
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
         raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --force to overwrite it")
-
-    if args.controller == "none":
-        reference = make_reference(args.reference) if args.reference else None
-    else:
-        if args.inputs is not None:
-            raise ConfigError(f"--inputs is only used with --controller none, got --controller {args.controller}")
-        reference = make_reference(args.reference or "eq50")
-
-    loads = [make_drag(args.drag, params, flow_speed=flow), make_disturbance(args.disturbance)]
-    loads = [ld for ld in loads if ld.name != "none"]
-    gravity = not args.no_gravity
-    plant_opts = {}
-    if args.integrator is not None:
-        if args.plant != "analytic":
-            raise ConfigError(f"--integrator applies to --plant analytic only, got --plant {args.plant}")
-        plant_opts["integrator"] = args.integrator
-    plant = make_plant(args.plant, params, model=args.model, pipe=args.pipe, loads=loads,
-                       control_dt=control_dt, gravity=gravity, **plant_opts)
-
-    ctrl_opts: dict = {}
-    if args.controller == "smc":
-        ctrl_opts = {"switching": args.switching, "boundary_layer": bl}
-    elif args.controller == "lqr":
-        ctrl_opts = {"gains": args.lqr_gains, "feedforward": args.feedforward, "control_dt": control_dt}
-    elif args.controller == "none":
-        ctrl_opts = {"interpolation": args.interpolation}
-    cmodel = None
-    if args.controller != "none":
-        cmodel = make_model(args.controller_model, params, pipe=args.pipe, gravity=gravity)
-    controller = make_controller(args.controller, model=cmodel, inputs=args.inputs, loads=loads,
-                                 compensate=args.compensate, **ctrl_opts)
-
-    options = {k: v for k, v in vars(args).items() if k not in ("command", "func", "run_parser")}
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    options = {_dest(f): v for f, v in typed.items()}
     options["out"] = str(out)
-    result = simulate(plant, controller, reference, t_end=t_end, x0=x0, torque_limits=limits,
-                      alpha_margin=margin, hold=args.hold,
-                      metadata={"parameters": params.as_dict(), "options": options,
-                                "command": "pipesim " + " ".join(sys.argv[1:])})
+    meta = {"options": options, "command": "pipesim " + " ".join(argv),
+            "scenario": args.scenario}
+    result = execute(spec, metadata=meta, max_steps=max_steps, wall_limit=wall_limit, progress=progress)
     result.save(out, overwrite=True)
-    label = (f"{args.controller}[{args.controller_model}] on {args.plant}"
-             f"{'/' + args.model if args.plant == 'analytic' else ''}, {params.name}, "
-             f"{reference.name if reference else 'open loop'}")
+    ref = "open loop" if spec.reference == "none" else spec.reference
+    label = (f"{spec.controller}[{spec.controller_model}] on {spec.plant}"
+             f"{'/' + spec.model if spec.plant == 'analytic' else ''}, {result.manifest['parameters']['name']}, {ref}")
+    if spec.controller == "none":
+        label = f"replay of {spec.inputs} on {spec.plant}, {result.manifest['parameters']['name']}, {ref}"
     print(f"{label}: {result.summary_line()} -> {out}")
     if not result.ok:
         print(f"pipesim: run failed at t = {result.failure_time:.6g} s ({result.failure_cause}); "
@@ -180,22 +306,38 @@ def _run(args) -> int:
     return 0
 
 
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """``["--x0", "-0.1,0,0,0"]`` -> ``["--x0=-0.1,0,0,0"]``: a value that starts with a minus sign
+    and a digit is the flag's value (argparse would take ``-0.1,0,0,0`` for an option)."""
+    out: list[str] = []
+    k = 0
+    argv = list(argv)
+    while k < len(argv):
+        tok = argv[k]
+        if (tok.startswith("--") and "=" not in tok and k + 1 < len(argv)
+                and _NEGATIVE_VALUE.match(argv[k + 1])):
+            out.append(f"{tok}={argv[k + 1]}")
+            k += 2
+        else:
+            out.append(tok)
+            k += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``pipesim`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_negative_values(argv))
         if args.command is None:
             parser.print_help()
             return 2
         if args.command == "run":
-            if args.scenario:
-                from pipesim.cli.main.study import apply_scenario
-
-                args = apply_scenario(args, args.run_parser, quick=args.quick)
-            elif args.run is not None or args.quick:
-                raise ConfigError("--run and --quick apply only with --scenario")
-            return _run(args)
+            return _run(args, argv)
         return int(args.func(args))
     except (PipesimError, OSError) as exc:  # OSError: an unreadable input or unwritable output
         msg = " ".join(str(exc).split())

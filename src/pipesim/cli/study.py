@@ -1,10 +1,8 @@
-"""Study commands of the ``pipesim`` CLI: ``scenarios``, ``reproduce``, ``video``; ``--scenario`` for ``run``.
+"""Study commands of the ``pipesim`` CLI: ``scenarios``, ``reproduce``, ``video``.
 
 :func:`register` adds the three subcommands to an ``argparse`` subparsers object (each sets
-``func`` on the namespace: ``args.func(args) -> exit status``). :func:`apply_scenario` turns
-``pipesim run --scenario NAME|FILE [--run INDEX]`` into the run's options, keeping the options
-the user typed. Until they are wired into :mod:`pipesim.cli.main`, ``python -m pipesim.cli.study``
-runs them (:func:`main`).
+``func`` on the namespace: ``args.func(args) -> exit status``); :mod:`pipesim.cli.main` wires them
+into ``pipesim``, and ``python -m pipesim.cli.study`` runs them alone (:func:`main`).
 
 Exit status: 0 ok (``reproduce``: runs that stop midway, e.g. a diverging controller, are results
 of the study, kept and reported, not errors); 1 ``reproduce``: a run could not run at all (it is
@@ -21,7 +19,7 @@ from typing import Sequence
 
 from pipesim.errors import ConfigError, PipesimError
 
-__all__ = ["register", "apply_scenario", "main", "build_parser"]
+__all__ = ["register", "main", "build_parser"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -158,37 +156,6 @@ def register(subparsers) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_video)
-
-
-def apply_scenario(args, parser: argparse.ArgumentParser | None = None, *, quick: bool = False):
-    """For ``pipesim run --scenario NAME|FILE [--run INDEX]``: fill ``args`` with the run's options.
-
-    An option whose value differs from the ``run`` parser's default (``parser``) counts as typed by
-    the user and is kept; every other option comes from the scenario's run ``args.run`` (default 0).
-    Returns ``args``. Needs ``args.scenario``; ``args.run`` is optional.
-    """
-    from pipesim.study.scenarios import apply_to_namespace
-
-    name = getattr(args, "scenario", None)
-    if not name:
-        return args
-    idx_text = getattr(args, "run", None)
-    try:
-        idx = 0 if idx_text is None else int(idx_text)
-    except ValueError:
-        raise ConfigError(f"--run expects a run index (integer), got {idx_text!r}") from None
-    explicit = []
-    if parser is not None:
-        for k, v in vars(args).items():
-            if k in ("scenario", "run", "command", "func"):
-                continue
-            try:
-                default = parser.get_default(k)
-            except AttributeError:  # pragma: no cover
-                continue
-            if v != default:
-                explicit.append(k)
-    return apply_to_namespace(args, name, index=idx, quick=quick, explicit=explicit)
 
 
 def build_parser() -> argparse.ArgumentParser:

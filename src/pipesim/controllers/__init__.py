@@ -1,54 +1,99 @@
 """Controllers: feedback linearization, sliding mode, LQR and open-loop replay.
 
-:func:`make_controller` builds one by name (``smc``, ``fl``, ``lqr``, ``none``) for the CLI and
-scenarios; the classes can be used directly.
+:data:`CONTROLLERS` is the registry of controller names, factories and options;
+:func:`make_controller` builds one by name for the CLI, run descriptions and scripts. The
+classes can be used directly. Adding a controller: its module and one :class:`Entry` below.
 """
 
 from __future__ import annotations
 
-from pipesim.errors import ConfigError
+from pipesim.checks import check_bool, check_instance
 from pipesim.controllers.base import Controller, ModelBasedController
 from pipesim.controllers.fl import FeedbackLinearization
-from pipesim.controllers.lqr import TABLE2_LQR, LQRController, design_lqr, linearize
-from pipesim.controllers.openloop import OpenLoopReplay
-from pipesim.controllers.smc import TABLE2_SMC, SlidingModeController
+from pipesim.controllers.lqr import (DEFAULT_ACCEL_SCALE, DEFAULT_OPERATING_POINT, DEFAULT_STATE_SCALE, FEEDFORWARDS,
+                                     GAIN_SOURCES, TABLE2_LQR, LQRController, design_lqr, linearize)
+from pipesim.controllers.openloop import INTERPOLATIONS, OpenLoopReplay
+from pipesim.controllers.smc import SWITCHING_FUNCTIONS, TABLE2_SMC, SlidingModeController
+from pipesim.dynamics.base import AnalyticModel
+from pipesim.errors import ConfigError
+from pipesim.loads.laws import check_loads
+from pipesim.registry import Entry, Option, Registry
 
 __all__ = [
     "Controller", "ModelBasedController", "FeedbackLinearization", "SlidingModeController",
     "LQRController", "OpenLoopReplay", "design_lqr", "linearize", "make_controller",
-    "CONTROLLER_NAMES", "TABLE2_LQR", "TABLE2_SMC",
+    "CONTROLLERS", "CONTROLLER_NAMES", "TABLE2_LQR", "TABLE2_SMC",
 ]
 
-CONTROLLER_NAMES = ("smc", "fl", "lqr", "none")
+
+def _model_based(cls):
+    """Factory of a controller class that takes an internal model."""
+    def factory(*, model=None, inputs=None, loads=(), compensate=False, name="", **options):
+        if model is None:
+            raise ConfigError(f"controller {name!r} needs an internal model (make_controller(..., "
+                              "model=make_model('corrected', params)))")
+        check_instance(model, "make_controller(model=...)", AnalyticModel,
+                       "an analytic model (e.g. make_model('corrected', params))")
+        return cls(model, loads=loads, compensate=compensate, **options)
+    return factory
+
+
+def _replay(*, model=None, inputs=None, loads=(), compensate=False, name="", **options):
+    if inputs is None:
+        raise ConfigError("controller 'none' (open-loop replay) needs --inputs FILE.csv with columns t,T_m,T_s")
+    return OpenLoopReplay.from_csv(inputs, **options)
+
+
+#: Controller names, factories and options (``controller_options`` of a run).
+CONTROLLERS = Registry.of("controller", [
+    Entry("smc", _model_based(SlidingModeController), "sliding mode control, Eqs. 40-46", (
+        Option("switching", "choice", "tanh", "switching function", choices=SWITCHING_FUNCTIONS, flag="--switching"),
+        Option("boundary_layer", "pair", 0.1, "boundary layer Phi [rad/s]", flag="--boundary-layer"),
+        Option("c", "pair", TABLE2_SMC["c"], "sliding-surface slopes c [1/s] (Table 2)"),
+        Option("eta", "pair", TABLE2_SMC["eta"], "reaching gains eta [rad/s^2] (Table 2)"),
+    )),
+    Entry("fl", _model_based(FeedbackLinearization), "feedback linearisation, Eqs. 26-27", (
+        Option("kp", "pair", 400.0, "proportional gains [1/s^2]"),
+        Option("kd", "pair", 40.0, "derivative gains [1/s]"),
+    )),
+    Entry("lqr", _model_based(LQRController), "LQR about a linearisation, with inverse-dynamics feedforward", (
+        Option("gains", "choice_or_matrix", "continuous", "gain source (table2: the paper's Table 2)",
+               choices=GAIN_SOURCES, shape=(2, 4), flag="--lqr-gains"),
+        Option("feedforward", "choice", "inverse", "feedforward", choices=FEEDFORWARDS, flag="--feedforward"),
+        Option("operating_point", "vector", DEFAULT_OPERATING_POINT, "linearisation state (phi, phi', alpha, alpha')",
+               size=4),
+        Option("state_scale", "vector", DEFAULT_STATE_SCALE, "Bryson scales of the state errors", size=4),
+        Option("accel_scale", "vector", DEFAULT_ACCEL_SCALE, "Bryson scales of the accelerations", size=2),
+        Option("control_dt", "positive", 1e-3, "control interval of the discrete design [s] (a run sets its own)"),
+    )),
+    Entry("none", _replay, "open-loop replay of recorded inputs t,T_m,T_s", (
+        Option("interpolation", "choice", "zoh", "between input samples", choices=INTERPOLATIONS,
+               flag="--interpolation"),
+    )),
+])
+CONTROLLER_NAMES = CONTROLLERS.names
 
 
 def make_controller(name: str, *, model=None, inputs=None, loads=(), compensate: bool = False,
                     **options) -> Controller:
-    """Controller by name.
+    """Controller by name (see :data:`CONTROLLERS`).
 
     Parameters
     ----------
-    name : {"smc", "fl", "lqr", "none"}
+    name : str
+        A name of :data:`CONTROLLERS` (``smc``, ``fl``, ``lqr``, ``none``).
     model : AnalyticModel
-        Internal model (required for smc, fl, lqr).
+        Internal model (required by the model-based controllers), e.g. ``make_model("corrected", params)``.
     inputs : str or Path
         CSV file ``t,T_m,T_s`` (required for ``none``).
     loads, compensate
         Loads known to the controller and whether to compensate them (default off).
     **options
-        Keyword options of the controller class (e.g. ``switching="sign"`` for smc,
-        ``gains="table2"`` for lqr, ``interpolation="linear"`` for none).
+        Options of the controller (the entry's :attr:`~pipesim.registry.Entry.options`, e.g.
+        ``switching="sign"`` for smc, ``gains="table2"`` for lqr, ``interpolation="linear"`` for none).
     """
-    if name == "none":
-        if inputs is None:
-            raise ConfigError("controller 'none' (open-loop replay) needs --inputs FILE.csv with columns t,T_m,T_s")
-        return OpenLoopReplay.from_csv(inputs, **options)
-    classes = {"smc": SlidingModeController, "fl": FeedbackLinearization, "lqr": LQRController}
-    if name not in classes:
-        raise ConfigError(f"controller must be one of {', '.join(CONTROLLER_NAMES)}, got {name!r}")
-    if model is None:
-        raise ConfigError(f"controller {name!r} needs an internal model")
-    try:
-        return classes[name](model, loads=loads, compensate=compensate, **options)
-    except TypeError as exc:
-        raise ConfigError(f"bad option for controller {name!r}: {exc}") from None
+    entry = CONTROLLERS.get(name, "controller")
+    compensate = check_bool(compensate, "make_controller(compensate=...)")
+    loads = check_loads(loads, "make_controller(loads=...)")
+    options = entry.check_options(options, f"make_controller({name!r})")
+    return entry.factory(model=model, inputs=inputs, loads=loads, compensate=compensate, name=name, **options)

@@ -4,8 +4,8 @@ disturbance) and their evaluation in the analytic plants and controllers
 :class:`pipesim.multibody.applied_loads.LoadApplier`."""
 
 from pipesim.loads.evaluate import array_load_fn, load_terms, scalar_load_fn
-from pipesim.loads.laws import (DISTURBANCE_NAMES, DRAG_NAMES, Eq14Drag, Eq60Drag, Load, NoLoad, SinDisturbance,
-                                make_disturbance, make_drag)
+from pipesim.loads.laws import (DISTURBANCE_NAMES, DISTURBANCES, DRAG_NAMES, DRAGS, Eq14Drag, Eq60Drag, Load, NoLoad,
+                                SinDisturbance, check_loads, make_disturbance, make_drag)
 
 __all__ = ["Load", "NoLoad", "Eq60Drag", "Eq14Drag", "SinDisturbance", "make_drag", "make_disturbance",
-           "DRAG_NAMES", "DISTURBANCE_NAMES", "load_terms", "scalar_load_fn", "array_load_fn"]
+           "DRAGS", "DISTURBANCES", "DRAG_NAMES", "DISTURBANCE_NAMES", "check_loads", "load_terms", "scalar_load_fn", "array_load_fn"]

@@ -19,10 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipesim.checks import check_instance, found
 from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
+from pipesim.registry import Entry, Option, Registry
 
-__all__ = ["Load", "NoLoad", "Eq60Drag", "Eq14Drag", "SinDisturbance", "make_drag", "make_disturbance", "DRAG_NAMES", "DISTURBANCE_NAMES"]
+__all__ = ["Load", "NoLoad", "Eq60Drag", "Eq14Drag", "SinDisturbance", "make_drag", "make_disturbance",
+           "DRAGS", "DISTURBANCES", "DRAG_NAMES", "DISTURBANCE_NAMES", "check_loads"]
 
 
 class Load:
@@ -210,25 +213,61 @@ class SinDisturbance(Load):
         return {"name": self.name, "amplitude": self.amplitude, "omega": self.omega}
 
 
-DRAG_NAMES = ("none", "eq60", "eq14")
-DISTURBANCE_NAMES = ("none", "sin")
+def _drag_none(params, **_):
+    return NoLoad()
 
 
-def make_drag(name: str, params: RobotParams, *, flow_speed: float | None = None) -> Load:
-    """Drag law by name: ``none``, ``eq60`` (the ADAMS study's) or ``eq14`` (Eq. 14's printed torque)."""
-    if name == "none":
-        return NoLoad()
-    if name == "eq60":
-        return Eq60Drag(params, flow_speed=flow_speed)
-    if name == "eq14":
-        return Eq14Drag(params, flow_speed=flow_speed)
-    raise ConfigError(f"drag must be one of {', '.join(DRAG_NAMES)}, got {name!r}")
+#: Drag laws: names, classes and options (``flow_speed`` is the run's ``--flow-speed``).
+DRAGS = Registry.of("drag", [
+    Entry("none", _drag_none, "no drag"),
+    Entry("eq60", Eq60Drag, "Eq. 60 axial drag, sign-aware (the ADAMS study's)", (
+        Option("flow_speed", "number", None, "downward fluid speed V [m/s] (default the parameter set's)",
+               flag="--flow-speed"),
+        Option("half", "bool", False, "textbook rho u^2 / 2 instead of the printed rho u^2"),
+        Option("density", "number", None, "fluid density [kg/m^3] (default the parameter set's)"),
+    )),
+    Entry("eq14", Eq14Drag, "the drag torque printed in Eq. 14 (the paper model's)", (
+        Option("flow_speed", "number", None, "downward fluid speed V [m/s] (default the parameter set's)",
+               flag="--flow-speed"),
+    )),
+])
+#: Disturbances: names, classes and options.
+DISTURBANCES = Registry.of("disturbance", [
+    Entry("none", lambda **_: NoLoad(), "no disturbance"),
+    Entry("sin", SinDisturbance, "Eq. 59: d(t) = amplitude sin(omega t) on phi''", (
+        Option("amplitude", "number", 1.0, "amplitude [rad/s^2]"),
+        Option("omega", "number", 1.0, "angular frequency [rad/s]"),
+    )),
+])
+DRAG_NAMES = DRAGS.names
+DISTURBANCE_NAMES = DISTURBANCES.names
 
 
-def make_disturbance(name: str) -> Load:
-    """Disturbance by name: ``none`` or ``sin`` (Eq. 59, ``d(t) = sin(t)``)."""
-    if name == "none":
-        return NoLoad()
-    if name == "sin":
-        return SinDisturbance()
-    raise ConfigError(f"disturbance must be one of {', '.join(DISTURBANCE_NAMES)}, got {name!r}")
+def make_drag(name: str, params: RobotParams, *, flow_speed: float | None = None, **options) -> Load:
+    """Drag law by name (:data:`DRAGS`): ``none``, ``eq60`` (the ADAMS study's) or ``eq14`` (Eq. 14's printed torque).
+
+    ``flow_speed`` [m/s, downward]: None takes the parameter set's; ignored by ``none``.
+    """
+    entry = DRAGS.get(name, "drag")
+    check_instance(params, "make_drag(params=...)", RobotParams, "a RobotParams (e.g. load_params('table1'))")
+    if flow_speed is not None and entry.option("flow_speed") is not None:
+        options["flow_speed"] = flow_speed
+    options = entry.check_options(options, f"make_drag({name!r})")
+    return entry.factory(params, **options)
+
+
+def make_disturbance(name: str, **options) -> Load:
+    """Disturbance by name (:data:`DISTURBANCES`): ``none`` or ``sin`` (Eq. 59, ``d(t) = sin(t)`` by default)."""
+    entry = DISTURBANCES.get(name, "disturbance")
+    return entry.factory(**entry.check_options(options, f"make_disturbance({name!r})"))
+
+
+def check_loads(loads, where: str) -> list[Load]:
+    """A list or tuple of :class:`Load` objects; a load name or a single load is refused with a hint."""
+    if isinstance(loads, (str, bytes, Load)) or not isinstance(loads, (list, tuple)):
+        raise ConfigError(f"{where} must be a list of Load objects (e.g. [make_drag('eq60', params)]), "
+                          f"got {found(loads)}")
+    for k, ld in enumerate(loads):
+        if not isinstance(ld, Load):
+            raise ConfigError(f"{where} must be a list of Load objects, got {found(ld)} at index {k}")
+    return list(loads)

@@ -1,64 +1,106 @@
 """Plants: the analytic plant here; the MuJoCo plant (:mod:`pipesim.plants.mujoco_plant`) on demand.
 
-:func:`make_plant` builds one by name. ``mujoco`` is a hard dependency; the MuJoCo plant module is
-imported on first use only because importing ``mujoco`` costs about 0.25 s that analytic runs
-do not need.
+:data:`PLANTS` is the registry of plant names, their options and factories; :func:`make_plant`
+builds one by name. ``mujoco`` is a hard dependency; the MuJoCo plant module is imported on first
+use only because importing ``mujoco`` costs about 0.25 s that analytic runs do not need.
 """
 
 from __future__ import annotations
 
 from typing import Sequence
 
-from pipesim.loads.laws import Load
-from pipesim.errors import ConfigError
+from pipesim.checks import check_bool, check_instance, check_number
+from pipesim.loads.laws import Load, check_loads
 from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
-from pipesim.plants.analytic import AnalyticPlant
+from pipesim.plants.analytic import INTEGRATORS, AnalyticPlant
 from pipesim.plants.base import PLANT_CHANNELS, Plant
+from pipesim.registry import Entry, Option, Registry
 
-__all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANT_NAMES", "PLANT_CHANNELS"]
+__all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANTS", "PLANT_NAMES", "PLANT_CHANNELS"]
 
-PLANT_NAMES = ("analytic", "mujoco")
+
+def _analytic(params, *, model, pipe, loads, control_dt, gravity, **options):
+    from pipesim.dynamics import make_model
+
+    return AnalyticPlant(make_model(model, params, pipe=pipe, gravity=gravity), loads=loads,
+                         control_dt=control_dt, **options)
+
+
+def _mujoco(params, *, model, pipe, loads, control_dt, gravity, **options):
+    from pipesim.plants.mujoco_plant import MujocoPlant
+
+    return MujocoPlant(params, pipe=pipe, loads=list(loads), control_dt=control_dt, gravity=gravity, **options)
+
+
+#: Plant names, factories and options (``plant_options`` of a run).
+PLANTS = Registry.of("plant", [
+    Entry("analytic", _analytic, "the analytic model's equations integrated (corrected or paper, see --model)", (
+        Option("integrator", "choice", None, "rk4 for the corrected model, LSODA for the paper's",
+               choices=INTEGRATORS, flag="--integrator"),
+        Option("substeps", "int", None, "RK4 steps per control interval (default ceil(control_dt / 0.25 ms))"),
+        Option("rtol", "positive", 1e-9, "relative tolerance of the solve_ivp integrators"),
+        Option("atol", "positive", 1e-11, "absolute tolerance of the solve_ivp integrators"),
+        Option("alpha_limit", "positive", "pi/2 - 1e-3", "|alpha| [rad] at which the run stops as singular"),
+    )),
+    # choices as checked by MujocoPlant (written here so that the registry needs no MuJoCo import)
+    Entry("mujoco", _mujoco, "the multibody robot in a MuJoCo pipe", (
+        Option("timestep", "positive", 5e-4, "physics step [s]; control_dt must be a whole number of them"),
+        Option("wall_update", "choice", "auto", "how the wheels' wall geometry follows the legs",
+               choices=("auto", "native", "step", "interval")),
+        Option("wall_normal", "choice", "leg", "wall normal along the leg or the pipe radius",
+               choices=("leg", "pipe")),
+        Option("load_update", "choice", "interval", "loads evaluated every control interval or physics step",
+               choices=("interval", "step")),
+        Option("axle_friction_law", "choice", "dry", "Eq. 13 axle friction: dry or regularized",
+               choices=("dry", "regularized")),
+        Option("actuator_limits", "vector", None, "MJCF actuator force ranges |T_m|, |T_s| [N m]", size=2),
+        Option("check_failures", "bool", True, "stop the run on lost wall contact or slip"),
+        Option("lost_wall_fraction", "positive", 0.05, "normal force fraction below which a wheel has lost the wall"),
+        Option("slip_abs", "positive", 0.005, "absolute slip speed threshold [m/s]"),
+        Option("slip_rel", "positive", 0.10, "relative slip threshold"),
+        Option("slip_time", "positive", 0.02, "time a slip must last to stop the run [s]"),
+        Option("settle_time", "positive", 0.03, "time after start before failures are checked [s]"),
+        Option("contact", "object", None, "pipesim.multibody.mjcf.ContactSettings (Python only)"),
+    )),
+])
+PLANT_NAMES = PLANTS.names
 
 
 def make_plant(name: str, params: RobotParams, *, model: str = "corrected", pipe: Pipe | str | float = "vertical",
                loads: Sequence[Load] = (), control_dt: float = 1e-3, gravity: bool = True,
                **options) -> Plant:
-    """Plant by name.
+    """Plant by name (see :data:`PLANTS`).
 
     Parameters
     ----------
-    name : {"analytic", "mujoco"}
+    name : str
+        A name of :data:`PLANTS` (``"analytic"``, ``"mujoco"``).
     params : RobotParams
-    model : {"corrected", "paper"}
-        Equations of the analytic plant (ignored by ``mujoco``).
+        E.g. ``load_params("table3")``.
+    model : str
+        Equations of the analytic plant (a name of :data:`pipesim.dynamics.MODELS`; ignored by ``mujoco``).
     pipe : Pipe or any spelling of :meth:`pipesim.pipe.Pipe.parse`
         The pipe (default ``"vertical"``).
-    gravity : bool
-        Gravity switch.
     loads : sequence of Load
-        Loads on the plant.
+        Loads on the plant (:func:`pipesim.loads.make_drag`, :func:`pipesim.loads.make_disturbance`).
     control_dt : float
         Control interval [s].
+    gravity : bool
+        Gravity on or off.
     **options
-        Further keyword options of the plant class (``integrator``, ``substeps`` for analytic;
-        ``timestep`` for mujoco).
+        Options of the plant (:attr:`Entry.options` of ``PLANTS[name]``), e.g. ``integrator``.
     """
-    pipe = Pipe.parse(pipe)
-    if name == "analytic":
-        from pipesim.dynamics import make_model
+    entry = PLANTS.get(name, "plant")
+    check_instance(params, "make_plant(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+    from pipesim.dynamics import MODELS
 
-        m = make_model(model, params, pipe=pipe, gravity=gravity)
-        try:
-            return AnalyticPlant(m, loads=loads, control_dt=control_dt, **options)
-        except TypeError as exc:
-            raise ConfigError(f"bad option for the analytic plant: {exc}") from None
-    if name == "mujoco":
-        from pipesim.plants.mujoco_plant import MujocoPlant
+    MODELS.get(model, "model")
+    gravity = check_bool(gravity, "make_plant(gravity=...)")
+    control_dt = check_number(control_dt, "make_plant(control_dt=...)", positive=True)
+    loads = check_loads(loads, "make_plant(loads=...)")
+    options = entry.check_options(options, f"make_plant({name!r})")
+    pipe = Pipe.parse(pipe, where="make_plant(pipe=...)")
+    return entry.factory(params, model=model, pipe=pipe, loads=loads, control_dt=control_dt, gravity=gravity,
+                         **options)
 
-        try:
-            return MujocoPlant(params, pipe=pipe, loads=list(loads), control_dt=control_dt, gravity=gravity,
-                               **options)
-        except TypeError as exc:
-            raise ConfigError(f"bad option for the mujoco plant: {exc}") from None
-    raise ConfigError(f"plant must be one of {', '.join(PLANT_NAMES)}, got {name!r}")

@@ -24,7 +24,8 @@ from typing import Sequence
 from pipesim.study.claims import Study
 from pipesim.errors import ConfigError, PipesimError
 from pipesim.study.report import RunRecord, write_report
-from pipesim.study.scenarios import builtin_scenarios, execute_run, load_scenario
+from pipesim.runs import execute
+from pipesim.study.scenarios import builtin_scenarios, load_scenario
 
 __all__ = ["reproduce", "STUDY_SCENARIOS"]
 
@@ -50,7 +51,7 @@ def _record(scen: str, spec, res, wall: float, err: str = "") -> RunRecord:
 def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None):
     t0 = time.perf_counter()
     try:
-        res, _ = execute_run(spec, results=results, scenario=scen, wall_limit=wall_limit)
+        res = execute(spec, results=results, metadata={"scenario": scen}, wall_limit=wall_limit)
     except PipesimError as exc:
         return None, _record(scen, spec, None, time.perf_counter() - t0, " ".join(str(exc).split()))
     except Exception as exc:  # noqa: BLE001 - one broken run must not stop the study

@@ -1,202 +1,73 @@
-"""Scenarios: a study as data (TOML), expanded into runs executed through :func:`pipesim.simulate.simulate`.
+"""Scenarios: a study as data (TOML), expanded into run descriptions (:class:`~pipesim.runs.RunSpec`).
 
 A scenario file has top-level keys ``name``, ``title``, ``description``, ``paper_figures``, a
 ``[defaults]`` table of run keys, a ``[quick]`` table of run keys that override every run in the
-quick (CI) form, an ``[outputs]`` table and an array ``[[runs]]``. Each run is the defaults
-updated by its own keys; a run may hold its own ``[runs.quick]`` table, applied after the
-scenario's ``[quick]``. Run keys (:data:`RUN_KEYS`):
+quick (CI) form, an ``[outputs]`` table, an array ``[[runs]]`` and an array ``[[sweeps]]``. Each
+run is the defaults updated by its own keys; a run may hold its own ``[runs.quick]`` table,
+applied after the scenario's ``[quick]``. The run keys are those of :class:`~pipesim.runs.RunSpec`
+(:data:`~pipesim.runs.RUN_KEYS`; ``id`` is required and unique); ``inputs_from`` (the id of an
+earlier run whose recorded inputs ``u`` are replayed open loop) implies ``controller = "none"``.
+``pipe`` may be a name, an inclination or a ``[defaults.pipe]`` / ``[runs.pipe]`` table.
 
-``id`` (required, unique slug), ``label``, ``params`` (``table1``, ``table3`` or a TOML file),
-``set`` (parameter overrides), ``plant`` (``analytic`` | ``mujoco``), ``model`` (the analytic
-plant's equations), ``plant_options``, ``controller`` (``smc`` | ``fl`` | ``lqr`` | ``none``),
-``controller_model``, ``controller_options``, ``compensate``, ``inputs_from`` (id of an earlier
-run whose recorded inputs ``u`` are replayed open loop; implies ``controller = "none"``),
-``reference``, ``drag`` (``none`` | ``eq60`` | ``eq14``), ``flow_speed`` [m/s, downward],
-``disturbance`` (``none`` | ``sin``), ``pipe``, ``gravity``, ``t_end`` [s], ``control_dt`` [s],
-``hold`` (``zoh`` | ``continuous``), ``torque_limits`` [N m], ``x0``, ``alpha_margin`` [rad],
-``tags`` (free labels for figures and the report).
-
-Every key is validated on loading; an error names the key (with the run's id), what was
-expected and what was found. Nothing here integrates anything: :func:`execute_run` builds the
-plant, controller and reference with the package's factories and calls ``simulate``.
+Every key is validated on loading, options and parameter overrides included; an error names the
+key (with the run's id), what was expected and what was found. Nothing here integrates anything:
+:func:`pipesim.runs.execute` runs a RunSpec.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
-import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
-import numpy as np
-
+from pipesim.checks import check_mapping
 from pipesim.errors import ConfigError
 from pipesim.inputfiles import read_text
+from pipesim.runs.execute import build_params  # noqa: F401  (kept importable here for the figures and claims)
+from pipesim.runs.spec import ID_RE, RUN_DEFAULTS, RUN_KEYS, RunSpec, check_run_key
 from pipesim.study.figure_registry import FIGURE_KINDS
 
-__all__ = [
-    "Scenario", "RunSpec", "load_scenario", "builtin_scenarios", "scenario_path", "execute_run",
-    "build_run", "run_cli_options", "RUN_KEYS",
-]
+__all__ = ["Scenario", "SweepSpec", "RunSpec", "load_scenario", "scenario_from_mapping", "builtin_scenarios",
+           "scenario_path", "RUN_KEYS", "FIGURE_KINDS"]
 
 _SCENARIO_DIR = "data/scenarios"
-_ID_RE = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
+_ID_RE = ID_RE
 
-_PLANTS = ("analytic", "mujoco")
-_MODELS = ("corrected", "paper")
-_CONTROLLERS = ("smc", "fl", "lqr", "none")
-_DRAGS = ("none", "eq60", "eq14")
-_DISTURBANCES = ("none", "sin")
-_HOLDS = ("zoh", "continuous")
-#: Run keys whose value is one of a fixed set of names.
-_CHOICES = {"plant": _PLANTS, "model": _MODELS, "controller_model": _MODELS, "controller": _CONTROLLERS,
-            "drag": _DRAGS, "disturbance": _DISTURBANCES, "hold": _HOLDS}
-
-#: Default value of every run key (``id`` has none and is required).
-RUN_DEFAULTS: dict[str, Any] = {
-    "label": "", "params": "table1", "set": {}, "plant": "analytic", "model": "corrected",
-    "plant_options": {}, "controller": "smc", "controller_model": "corrected",
-    "controller_options": {}, "compensate": False, "inputs_from": "", "reference": "eq50",
-    "drag": "none", "flow_speed": None, "disturbance": "none", "pipe": "vertical", "gravity": True,
-    "t_end": 3.5, "control_dt": 1e-3, "hold": "zoh", "torque_limits": None, "x0": None,
-    "alpha_margin": 1.4, "tags": [],
-}
-RUN_KEYS = ("id",) + tuple(RUN_DEFAULTS)
 _SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps")
 _SWEEP_KEYS = ("id", "bases", "axis", "offsets", "t_end", "tolerance", "quick")
 _OUTPUT_KEYS = ("figures", "video_run")
-
-
-def _type_name(v: Any) -> str:
-    return type(v).__name__
 
 
 def _where(scen: str, run: str | None, key: str) -> str:
     return f"scenario {scen!r}" + (f", run {run!r}" if run else "") + f": key {key!r}"
 
 
-def _check_choice(scen, run, key, v, choices):
-    if not isinstance(v, str) or v not in choices:
-        raise ConfigError(f"{_where(scen, run, key)} must be one of {', '.join(choices)}, got {v!r}")
-
-
-def _check_number(scen, run, key, v, *, positive=False, allow_none=False):
-    if v is None and allow_none:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(f"{_where(scen, run, key)} must be a finite number, got {v!r} ({_type_name(v)})")
-    if positive and not v > 0:
-        raise ConfigError(f"{_where(scen, run, key)} must be > 0, got {v!r}")
-    return float(v)
-
-
-def _check_vector(scen, run, key, v, n):
-    if v is None:
-        return None
-    if not isinstance(v, list) or len(v) != n or not all(
-            isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e) for e in v):
-        raise ConfigError(f"{_where(scen, run, key)} must be a list of {n} finite numbers, got {v!r}")
-    return tuple(float(e) for e in v)
-
-
 def _check_table(scen, run, key, v):
-    if not isinstance(v, dict):
-        raise ConfigError(f"{_where(scen, run, key)} must be a table, got {v!r} ({_type_name(v)})")
-    return dict(v)
+    return check_mapping(v, _where(scen, run, key))
+
+
+def _check_number(scen, run, key, v, *, positive=False):
+    from pipesim.checks import check_number
+
+    return check_number(v, _where(scen, run, key), positive=positive)
 
 
 def _validate_run_values(scen: str, run: str | None, d: Mapping[str, Any]) -> dict[str, Any]:
-    """Check the type and range of every run key present in ``d``; unknown keys are refused."""
+    """Each run key of a partial table (``[defaults]``, ``[quick]``, a run) on its own; unknown keys refused.
+
+    The checks that need the whole run (options against the controller, ``set`` against the
+    parameter set) are made when the run's :class:`RunSpec` is built.
+    """
     out: dict[str, Any] = {}
     for key, v in d.items():
         if key not in RUN_KEYS:
             raise ConfigError(f"{_where(scen, run, key)} is unknown; run keys are: {', '.join(RUN_KEYS)}")
-        if key in ("id", "label", "params", "reference", "inputs_from"):
-            if not isinstance(v, str):
-                raise ConfigError(f"{_where(scen, run, key)} must be a string, got {v!r} ({_type_name(v)})")
-            if key == "id" and not _ID_RE.match(v):
-                raise ConfigError(f"{_where(scen, run, key)} must be a lower-case slug (a-z, 0-9, _ or -), got {v!r}")
-            out[key] = v
-        elif key in _CHOICES:
-            _check_choice(scen, run, key, v, _CHOICES[key])
-            out[key] = v
-        elif key in ("set", "plant_options", "controller_options"):
-            out[key] = _check_table(scen, run, key, v)
-        elif key in ("compensate", "gravity"):
-            if not isinstance(v, bool):
-                raise ConfigError(f"{_where(scen, run, key)} must be true or false, got {v!r}")
-            out[key] = v
-        elif key == "flow_speed":
-            out[key] = _check_number(scen, run, key, v, allow_none=True)
-        elif key in ("t_end", "control_dt", "alpha_margin"):
-            out[key] = _check_number(scen, run, key, v, positive=True)
-        elif key == "pipe":
-            if isinstance(v, str):
-                if v not in ("vertical", "horizontal"):
-                    raise ConfigError(f"{_where(scen, run, key)} must be 'vertical', 'horizontal' or an "
-                                      f"inclination in rad, got {v!r}")
-                out[key] = v
-            else:
-                out[key] = _check_number(scen, run, key, v)
-        elif key == "torque_limits":
-            out[key] = _check_vector(scen, run, key, v, 2)
-        elif key == "x0":
-            out[key] = _check_vector(scen, run, key, v, 4)
-        elif key == "tags":
-            if not isinstance(v, list) or not all(isinstance(e, str) for e in v):
-                raise ConfigError(f"{_where(scen, run, key)} must be a list of strings, got {v!r}")
-            out[key] = tuple(v)
+        out[key] = check_run_key(key, v, _where(scen, run, key))
     return out
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of a scenario, every key resolved (see module docstring for the keys and units)."""
-
-    id: str
-    label: str
-    params: str
-    set: Mapping[str, Any]
-    plant: str
-    model: str
-    plant_options: Mapping[str, Any]
-    controller: str
-    controller_model: str
-    controller_options: Mapping[str, Any]
-    compensate: bool
-    inputs_from: str
-    reference: str
-    drag: str
-    flow_speed: float | None
-    disturbance: str
-    pipe: str | float
-    gravity: bool
-    t_end: float
-    control_dt: float
-    hold: str
-    torque_limits: tuple[float, float] | None
-    x0: tuple[float, ...] | None
-    alpha_margin: float
-    tags: tuple[str, ...]
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain dict (for manifests)."""
-        return {f.name: (dict(v) if isinstance(v := getattr(self, f.name), Mapping) else v)
-                for f in dataclasses.fields(self)}
-
-    def short(self) -> str:
-        """Short description: controller[internal model] on plant[/equations]."""
-        if self.controller == "none" or self.inputs_from:
-            ctrl = f"replay of {self.inputs_from}" if self.inputs_from else "open loop"
-        else:
-            ctrl = f"{self.controller.upper()}[{self.controller_model}]"
-        plant = self.plant + (f"/{self.model}" if self.plant == "analytic" else "")
-        return f"{ctrl} on {plant}"
 
 
 @dataclass(frozen=True)
@@ -311,17 +182,8 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
                 raise ConfigError(f"scenario {name!r}, run {rid!r}: key 'inputs_from' must name an earlier run, "
                                   f"got {merged['inputs_from']!r}; earlier runs: {', '.join(sorted(seen)) or 'none'}")
             merged["controller"] = "none"
-        elif merged["controller"] == "none":
-            raise ConfigError(f"scenario {name!r}, run {rid!r}: controller 'none' needs key 'inputs_from' "
-                              "(the id of an earlier run whose inputs are replayed)")
-        if merged["hold"] == "continuous" and merged["plant"] != "analytic":
-            raise ConfigError(f"scenario {name!r}, run {rid!r}: key 'hold' = 'continuous' needs plant 'analytic', "
-                              f"got plant {merged['plant']!r}")
-        merged["label"] = merged["label"] or rid
-        merged["set"] = dict(merged["set"])
-        merged["tags"] = tuple(merged["tags"])
         seen.add(rid)
-        runs.append(RunSpec(**merged))
+        runs.append(RunSpec.from_mapping(merged, where=f"scenario {name!r}, run {rid!r}"))
     vrun = outputs.get("video_run", runs[0].id)
     if not isinstance(vrun, str) or vrun not in seen:
         raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id, got {vrun!r}")
@@ -359,8 +221,8 @@ class SweepSpec:
             for k, off in enumerate(self.offsets):
                 x = list(x0)
                 x[0 if self.axis == "phi" else 2] += off
-                spec = dataclasses.replace(base, id=f"{self.id}_{b}_{k}", label=f"{base.label}, offset {off:g} rad",
-                                           x0=tuple(x), t_end=self.t_end, tags=base.tags + ("sweep",))
+                spec = base.replace(id=f"{self.id}_{b}_{k}", label=f"{base.label}, offset {off:g} rad",
+                                    x0=tuple(x), t_end=self.t_end, tags=base.tags + ("sweep",))
                 out.append((b, off, spec))
         return out
 
@@ -406,202 +268,3 @@ def _parse_sweeps(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> t
         out.append(SweepSpec(id=sid, bases=tuple(bases), axis=axis, offsets=tuple(float(v) for v in sorted(offs)),
                              t_end=t_end, tolerance=tol))
     return tuple(out)
-
-
-# ------------------------------------------------------------------------------------------------
-# building and executing a run through the package's public API
-
-@dataclass
-class BuiltRun:
-    """The objects of one run, ready for :func:`pipesim.simulate.simulate`."""
-
-    spec: RunSpec
-    params: Any
-    plant: Any
-    controller: Any
-    reference: Any
-    simulate_kwargs: dict = field(default_factory=dict)
-
-
-def build_params(spec: RunSpec):
-    """The run's parameter set with its overrides."""
-    from pipesim.params import load_params, with_overrides
-
-    p = load_params(spec.params)
-    return with_overrides(p, spec.set) if spec.set else p
-
-
-def build_loads(spec: RunSpec, params) -> list:
-    """Drag and disturbance loads of the run (``none`` dropped)."""
-    from pipesim.loads.laws import make_disturbance, make_drag
-
-    loads = [make_drag(spec.drag, params, flow_speed=spec.flow_speed), make_disturbance(spec.disturbance)]
-    return [ld for ld in loads if ld.name != "none"]
-
-
-def build_run(spec: RunSpec, *, results: Mapping[str, Any] | None = None) -> BuiltRun:
-    """Plant, controller and reference of ``spec`` from the package's factories.
-
-    ``results`` maps earlier run ids to their :class:`~pipesim.simulate.Result` (needed by
-    ``inputs_from`` runs: the recorded ``u`` is replayed with zero-order hold, starting from the
-    recorded initial state).
-    """
-    from pipesim.controllers import make_controller
-    from pipesim.controllers.openloop import OpenLoopReplay
-    from pipesim.dynamics import make_model
-    from pipesim.plants import make_plant
-    from pipesim.references import make_reference
-
-    params = build_params(spec)
-    loads = build_loads(spec, params)
-    plant = make_plant(spec.plant, params, model=spec.model, pipe=spec.pipe, loads=loads,
-                       control_dt=spec.control_dt, gravity=spec.gravity, **dict(spec.plant_options))
-    reference = make_reference(spec.reference)
-    x0 = None if spec.x0 is None else np.asarray(spec.x0, dtype=float)
-    if spec.inputs_from:
-        src = (results or {}).get(spec.inputs_from)
-        if src is None:
-            raise ConfigError(f"run {spec.id!r} replays the inputs of {spec.inputs_from!r}, which has no result")
-        controller = OpenLoopReplay(src.t, src.u[:, 0], src.u[:, 1], interpolation="zoh",
-                                    source=f"run {spec.inputs_from}")
-        x0 = np.asarray(src.x[0], dtype=float) if x0 is None else x0
-    else:
-        cmodel = make_model(spec.controller_model, params, pipe=spec.pipe, gravity=spec.gravity)
-        opts = dict(spec.controller_options)
-        if spec.controller == "lqr":
-            opts.setdefault("control_dt", spec.control_dt)
-        controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate, **opts)
-    kwargs = {"t_end": spec.t_end, "x0": x0, "torque_limits": spec.torque_limits,
-              "alpha_margin": spec.alpha_margin, "hold": spec.hold}
-    return BuiltRun(spec=spec, params=params, plant=plant, controller=controller, reference=reference,
-                    simulate_kwargs=kwargs)
-
-
-class WallClockGuard:
-    """A plant proxy that stops a run cleanly once it has used ``limit`` seconds of wall time.
-
-    Every attribute is the wrapped plant's; :meth:`step` and :meth:`step_feedback` first check the
-    clock (the latter also inside the integrator, through the feedback law) and raise
-    :class:`~pipesim.errors.SimulationFailure` with cause ``"wall-time limit"``, which the runner
-    records as a failed run with the rows computed so far. Needed because the paper model's
-    stiffness can slow its implicit integrator to a crawl once a run leaves the reference.
-    """
-
-    def __init__(self, plant, limit: float):
-        self._plant = plant
-        self._limit = float(limit)
-        self._t0: float | None = None
-
-    def __getattr__(self, name):
-        return getattr(self._plant, name)
-
-    def _check(self):
-        import time
-
-        from pipesim.errors import SimulationFailure
-
-        now = time.perf_counter()
-        if self._t0 is None:
-            self._t0 = now
-        elif now - self._t0 > self._limit:
-            raise SimulationFailure(f"run stopped after {self._limit:g} s of wall time at t = {self._plant.t:.4g} s",
-                                    time=float(self._plant.t), cause="wall-time limit")
-
-    def reset(self, *args, **kwargs):
-        self._t0 = None
-        return self._plant.reset(*args, **kwargs)
-
-    def step(self, u):
-        self._check()
-        return self._plant.step(u)
-
-
-class _FeedbackWallClockGuard(WallClockGuard):
-    """:class:`WallClockGuard` for plants with continuous feedback (``step_feedback``)."""
-
-    def step_feedback(self, law):
-        self._check()
-
-        def guarded(t, x):
-            self._check()
-            return law(t, x)
-
-        return self._plant.step_feedback(guarded)
-
-
-def execute_run(spec: RunSpec, *, results: Mapping[str, Any] | None = None, scenario: str = "",
-                wall_limit: float | None = None):
-    """Build and run ``spec`` with :func:`pipesim.simulate.simulate`; returns ``(Result, BuiltRun)``.
-
-    ``wall_limit`` [s]: stop the run (recorded as failed, cause ``"wall-time limit"``) after that
-    much wall time.
-    """
-    from pipesim.simulate import simulate
-
-    built = build_run(spec, results=results)
-    meta = {"parameters": built.params.as_dict(), "scenario": scenario, "run": spec.as_dict()}
-    plant = built.plant
-    if wall_limit is not None:
-        cls = _FeedbackWallClockGuard if hasattr(plant, "step_feedback") else WallClockGuard
-        plant = cls(plant, wall_limit)
-    res = simulate(plant, built.controller, built.reference, metadata=meta, **built.simulate_kwargs)
-    return res, built
-
-
-# ------------------------------------------------------------------------------------------------
-# scenario -> options of ``pipesim run``
-
-def run_cli_options(name_or_file: str | Path, *, index: int = 0, quick: bool = False) -> dict[str, Any]:
-    """Options of ``pipesim run`` (argparse ``dest`` names, string values as on the command line) for run ``index``.
-
-    Keys: ``params``, ``overrides`` (list of ``KEY=VALUE``), ``plant``, ``model``, ``controller``,
-    ``controller_model``, ``reference``, ``drag``, ``flow_speed``, ``disturbance``, ``pipe``,
-    ``x0``, ``t_end``, ``control_dt``, ``hold``, ``torque_limit``, ``alpha_margin``,
-    ``compensate``, ``no_gravity``, plus ``integrator``, ``switching``, ``boundary_layer``,
-    ``lqr_gains``, ``feedforward`` where the run sets them. Runs that replay another run's
-    inputs (``inputs_from``) cannot be expressed as one ``pipesim run`` and are refused.
-    """
-    scen = load_scenario(name_or_file, quick=quick)
-    if not isinstance(index, int) or not 0 <= index < len(scen.runs):
-        raise ConfigError(f"--run must be an index 0..{len(scen.runs) - 1} of scenario {scen.name!r}, got {index!r}")
-    r = scen.runs[index]
-    if r.inputs_from:
-        raise ConfigError(f"run {index} ({r.id!r}) of scenario {scen.name!r} replays the inputs of run "
-                          f"{r.inputs_from!r}; use 'pipesim reproduce' for it")
-    o: dict[str, Any] = {
-        "params": r.params, "overrides": [f"{k}={v}" for k, v in r.set.items()], "plant": r.plant,
-        "model": r.model, "controller": r.controller, "controller_model": r.controller_model,
-        "reference": r.reference, "drag": r.drag,
-        "flow_speed": None if r.flow_speed is None else repr(r.flow_speed), "disturbance": r.disturbance,
-        "pipe": r.pipe if isinstance(r.pipe, str) else repr(r.pipe),
-        "x0": None if r.x0 is None else ",".join(repr(v) for v in r.x0),
-        "t_end": repr(r.t_end), "control_dt": repr(r.control_dt), "hold": r.hold,
-        "torque_limit": None if r.torque_limits is None else ",".join(repr(v) for v in r.torque_limits),
-        "alpha_margin": repr(r.alpha_margin), "compensate": r.compensate, "no_gravity": not r.gravity,
-    }
-    po, co = dict(r.plant_options), dict(r.controller_options)
-    if "integrator" in po:
-        o["integrator"] = po.pop("integrator")
-    mapping = {"switching": "switching", "boundary_layer": "boundary_layer", "gains": "lqr_gains",
-               "feedforward": "feedforward"}
-    for k, dest in mapping.items():
-        if k in co:
-            v = co.pop(k)
-            o[dest] = v if isinstance(v, str) else repr(v)
-    if po or co:
-        raise ConfigError(f"run {r.id!r} of scenario {scen.name!r} sets options pipesim run has no flag for: "
-                          f"{', '.join(sorted(list(po) + list(co)))}")
-    return o
-
-
-def apply_to_namespace(args, name_or_file: str | Path, *, index: int = 0, quick: bool = False,
-                       explicit: Sequence[str] = ()) -> Any:
-    """Set the run options of a scenario on an argparse namespace of ``pipesim run``.
-
-    Attributes named in ``explicit`` (options the user typed) are kept; the rest come from the
-    scenario. Returns ``args``.
-    """
-    for k, v in run_cli_options(name_or_file, index=index, quick=quick).items():
-        if k not in explicit:
-            setattr(args, k, v)
-    return args

@@ -202,7 +202,7 @@ class _FilmingPlant:
 
 def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 640, height: int = 480,
                camera: str = "cutaway", progress: bool = True, t_end: float | None = None) -> VideoInfo:
-    """Run ``spec`` (a :class:`~pipesim.study.scenarios.RunSpec` on the MuJoCo plant) and film it.
+    """Run ``spec`` (a :class:`~pipesim.runs.RunSpec` on the MuJoCo plant) and film it.
 
     Parameters
     ----------
@@ -221,9 +221,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     t_end : float, optional
         Horizon [s] instead of the run's.
     """
-    import dataclasses
-
-    from pipesim.study.scenarios import build_run
+    from pipesim.runs import build_run
     from pipesim.simulate import simulate
 
     check_packages()
@@ -237,7 +235,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
         raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
     if t_end is not None:
-        spec = dataclasses.replace(spec, t_end=float(t_end))
+        spec = spec.replace(t_end=t_end)
     built = build_run(spec)
     n_expected = expected_frames(spec.t_end, fps)
     images: list | None = [] if out is None else None

@@ -1,0 +1,244 @@
+"""Executing a :class:`~pipesim.runs.spec.RunSpec`: :func:`build_run` makes the plant, controller
+and reference with the registries' factories, :func:`execute` runs them through
+:func:`pipesim.simulate.simulate` and returns the :class:`~pipesim.simulate.Result`.
+
+Before anything is built, :func:`check_run_size` refuses a run longer than :data:`MAX_STEPS`
+control intervals (the recorded time series costs about :data:`BYTES_PER_STEP` of memory per
+interval); ``max_steps`` raises the limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.runs.spec import RunSpec
+
+__all__ = ["BuiltRun", "build_run", "execute", "check_run_size", "MAX_STEPS", "BYTES_PER_STEP"]
+
+#: Default limit on the control intervals of one run (``t_end / control_dt``): 2e6 intervals are
+#: 2000 s at the usual 1 ms, about 1.8 GB of recorded series (:data:`BYTES_PER_STEP`).
+MAX_STEPS = 2_000_000
+#: Peak memory per recorded control interval [bytes]: tracemalloc measured 795 B (analytic SMC,
+#: 20 001 steps) and 806 B (MuJoCo SMC, 8 001 steps) at the peak of the run; rounded up.
+BYTES_PER_STEP = 900
+
+
+def _size(nbytes: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.0f} B"
+
+
+def check_run_size(spec: RunSpec, max_steps: int = MAX_STEPS) -> int:
+    """The run's number of control intervals, or a :class:`ConfigError` naming the limit.
+
+    ``max_steps``: the limit (``pipesim run --max-steps``).
+    """
+    n = spec.n_steps
+    if not (math.isfinite(n) and n <= max_steps):
+        raise ConfigError(
+            f"run {spec.id!r} has {n:.3g} control intervals (t_end {spec.t_end:g} s / control_dt "
+            f"{spec.control_dt:g} s; about {_size(n * BYTES_PER_STEP)} of memory at {BYTES_PER_STEP} B each), "
+            f"beyond the limit of {max_steps} (about {_size(max_steps * BYTES_PER_STEP)}); raise it with "
+            f"--max-steps N (Python: execute(..., max_steps=N)) or shorten the run")
+    return int(round(n))
+
+
+@dataclass
+class BuiltRun:
+    """The objects of one run, ready for :func:`pipesim.simulate.simulate`."""
+
+    spec: RunSpec
+    params: Any
+    plant: Any
+    controller: Any
+    reference: Any
+    simulate_kwargs: dict = field(default_factory=dict)
+
+
+def build_params(spec: RunSpec):
+    """The run's parameter set with its ``set`` overrides."""
+    from pipesim.params import load_params, with_overrides
+
+    p = load_params(spec.params)
+    return with_overrides(p, spec.set) if spec.set else p
+
+
+def build_loads(spec: RunSpec, params) -> list:
+    """Drag and disturbance loads of the run (``none`` dropped)."""
+    from pipesim.loads import make_disturbance, make_drag
+
+    loads = [make_drag(spec.drag, params, flow_speed=spec.flow_speed), make_disturbance(spec.disturbance)]
+    return [ld for ld in loads if ld.name != "none"]
+
+
+def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None) -> BuiltRun:
+    """Plant, controller and reference of ``spec`` from the registries' factories.
+
+    ``results`` maps earlier run ids to their :class:`~pipesim.simulate.Result` (needed by
+    ``inputs_from`` runs: the recorded ``u`` is replayed, by default with zero-order hold,
+    starting from the recorded initial state).
+    """
+    from pipesim.controllers import make_controller
+    from pipesim.controllers.openloop import OpenLoopReplay
+    from pipesim.dynamics import make_model
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
+
+    if not isinstance(spec, RunSpec):
+        raise ConfigError(f"build_run(spec=...) must be a RunSpec, got {type(spec).__name__}")
+    params = build_params(spec)
+    loads = build_loads(spec, params)
+    pipe = spec.pipe
+    plant = make_plant(spec.plant, params, model=spec.model, pipe=pipe, loads=loads,
+                       control_dt=spec.control_dt, gravity=spec.gravity, **dict(spec.plant_options))
+    reference = None if spec.reference == "none" else make_reference(spec.reference)
+    x0 = None if spec.x0 is None else np.asarray(spec.x0, dtype=float)
+    opts = dict(spec.controller_options)
+    if spec.inputs_from:
+        src = (results or {}).get(spec.inputs_from)
+        if src is None:
+            raise ConfigError(f"run {spec.id!r} replays the inputs of {spec.inputs_from!r}, which has no result")
+        controller = OpenLoopReplay(src.t, src.u[:, 0], src.u[:, 1], source=f"run {spec.inputs_from}",
+                                    **{"interpolation": "zoh", **opts})
+        x0 = np.asarray(src.x[0], dtype=float) if x0 is None else x0
+    elif spec.controller == "none":
+        controller = make_controller("none", inputs=spec.inputs, **opts)
+    else:
+        cmodel = make_model(spec.controller_model, params, pipe=pipe, gravity=spec.gravity)
+        if spec.controller == "lqr":
+            opts.setdefault("control_dt", spec.control_dt)
+        controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate, **opts)
+    kwargs = {"t_end": spec.t_end, "x0": x0, "torque_limits": spec.torque_limits,
+              "alpha_margin": spec.alpha_margin, "hold": spec.hold}
+    return BuiltRun(spec=spec, params=params, plant=plant, controller=controller, reference=reference,
+                    simulate_kwargs=kwargs)
+
+
+class _LoopGuard:
+    """A plant proxy for a wall-time limit and progress reports, until ``simulate`` has its own hooks.
+
+    Every attribute is the wrapped plant's; :meth:`step` and :meth:`step_feedback` (also inside
+    the integrator, through the feedback law) check the clock and raise
+    :class:`~pipesim.errors.SimulationFailure` with cause ``"wall-time limit"``, which the runner
+    records as a failed run with the rows computed so far. ``progress(t)`` is called after every
+    control interval with the plant's time [s].
+    """
+
+    def __init__(self, plant, limit: float | None, progress: Callable[[float], None] | None):
+        self._plant = plant
+        self._limit = None if limit is None else float(limit)
+        self._progress = progress
+        self._t0: float | None = None
+
+    def __getattr__(self, name):
+        return getattr(self._plant, name)
+
+    def _check(self):
+        if self._limit is None:
+            return
+        now = time.perf_counter()
+        if self._t0 is None:
+            self._t0 = now
+        elif now - self._t0 > self._limit:
+            raise SimulationFailure(f"run stopped after {self._limit:g} s of wall time at t = {self._plant.t:.4g} s",
+                                    time=float(self._plant.t), cause="wall-time limit")
+
+    def reset(self, *args, **kwargs):
+        self._t0 = None
+        return self._plant.reset(*args, **kwargs)
+
+    def step(self, u):
+        self._check()
+        out = self._plant.step(u)
+        if self._progress is not None:
+            self._progress(self._plant.t)
+        return out
+
+
+class _FeedbackLoopGuard(_LoopGuard):
+    """:class:`_LoopGuard` for plants with continuous feedback (``step_feedback``)."""
+
+    def step_feedback(self, law):
+        self._check()
+
+        def guarded(t, x):
+            self._check()
+            return law(t, x)
+
+        out = self._plant.step_feedback(guarded)
+        if self._progress is not None:
+            self._progress(self._plant.t)
+        return out
+
+
+class _Bar:
+    """A tqdm bar over simulated time, updated at most every 0.2 s of wall time."""
+
+    def __init__(self, spec: RunSpec):
+        from tqdm.auto import tqdm
+
+        self._bar = tqdm(total=spec.t_end, unit="s sim", desc=spec.id, dynamic_ncols=True, delay=1.0,
+                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3g}/{total:.3g} s simulated "
+                                    "[{elapsed}<{remaining}]")
+        self._shown = 0.0
+        self._last = 0.0
+
+    def __call__(self, t: float) -> None:
+        now = time.monotonic()
+        if now - self._last > 0.2:
+            self._bar.update(t - self._shown)
+            self._shown, self._last = t, now
+
+    def close(self, t: float) -> None:
+        self._bar.update(max(0.0, t - self._shown))
+        self._bar.close()
+
+
+def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata: Mapping[str, Any] | None = None,
+            max_steps: int = MAX_STEPS, wall_limit: float | None = None, progress: bool = False):
+    """Build and run ``spec``; returns its :class:`~pipesim.simulate.Result`.
+
+    Parameters
+    ----------
+    spec : RunSpec
+    results : mapping of run id to Result
+        Earlier results (for ``inputs_from`` runs).
+    metadata : mapping
+        Extra manifest entries (the command line, the scenario). The manifest always holds
+        ``parameters``, ``run`` (``spec.as_dict()``, the resolved description that ran) and ``run_key``.
+    max_steps : int
+        Refuse runs of more control intervals (:func:`check_run_size`) before anything is built.
+    wall_limit : float or None
+        Stop the run (recorded as failed, cause ``"wall-time limit"``, rows so far kept) after
+        that many seconds of wall time.
+    progress : bool
+        Show a progress bar over simulated time (tqdm, on stderr, once the run has taken 1 s).
+    """
+    from pipesim.simulate import simulate
+
+    if not isinstance(spec, RunSpec):
+        raise ConfigError(f"execute(spec=...) must be a RunSpec, got {type(spec).__name__}")
+    check_run_size(spec, max_steps)
+    if wall_limit is not None and not (isinstance(wall_limit, (int, float)) and wall_limit >= 0):
+        raise ConfigError(f"wall_limit must be a number of seconds >= 0, got {wall_limit!r}")
+    built = build_run(spec, results=results)
+    meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key()}
+    meta.update(metadata or {})
+    plant = built.plant
+    bar = _Bar(spec) if progress else None
+    if wall_limit is not None or bar is not None:
+        cls = _FeedbackLoopGuard if hasattr(plant, "step_feedback") else _LoopGuard
+        plant = cls(plant, wall_limit, bar)
+    try:
+        return simulate(plant, built.controller, built.reference, metadata=meta, **built.simulate_kwargs)
+    finally:
+        if bar is not None:
+            bar.close(float(built.plant.t))
