@@ -331,6 +331,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``pipesim`` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
+    args = None
     try:
         args = parser.parse_args(join_negative_values(argv))
         if args.command is None:
@@ -343,6 +344,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = " ".join(str(exc).split())
         print(f"pipesim: error: {msg}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:             # `import mujoco` refuses an unknown MUJOCO_GL
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        print(f"pipesim: error: {' '.join(str(exc).split())} (MuJoCo accepts egl, osmesa or glfw here; "
+              "unset MUJOCO_GL for the default)", file=sys.stderr)
+        return 3 if getattr(args, "command", None) == "video" else 2   # 3: no GL backend for a video
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,9 +61,16 @@ def expected_frames(t_end: float, fps: float) -> int:
     return int(math.floor(t_end * fps + 1e-9)) + 1
 
 
+_GL_BACKENDS = ("egl", "osmesa", "glfw")
+
+
 def _ensure_backend() -> None:
-    import mujoco  # noqa: F401
-    from mujoco.rendering.classic import gl_context
+    try:
+        import mujoco  # noqa: F401
+        from mujoco.rendering.classic import gl_context
+    except RuntimeError as exc:       # mujoco refuses an unknown MUJOCO_GL when its GL module loads
+        raise NoGLBackend(f"no OpenGL backend: MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} is not one of "
+                          f"{', '.join(_GL_BACKENDS)} ({' '.join(str(exc).split())})") from None
 
     chosen = getattr(gl_context, "_MUJOCO_GL", None)
     if chosen == "" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
@@ -82,10 +90,17 @@ def _make_renderer(model, width: int, height: int):
     model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
     model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
     try:
-        return mujoco.Renderer(model, height=height, width=width)
+        with warnings.catch_warnings():       # GLFW warns once per failed call before it raises
+            warnings.simplefilter("ignore")
+            return mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # noqa: BLE001 - any GL failure means no backend
         raise NoGLBackend(f"no OpenGL backend for offscreen rendering (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}): "
                           f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+
+def camera_names(model) -> list[str]:
+    """Cameras a video can use: ``cutaway`` and the model's own named cameras."""
+    return ["cutaway"] + [model.camera(i).name for i in range(model.ncam) if model.camera(i).name]
 
 
 def check_packages() -> None:
@@ -220,6 +235,10 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
         ``overview``).
     t_end : float, optional
         Horizon [s] instead of the run's.
+
+    An unusable ``MUJOCO_GL`` raises :class:`NoGLBackend` and an unknown camera
+    :class:`~pipesim.errors.ConfigError` before anything is written; if rendering fails midway
+    (or is interrupted) the partial MP4 is removed.
     """
     from pipesim.runs import build_run
     from pipesim.simulate import simulate
@@ -236,38 +255,49 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
         raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
     if t_end is not None:
         spec = spec.replace(t_end=t_end)
+    _ensure_backend()                  # an unusable MUJOCO_GL is refused before the run is built
     built = build_run(spec)
+    cameras = camera_names(built.plant.model)
+    if camera not in cameras:
+        raise ConfigError(f"camera must be one of {', '.join(cameras)}, got {camera!r}")
     n_expected = expected_frames(spec.t_end, fps)
     images: list | None = [] if out is None else None
-    writer = None
+    writer = None                      # opened at the first frame: a run that renders nothing writes no file
     if out is not None:
         imageio_ffmpeg = require("imageio_ffmpeg", "a video (the MP4 encoder)")
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
-        writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, codec="libx264",
-                                             pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error")
-        writer.send(None)
 
     def sink(frame):
-        if writer is not None:
-            writer.send(frame)
-        else:
+        nonlocal writer
+        if out is None:
             images.append(frame)
+            return
+        if writer is None:
+            writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, codec="libx264",
+                                                 pix_fmt_out="yuv420p", macro_block_size=2,
+                                                 ffmpeg_log_level="error")
+            writer.send(None)
+        writer.send(frame)
 
     from tqdm.auto import tqdm
 
     bar = tqdm(total=n_expected, disable=not progress, unit="frame", desc=f"video {spec.id}", dynamic_ncols=True)
     filming = None
+    finished = False
     try:
         filming = _FilmingPlant(built.plant, built.reference, fps=fps, width=width, height=height, camera=camera,
                                 sink=sink, progress=bar)
         res = simulate(filming, built.controller, built.reference, **built.simulate_kwargs)
+        finished = True
     finally:
         bar.close()
         if filming is not None:
             filming.close()
         if writer is not None:
             writer.close()
+            if not finished:
+                out.unlink(missing_ok=True)   # no MP4 that looks complete is left by a failed video
     return VideoInfo(path=out, frames=filming.frames, fps=float(fps), width=width, height=height, result=res,
                      images=images)
 
