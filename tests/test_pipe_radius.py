@@ -156,3 +156,23 @@ def test_manifest_records_the_pipe_the_seated_robot_and_the_given_parameters(pla
     assert m["plant"]["seated"] == pytest.approx({"pipe_radius": R - 1e-3, "leg_compression": 1e-3,
                                                   "normal_force": 18.0}, rel=1e-12)
     assert m["parameters"] == T3.as_dict()      # the parameter set as given, not the seated one
+
+
+@pytest.mark.parametrize("wall_update, wall_normal", [("native", "leg"), ("step", "leg"), ("step", "pipe")])
+def test_both_wall_updates_place_the_planes_at_the_pipe_radius(wall_update, wall_normal):
+    """After 20 control intervals of rolling, every wall plane's point is at rho from the axis
+    (within 1e-6 m, 1000 times closer than R would be; measured 5e-15 m: with the legs normal to
+    the axis the point is rho n to rounding)."""
+    from pipesim.multibody import native_walls
+    from pipesim.plants.mujoco_plant import MujocoPlant
+
+    if wall_update == "native" and not native_walls.available()[0]:
+        pytest.skip("native wall callback unavailable")
+    rho = R - 1e-3
+    plant = MujocoPlant(T3, pipe=_pipe(-1e-3), wall_update=wall_update, wall_normal=wall_normal)
+    assert plant.wall_update == wall_update
+    plant.reset(np.array([0.0, 5.0, 0.6, 0.0]))
+    for _ in range(20):
+        plant.step((0.5, 0.0))
+    pos = plant.data.mocap_pos
+    np.testing.assert_allclose(np.hypot(pos[:, 0], pos[:, 1]), rho, atol=1e-6)
