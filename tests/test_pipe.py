@@ -23,10 +23,16 @@ DEPOSIT = {"z": 0.05, "angle": 1.2, "height": 0.003, "length": 0.01, "width": 0.
 @pytest.mark.parametrize("value, inclination", [
     ("vertical", math.pi / 2), ("horizontal", 0.0), (0.5, 0.5), (1, 1.0), ("0.25", 0.25), ("-1.0", -1.0),
     ({"inclination": "vertical"}, math.pi / 2), ({"inclination": 0.3}, 0.3), ({}, math.pi / 2),
+    (np.float32(0.5), 0.5), (np.float64(-0.25), -0.25), ({"inclination": np.int64(0)}, 0.0),
 ])
 def test_spellings_give_the_inclination(value, inclination):
     p = Pipe.parse(value)
     assert p.inclination == inclination and p.radius is None and not p.features()
+
+
+def test_numpy_radius_is_a_float():
+    p = Pipe.parse({"radius": np.float32(0.125)})
+    assert p.radius == 0.125 and type(p.radius) is float
 
 
 def test_pipe_passes_through_and_as_dict_round_trips():

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -48,7 +49,7 @@ DEPOSIT_SHAPES = ("cap", "box", "ellipsoid")
 
 def _number(where: str, key: str, value: Any, *, positive: bool = False, unit: str = "") -> float:
     """``value`` as a finite float (``> 0`` if ``positive``), or a ConfigError naming ``key``."""
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    ok = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(value)
     if ok and positive:
         ok = value > 0
     if not ok:
@@ -182,14 +183,14 @@ class Pipe:
 
     def __post_init__(self):
         inc = self.inclination
-        if isinstance(inc, bool) or not isinstance(inc, (int, float)) or not math.isfinite(inc):
+        if isinstance(inc, bool) or not isinstance(inc, numbers.Real) or not math.isfinite(inc):
             raise ConfigError(f"pipe inclination must be a finite number of rad, got {inc!r}")
         if not -math.pi / 2 <= inc <= math.pi / 2:
             raise ConfigError(f"pipe inclination must lie in [-pi/2, pi/2] rad, got {inc!r}")
         object.__setattr__(self, "inclination", float(inc))
         r = self.radius
         if r is not None:
-            if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
+            if isinstance(r, bool) or not isinstance(r, numbers.Real) or not (math.isfinite(r) and r > 0):
                 raise ConfigError(f"pipe radius must be a finite number > 0 m, got {r!r}")
             object.__setattr__(self, "radius", float(r))
         prof = tuple(tuple(pt) for pt in self.radius_profile)
@@ -307,7 +308,7 @@ class Pipe:
         if isinstance(value, bool):
             raise ConfigError(f"{where} must be 'vertical', 'horizontal', an inclination in rad, a [pipe] table "
                               f"or a TOML file, got {value!r}")
-        if isinstance(value, (int, float)):
+        if isinstance(value, numbers.Real):
             return cls._make(where, inclination=value)
         if isinstance(value, Mapping):
             return cls.from_mapping(value, where=where)
@@ -346,7 +347,7 @@ class Pipe:
                     raise ConfigError(f"{where}: key 'inclination' must be 'vertical', 'horizontal' or a number "
                                       f"of rad, got {inc!r}")
                 inc = PIPE_INCLINATIONS[inc]
-            elif isinstance(inc, bool) or not isinstance(inc, (int, float)):
+            elif isinstance(inc, bool) or not isinstance(inc, numbers.Real):
                 raise ConfigError(f"{where}: key 'inclination' must be 'vertical', 'horizontal' or a number "
                                   f"of rad, got {inc!r}")
             kw["inclination"] = inc
