@@ -125,3 +125,157 @@ def test_console_script_exit_status(tmp_path):
                         capture_output=True, text=True, cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "o" / "results.csv").is_file()
+
+
+# ---- one description of the run: typed flags always win -------------------------------------
+
+def _manifest(path):
+    return json.loads((path / "manifest.json").read_text())
+
+
+@pytest.mark.parametrize("flags, key, value", [
+    (["--scenario", "adams_study", "--plant", "analytic"], "plant", "analytic"),   # analytic is the default
+    (["--scenario", "adams_study", "--drag", "none"], "drag", "none"),            # none is the default
+    (["--scenario", "fluid_vs_empty", "--hold", "zoh"], "hold", "zoh"),           # zoh is the default
+    (["--scenario", "matlab_study", "--run", "lqr_table2_paper", "--controller", "smc"], "controller", "smc"),
+    (["--scenario", "adams_study", "--no-compensate"], "compensate", False),
+])
+def test_a_typed_flag_equal_to_its_default_overrides_the_scenario(tmp_path, capsys, flags, key, value):
+    from pipesim.study.scenarios import load_scenario
+
+    sc = load_scenario(flags[1], quick=True)
+    run_id = flags[flags.index("--run") + 1] if "--run" in flags else sc.runs[0].id
+    status, stdout, stderr = _run(capsys, *flags, "--quick", "--out", str(tmp_path / "o"))
+    assert status == 0, stderr
+    man = _manifest(tmp_path / "o")
+    assert man["run"][key] == value
+    # everything not typed is the scenario's
+    for k, v in sc.run(run_id).as_dict().items():
+        if k not in (key, "controller_options", "flow_speed"):
+            assert man["run"][k] == v, k
+    assert man["scenario"] == flags[1]
+
+
+def test_drag_none_removes_the_scenarios_drag_from_the_plant(tmp_path, capsys):
+    assert _run(capsys, "--scenario", "adams_study", "--quick", "--plant", "analytic", "--drag", "none",
+                "--out", str(tmp_path / "o"))[0] == 0
+    man = _manifest(tmp_path / "o")
+    assert man["run"]["drag"] == "none" and man["run"]["flow_speed"] is None
+    with open(tmp_path / "o" / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert all(float(r["drag_force"]) == 0.0 for r in rows)  # no drag law acts
+
+
+def test_manifest_holds_the_resolved_spec_and_the_typed_command(tmp_path, capsys):
+    from pipesim.runs import RunSpec
+
+    status, _, stderr = _run(capsys, "--controller", "smc", "--switching", "sat", "--t-end", "0.1",
+                             "--pipe", "0.3", "--set", "normal_force=20", "--out", str(tmp_path / "o"))
+    assert status == 0, stderr
+    man = _manifest(tmp_path / "o")
+    spec = RunSpec.from_mapping(man["run"])
+    assert spec.as_dict() == man["run"] and man["run_key"] == spec.key()
+    assert man["run"]["controller_options"] == {"switching": "sat"} and man["run"]["set"] == {"normal_force": 20.0}
+    assert man["run"]["pipe"]["inclination"] == 0.3 and man["run"]["t_end"] == 0.1
+    assert man["options"] == {"controller": "smc", "switching": "sat", "t_end": "0.1", "pipe": "0.3",
+                              "set": ["normal_force=20"], "out": str(tmp_path / "o")}
+    assert man["command"].startswith("pipesim run --controller smc")
+
+
+def test_scenario_run_by_id_and_set_merged_onto_the_scenarios(tmp_path, capsys):
+    status, _, stderr = _run(capsys, "--scenario", "fluid_vs_empty", "--run", "smc_water_corrected", "--quick",
+                             "--set", "normal_force=20", "--out", str(tmp_path / "o"))
+    assert status == 0, stderr
+    assert _manifest(tmp_path / "o")["run"]["set"] == {"fluid_density": 1000.0, "normal_force": 20.0}
+
+
+def test_pipe_flag_takes_a_file(tmp_path, capsys):
+    f = tmp_path / "pipe.toml"
+    f.write_text("[pipe]\ninclination = \"horizontal\"\n", encoding="utf-8")
+    assert _run(capsys, "--pipe", str(f), "--t-end", "0.05", "--out", str(tmp_path / "o"))[0] == 0
+    assert _manifest(tmp_path / "o")["run"]["pipe"]["inclination"] == 0.0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--controller", "fl", "--switching", "sat"], r"--switching applies to --controller smc only, got --controller fl"),
+    (["--controller", "lqr", "--boundary-layer", "0.2"], r"--boundary-layer applies to --controller smc only"),
+    (["--feedforward", "none"], r"--feedforward applies to --controller lqr only, got --controller smc"),
+    (["--interpolation", "linear"], r"--interpolation applies to --controller none only, got --controller smc"),
+    (["--flow-speed", "3"], r"--flow-speed applies to --drag eq60, eq14 only, got --drag none"),
+    (["--plant", "mujoco", "--integrator", "rk4"], r"--integrator applies to --plant analytic only, got --plant mujoco"),
+    (["--plant", "mujoco", "--model", "paper"], r"--model applies to --plant analytic only, got --plant mujoco"),
+    (["--scenario", "adams_study", "--run", "fl_corrected", "--switching", "sat"],
+     r"--switching applies to --controller smc only, got --controller fl"),
+    (["--scenario", "adams_study", "--drag", "none", "--flow-speed", "2"], r"--flow-speed applies to --drag eq60, eq14"),
+    (["--scenario", "adams_study", "--run", "replay_corrected"], r"replays the inputs of run 'smc_corrected'"),
+    (["--scenario", "adams_study", "--run", "99"], r"--run must be an index 0\.\.12 or a run id"),
+    (["--scenario", "adams_study", "--run", "nope"], r"scenario 'adams_study' has no run 'nope'"),
+    (["--run", "1"], r"--run and --quick apply only with --scenario"),
+    (["--boundary-layer", "-0.1"], r"--boundary-layer must be > 0, got -0.1"),
+    (["--torque-limit", "-1,2"], r"--torque-limit must be 2 numbers > 0"),
+    (["--control-dt", "-1e-3"], r"--control-dt expects a finite number > 0, got '-1e-3'"),
+    (["--t-end", "1e9"], r"run 'run' has 1e\+12 control intervals .* beyond the limit of 2000000 .* --max-steps N"),
+    (["--t-end", "1e6"], r"has 1e\+09 control intervals"),
+    (["--control-dt", "1e-12"], r"has 3.5e\+12 control intervals"),
+    (["--control-dt", "1e-300"], r"has 3.5e\+300 control intervals .* beyond the limit"),
+    (["--t-end", "0.5", "--max-steps", "100"], r"500 control intervals .* beyond the limit of 100"),
+    (["--max-steps", "0"], r"--max-steps expects an integer >= 1, got '0'"),
+    (["--wall-limit", "soon"], r"--wall-limit expects a number > 0, got 'soon'"),
+])
+def test_refusals_are_one_line_exit_2(tmp_path, capsys, args, message):
+    import re
+
+    status, stdout, stderr = _run(capsys, *args, "--out", str(tmp_path / "o"))
+    assert status == 2, stderr
+    assert stderr.startswith("pipesim: error: ") and stderr.count("\n") == 1 and "Traceback" not in stderr
+    assert re.search(message, stderr), stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_negative_values_after_flags_are_values(tmp_path, capsys):
+    status, _, stderr = _run(capsys, "--x0", "-0.1,0,0,0", "--t-end", "0.05", "--drag", "eq60", "--flow-speed", "-2",
+                             "--out", str(tmp_path / "o"))
+    assert status == 0, stderr
+    man = _manifest(tmp_path / "o")
+    assert man["x0"] == [-0.1, 0.0, 0.0, 0.0] and man["run"]["flow_speed"] == -2.0  # -2: the fluid flows up
+
+
+def test_max_steps_raises_the_limit(tmp_path, capsys):
+    assert _run(capsys, "--t-end", "0.5", "--max-steps", "500", "--out", str(tmp_path / "o"))[0] == 0
+
+
+def test_wall_limit_stops_the_run_keeps_rows_and_exits_1(tmp_path, capsys):
+    status, stdout, stderr = _run(capsys, "--model", "paper", "--controller-model", "paper", "--hold", "continuous",
+                                  "--t-end", "1", "--wall-limit", "1e-9", "--out", str(tmp_path / "o"))
+    assert status == 1 and "wall-time limit" in stderr
+    man = _manifest(tmp_path / "o")
+    assert man["status"] == "failed" and man["failure"]["cause"] == "wall-time limit"
+
+
+def test_progress_bar_on_request(tmp_path, capsys, monkeypatch):
+    import importlib
+
+    ex = importlib.import_module("pipesim.runs.execute")
+    monkeypatch.setattr(ex, "PROGRESS_DELAY", 0)  # show at once (normally after 1 s of wall time)
+    status, _, err = _run(capsys, "--t-end", "0.2", "--progress", "--out", str(tmp_path / "q"))
+    assert status == 0 and "0.2/0.2 s simulated" in err
+    status, _, err = _run(capsys, "--t-end", "0.2", "--no-progress", "--out", str(tmp_path / "r"))
+    assert status == 0 and "simulated [" not in err
+
+
+def test_registries_drive_the_choices_and_help(capsys):
+    from pipesim.cli.main import build_parser
+    from pipesim.controllers import CONTROLLERS
+    from pipesim.loads import DRAGS
+    from pipesim.plants import PLANTS
+    from pipesim.plants.analytic import INTEGRATORS
+
+    run = build_parser()._subparsers._group_actions[0].choices["run"]
+    helps = {a.option_strings[0]: a.help for a in run._actions if a.option_strings}
+    assert CONTROLLERS.choices_help() in helps["--controller"] and PLANTS.choices_help() in helps["--plant"]
+    assert DRAGS.choices_help() in helps["--drag"]
+    assert " | ".join(INTEGRATORS) in helps["--integrator"]
+    for flag in ("--switching", "--boundary-layer", "--lqr-gains", "--feedforward", "--interpolation"):
+        assert flag in helps
+    # every run flag defaults to "not typed"
+    assert all(a.default is None for a in run._actions if a.option_strings and a.dest not in ("help", "force", "quick"))

@@ -22,12 +22,16 @@ from pipesim.registry import Entry, Option, Registry
 __all__ = [
     "Controller", "ModelBasedController", "FeedbackLinearization", "SlidingModeController",
     "LQRController", "OpenLoopReplay", "design_lqr", "linearize", "make_controller",
-    "CONTROLLERS", "CONTROLLER_NAMES", "TABLE2_LQR", "TABLE2_SMC",
+    "CONTROLLERS", "CONTROLLER_NAMES", "model_based", "TABLE2_LQR", "TABLE2_SMC",
 ]
 
 
-def _model_based(cls):
-    """Factory of a controller class that takes an internal model."""
+def model_based(cls):
+    """Registry factory of a controller class ``cls(model, *, loads, compensate, **options)``.
+
+    Every controller factory is called as ``factory(model=, inputs=, loads=, compensate=, name=,
+    **options)``; this one checks the internal model and passes the rest to the class.
+    """
     def factory(*, model=None, inputs=None, loads=(), compensate=False, name="", **options):
         if model is None:
             raise ConfigError(f"controller {name!r} needs an internal model (make_controller(..., "
@@ -46,17 +50,17 @@ def _replay(*, model=None, inputs=None, loads=(), compensate=False, name="", **o
 
 #: Controller names, factories and options (``controller_options`` of a run).
 CONTROLLERS = Registry.of("controller", [
-    Entry("smc", _model_based(SlidingModeController), "sliding mode control, Eqs. 40-46", (
+    Entry("smc", model_based(SlidingModeController), "sliding mode control, Eqs. 40-46", (
         Option("switching", "choice", "tanh", "switching function", choices=SWITCHING_FUNCTIONS, flag="--switching"),
         Option("boundary_layer", "pair", 0.1, "boundary layer Phi [rad/s]", flag="--boundary-layer"),
         Option("c", "pair", TABLE2_SMC["c"], "sliding-surface slopes c [1/s] (Table 2)"),
         Option("eta", "pair", TABLE2_SMC["eta"], "reaching gains eta [rad/s^2] (Table 2)"),
     )),
-    Entry("fl", _model_based(FeedbackLinearization), "feedback linearisation, Eqs. 26-27", (
+    Entry("fl", model_based(FeedbackLinearization), "feedback linearisation, Eqs. 26-27", (
         Option("kp", "pair", 400.0, "proportional gains [1/s^2]"),
         Option("kd", "pair", 40.0, "derivative gains [1/s]"),
     )),
-    Entry("lqr", _model_based(LQRController), "LQR about a linearisation, with inverse-dynamics feedforward", (
+    Entry("lqr", model_based(LQRController), "LQR about a linearisation, with inverse-dynamics feedforward", (
         Option("gains", "choice_or_matrix", "continuous", "gain source (table2: the paper's Table 2)",
                choices=GAIN_SOURCES, shape=(2, 4), flag="--lqr-gains"),
         Option("feedforward", "choice", "inverse", "feedforward", choices=FEEDFORWARDS, flag="--feedforward"),

@@ -179,13 +179,17 @@ class _FeedbackLoopGuard(_LoopGuard):
         return out
 
 
+#: Wall time [s] a run takes before its progress bar appears (short runs print no bar).
+PROGRESS_DELAY = 1.0
+
+
 class _Bar:
     """A tqdm bar over simulated time, updated at most every 0.2 s of wall time."""
 
     def __init__(self, spec: RunSpec):
         from tqdm.auto import tqdm
 
-        self._bar = tqdm(total=spec.t_end, unit="s sim", desc=spec.id, dynamic_ncols=True, delay=1.0,
+        self._bar = tqdm(total=spec.t_end, unit="s sim", desc=spec.id, dynamic_ncols=True, delay=PROGRESS_DELAY,
                          bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3g}/{total:.3g} s simulated "
                                     "[{elapsed}<{remaining}]")
         self._shown = 0.0
@@ -193,7 +197,7 @@ class _Bar:
 
     def __call__(self, t: float) -> None:
         now = time.monotonic()
-        if now - self._last > 0.2:
+        if now - self._last > 0.2 or PROGRESS_DELAY == 0:
             self._bar.update(t - self._shown)
             self._shown, self._last = t, now
 

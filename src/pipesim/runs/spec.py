@@ -68,6 +68,10 @@ class _Where:
             return self.names[key]
         return f"{self.where}: key {key!r}" if self.where else f"key {key!r}"
 
+    def name(self, key: str) -> str:
+        """The key alone: its flag, or ``key 'k'``."""
+        return self.names.get(key, f"key {key!r}")
+
     def prefix(self) -> str:
         return f"{self.where}: " if self.where else ""
 
@@ -206,8 +210,8 @@ class RunSpec:
             raise ConfigError(f"{lab('inputs' if self.inputs else 'inputs_from')} is only used with controller "
                               f"'none', got controller {self.controller!r}")
         if self.controller == "none" and not (self.inputs or self.inputs_from):
-            raise ConfigError(f"{lab('controller')} 'none' (open-loop replay) needs {lab('inputs')} FILE.csv with "
-                              "columns t,T_m,T_s (or, in a scenario, 'inputs_from' an earlier run)")
+            raise ConfigError(f"{lab.prefix()}controller 'none' (open-loop replay) needs {lab.name('inputs')} FILE.csv "
+                              "with columns t,T_m,T_s (or, in a scenario, 'inputs_from' an earlier run)")
         if self.inputs and not os.path.lexists(self.inputs):
             raise ConfigError(f"{lab('inputs')} must be a CSV file t,T_m,T_s, got {self.inputs!r} (no such file)")
         if self.reference == "none" and self.controller != "none":

@@ -1,0 +1,290 @@
+"""RunSpec, the registries and the factories' argument checks: one description of a run, validated
+key by key when it is made; misuse of the Python API named in one line."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+
+import numpy as np
+import pytest
+
+from pipesim.controllers import CONTROLLERS, make_controller, model_based
+from pipesim.dynamics import MODELS, make_model
+from pipesim.errors import ConfigError
+from pipesim.loads import DRAGS, make_disturbance, make_drag
+from pipesim.params import load_params
+from pipesim.pipe import Pipe
+from pipesim.plants import PLANTS, make_plant
+from pipesim.references import REFERENCES
+from pipesim.registry import Entry, Option, Registry
+from pipesim.runs import RUN_DEFAULTS, RUN_KEYS, RunSpec, execute
+from pipesim.runs.execute import BYTES_PER_STEP, MAX_STEPS, check_run_size
+from pipesim.study.scenarios import load_scenario
+
+T1 = load_params("table1")
+NF_LINE = "normal_force = 15.0"
+
+
+# ---- RunSpec ---------------------------------------------------------------------------------
+
+def test_defaults_and_keys():
+    s = RunSpec()
+    assert s.as_dict()["pipe"] == Pipe().as_dict()
+    assert set(RUN_KEYS) == set(s.as_dict()) and RUN_KEYS[0] == "id"
+    assert RUN_DEFAULTS["controller"] == "smc" and s.label == "run"  # an empty label is the id
+
+
+def test_as_dict_is_json_and_round_trips():
+    s = RunSpec(controller="lqr", controller_options={"gains": "table2"}, pipe={"inclination": 0.3},
+                set={"normal_force": 20}, x0=(0.0, 0.1, 0.2, 0.0), torque_limits=[1, 2], tags=["a"])
+    d = json.loads(json.dumps(s.as_dict()))
+    assert RunSpec.from_mapping(d) == s
+    assert d["set"] == {"normal_force": 20.0} and d["pipe"]["inclination"] == 0.3
+    assert d["x0"] == [0.0, 0.1, 0.2, 0.0] and d["torque_limits"] == [1.0, 2.0]
+
+
+def test_replace_validates_again():
+    s = RunSpec()
+    assert s.replace(t_end=1.0).t_end == 1.0
+    with pytest.raises(ConfigError, match=r"run 'run': key 'controller' must be one of smc, fl, lqr, none, got 'pid'"):
+        s.replace(controller="pid")
+    with pytest.raises(ConfigError, match=r"key 'plant_options': option 'integrator' does not apply to 'mujoco'"):
+        s.replace(plant_options={"integrator": "rk4"}).replace(plant="mujoco")
+
+
+def test_key_is_stable_and_follows_what_determines_the_result(tmp_path):
+    a, b = RunSpec(t_end=1.0), RunSpec(t_end=1.0, id="other", label="x", tags=("t",))
+    assert a.key() == b.key() == RunSpec.from_mapping(a.as_dict()).key()  # id, label, tags: not the result
+    assert len(a.key()) == 64
+    assert a.replace(t_end=2.0).key() != a.key()
+    assert a.replace(set={"normal_force": 20.0}).key() != a.key()
+    # the key covers the resolved parameter values: the same file name with another value changes it
+    from importlib import resources
+
+    text = (resources.files("pipesim") / "data/params/table1.toml").read_text(encoding="utf-8")
+    f = tmp_path / "p.toml"
+    f.write_text(text, encoding="utf-8")
+    k1 = RunSpec(params=str(f)).key()
+    f.write_text(text + "\n# a comment changes no value\n", encoding="utf-8")
+    assert RunSpec(params=str(f)).key() == k1
+    f.write_text(text.replace(NF_LINE, "normal_force = 21.0"), encoding="utf-8")
+    assert RunSpec(params=str(f)).key() != k1
+
+
+@pytest.mark.parametrize("keys, match", [
+    ({"t_end": "long"}, r"key 't_end' must be a finite number, got 'long' \(str\)"),
+    ({"t_end": -1.0}, r"key 't_end' must be > 0, got -1.0"),
+    ({"gravity": "no"}, r"key 'gravity' must be true or false, got 'no' \(str\)"),
+    ({"controller_options": {"switching": "cube"}}, r"key 'controller_options': switching must be one of tanh, sat, sign"),
+    ({"controller": "fl", "controller_options": {"switching": "sat"}},
+     r"option 'switching' does not apply to 'fl'; its options: kp, kd"),
+    ({"plant_options": {"contact": {}}}, r"option 'contact' does not apply to 'analytic'"),
+    ({"plant": "mujoco", "plant_options": {"contact": {}}}, r"option 'contact' of 'mujoco' can be set from Python only"),
+    ({"set": {"normal_forse": 20}}, r"key 'set': parameter 'normal_forse' is unknown; parameters: name, description"),
+    ({"set": {"normal_force": "x"}}, r"--set normal_force=... expects a number, got 'x'"),
+    ({"set": {"rotor_mass": 0}}, r"parameter rotor_mass must be > 0, got 0.0"),
+    ({"set": {"normal_force": [1]}}, r"key 'set': normal_force must be a finite number, got \[1\] \(list\)"),
+    ({"hold": "continuous", "plant": "mujoco"}, r"'hold' = 'continuous' needs plant 'analytic'"),
+    ({"controller": "none"}, r"run 'run': controller 'none' \(open-loop replay\) needs key 'inputs' FILE.csv"),
+    ({"inputs": "u.csv"}, r"key 'inputs' is only used with controller 'none', got controller 'smc'"),
+    ({"reference": "none"}, r"key 'reference' 'none' is for open loop"),
+    ({"reference": "eq99"}, r"key 'reference' must be one of eq50, eq61, none \(open loop\) or a CSV file, got 'eq99'"),
+    ({"pipe": "diagonal"}, r"key 'pipe' must be 'vertical', 'horizontal'"),
+    ({"control_dt": 3e-4, "t_end": 1.0}, r"key 't_end' must be a whole number of control intervals of 0.0003 s"),
+    ({"x0": [1, 2]}, r"key 'x0' must be a list of 4 finite numbers"),
+    ({"torque_limits": [1, -1]}, r"key 'torque_limits' must be 2 numbers > 0"),
+    ({"colour": 1}, r"key 'colour' is unknown; run keys are: id, label"),
+])
+def test_bad_keys_are_refused_naming_key_expected_found(keys, match):
+    with pytest.raises(ConfigError, match=match):
+        RunSpec.from_mapping(keys)
+
+
+def test_flow_speed_belongs_to_the_drag():
+    assert RunSpec(drag="eq60", flow_speed=4).flow_speed == 4.0
+    assert RunSpec(drag="none", flow_speed=4).flow_speed is None  # no fluid speed without a drag law
+
+
+def test_numpy_scalars_are_numbers():
+    s = RunSpec(t_end=np.float32(0.5), control_dt=np.float64(1e-3), x0=np.zeros(4, dtype=np.float32),
+                gravity=np.bool_(True), controller_options={"boundary_layer": np.float32(0.2)})
+    assert type(s.t_end) is float and s.t_end == 0.5 and s.controller_options["boundary_layer"] == pytest.approx(0.2)
+
+
+def test_pipe_key_takes_every_spelling(tmp_path):
+    f = tmp_path / "pipe.toml"
+    f.write_text("[pipe]\ninclination = 0.25\n", encoding="utf-8")
+    assert RunSpec(pipe="horizontal").pipe.inclination == 0.0
+    assert RunSpec(pipe=0.5).pipe.inclination == 0.5
+    assert RunSpec(pipe={"inclination": "vertical"}).pipe == Pipe()
+    assert RunSpec(pipe=str(f)).pipe.inclination == 0.25
+
+
+# ---- step limit ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("keys", [{"t_end": 1e9}, {"control_dt": 1e-300}, {"control_dt": 5e-324}])
+def test_a_run_beyond_the_step_limit_is_refused_before_it_is_built(keys, monkeypatch):
+    import importlib
+
+    ex = importlib.import_module("pipesim.runs.execute")  # the package's name `execute` is the function
+
+    def no_build(*a, **k):  # pragma: no cover - must not be reached
+        raise AssertionError("built")
+
+    monkeypatch.setattr(ex, "build_run", no_build)
+    spec = RunSpec(**keys)
+    with pytest.raises(ConfigError, match=rf"beyond the limit of {MAX_STEPS} .*--max-steps N"):
+        execute(spec)
+
+
+def test_the_step_limit_can_be_raised():
+    spec = RunSpec(t_end=0.5)
+    with pytest.raises(ConfigError, match=r"500 control intervals .* beyond the limit of 100"):
+        check_run_size(spec, 100)
+    assert check_run_size(spec, 500) == 500
+    # the message states the memory estimate: 0.5 s at 1 ms, BYTES_PER_STEP each
+    with pytest.raises(ConfigError, match=rf"about {500 * BYTES_PER_STEP / 1e3:.3g} kB of memory"):
+        check_run_size(spec, 100)
+
+
+def test_wall_limit_stops_a_run_and_keeps_its_rows():
+    res = execute(RunSpec(model="paper", controller_model="paper", hold="continuous", t_end=0.5), wall_limit=0.0)
+    assert not res.ok and res.failure_cause == "wall-time limit" and len(res.t) >= 1
+
+
+def test_execute_records_the_resolved_spec():
+    spec = RunSpec(t_end=0.05, drag="eq60", flow_speed=2.0)
+    res = execute(spec, metadata={"scenario": "x"})
+    assert res.ok and res.manifest["run"] == spec.as_dict() and res.manifest["run_key"] == spec.key()
+    assert res.manifest["scenario"] == "x"
+
+
+# ---- registries ------------------------------------------------------------------------------
+
+def test_registries_hold_the_names():
+    assert PLANTS.names == ("analytic", "mujoco")
+    assert MODELS.names == ("corrected", "paper")
+    assert CONTROLLERS.names[:4] == ("smc", "fl", "lqr", "none")
+    assert DRAGS.names == ("none", "eq60", "eq14")
+    assert REFERENCES.names == ("eq50", "eq61")
+    assert CONTROLLERS.get("smc").option("switching").choices == ("tanh", "sat", "sign")
+
+
+def test_a_registered_controller_is_usable_everywhere(monkeypatch):
+    """One registry entry is all a new controller needs: RunSpec, make_controller and the CLI's choices see it."""
+    from pipesim.controllers.fl import FeedbackLinearization
+
+    entries = dict(CONTROLLERS.entries)
+    try:
+        CONTROLLERS.register(Entry("pd", model_based(FeedbackLinearization), "test controller",
+                                   (Option("kp", "pair", 1.0, "gain", flag="--pd-kp"),)))
+        spec = RunSpec(controller="pd", controller_options={"kp": 100.0}, t_end=0.05)
+        assert execute(spec).ok
+        from pipesim.cli.main import build_parser
+
+        run = build_parser()._subparsers._group_actions[0].choices["run"]
+        helps = {a.option_strings[0]: a.help for a in run._actions if a.option_strings}
+        assert "pd" in helps["--controller"] and "--pd-kp" in helps
+        with pytest.raises(ConfigError, match="controller pd is registered already|registered already"):
+            CONTROLLERS.register(Entry("pd", None, ""))
+    finally:
+        CONTROLLERS.entries.clear()
+        CONTROLLERS.entries.update(entries)
+
+
+def test_option_parse_from_text():
+    o = CONTROLLERS.get("lqr").option("gains")
+    assert o.parse("table2", "--lqr-gains") == "table2"
+    assert np.array_equal(o.parse("1,2,3,4,5,6,7,8", "--lqr-gains"), [[1, 2, 3, 4], [5, 6, 7, 8]])
+    with pytest.raises(ConfigError, match=r"--lqr-gains expects .* \(8 comma-separated numbers, row by row\)"):
+        o.parse("1,2", "--lqr-gains")
+    assert CONTROLLERS.get("smc").option("boundary_layer").parse("0.1,0.2", "--boundary-layer") == (0.1, 0.2)
+    with pytest.raises(ConfigError, match=r"--boundary-layer must be > 0, got -0.1"):
+        CONTROLLERS.get("smc").option("boundary_layer").parse("-0.1", "--boundary-layer")
+
+
+def test_registry_refuses_unknown_names():
+    reg = Registry.of("thing", [Entry("a", None, "")])
+    with pytest.raises(ConfigError, match=r"thing must be one of a, got 'b'"):
+        reg.get("b")
+
+
+# ---- the factories' argument checks -----------------------------------------------------------
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: make_plant("analytic", "table3"), r"make_plant\(params=...\) must be a RobotParams .*got 'table3' \(str\)"),
+    (lambda: make_plant("analytic", T1, gravity="no"), r"make_plant\(gravity=...\) must be true or false, got 'no'"),
+    (lambda: make_plant("analytic", T1, loads="eq60"), r"make_plant\(loads=...\) must be a list of Load objects .*'eq60'"),
+    (lambda: make_plant("analytic", T1, loads=[make_drag("eq60", T1), "sin"]), r"got 'sin' \(str\) at index 1"),
+    (lambda: make_plant("analytic", T1, control_dt="1e-3"), r"make_plant\(control_dt=...\) must be a finite number"),
+    (lambda: make_plant("analytic", T1, integrator="euler"), r"make_plant\('analytic'\): integrator must be one of rk4"),
+    (lambda: make_plant("analytic", T1, timestep=1e-4), r"option 'timestep' does not apply to 'analytic'"),
+    (lambda: make_plant("analytic", T1, model="exact"), r"model must be one of corrected, paper, got 'exact'"),
+    (lambda: make_controller("smc", model=T1), r"make_controller\(model=...\) must be an analytic model .*RobotParams"),
+    (lambda: make_controller("smc"), r"controller 'smc' needs an internal model"),
+    (lambda: make_controller("smc", model=make_model("corrected", T1), boundary_layer="0.1"),
+     r"make_controller\('smc'\): boundary_layer must be a finite number, got '0.1' \(str\)"),
+    (lambda: make_controller("fl", model=make_model("corrected", T1), switching="sat"),
+     r"option 'switching' does not apply to 'fl'"),
+    (lambda: make_controller("smc", model=make_model("corrected", T1), compensate="yes"),
+     r"make_controller\(compensate=...\) must be true or false"),
+    (lambda: make_model("corrected", "table1"), r"make_model\(params=...\) must be a RobotParams"),
+    (lambda: make_model("corrected", T1, gravity="no"), r"make_model\(gravity=...\) must be true or false"),
+    (lambda: make_drag("eq60", "table1"), r"make_drag\(params=...\) must be a RobotParams"),
+    (lambda: make_drag("eq60", T1, half="no"), r"make_drag\('eq60'\): half must be true or false"),
+    (lambda: make_disturbance("sin", amplitude="1"), r"make_disturbance\('sin'\): amplitude must be a finite number"),
+])
+def test_api_misuse_names_argument_expected_and_found(call, match):
+    with pytest.raises(ConfigError, match=match):
+        call()
+
+
+def test_numpy_scalars_are_accepted_by_the_factories():
+    m = make_model("corrected", T1, gravity=np.bool_(True))
+    plant = make_plant("analytic", T1, control_dt=np.float32(1e-3), gravity=np.bool_(True))
+    c = make_controller("smc", model=m, boundary_layer=np.float32(0.1), c=np.array([80.0, 30.0], dtype=np.float32))
+    assert plant.control_dt == 1e-3 * 1.0 or abs(plant.control_dt - 1e-3) < 1e-10  # float32(1e-3) = 1e-3 to 5e-11
+    assert c.boundary_layer[0] == pytest.approx(0.1, rel=1e-7)  # float32 rounding
+
+
+# ---- scenario keys validated at load ---------------------------------------------------------
+
+def _scen(tmp_path, body):
+    p = tmp_path / "s.toml"
+    p.write_text(textwrap.dedent(body), encoding="utf-8")
+    return p
+
+
+BASE = '''
+name = "mine"
+[defaults]
+t_end = 0.1
+[[runs]]
+id = "a"
+'''
+
+
+@pytest.mark.parametrize("extra, match", [
+    ('controller = "fl"\ncontroller_options = { switching = "sat" }', r"scenario 'mine', run 'a': key 'controller_options': "
+                                                                     r"option 'switching' does not apply to 'fl'"),
+    ('controller_options = { boundary_layer = "wide" }', r"run 'a': key 'controller_options': boundary_layer must be a "
+                                                         r"finite number, got 'wide'"),
+    ('plant_options = { integrator = "euler" }', r"run 'a': key 'plant_options': integrator must be one of rk4"),
+    ('plant = "mujoco"\nplant_options = { integrator = "rk4" }', r"option 'integrator' does not apply to 'mujoco'"),
+    ('set = { normal_forse = 20.0 }', r"run 'a': key 'set': parameter 'normal_forse' is unknown"),
+    ('set = { normal_force = "strong" }', r"expects a number, got 'strong'"),
+    ('set = { rotor_mass = -1.0 }', r"scenario 'mine', run 'a': parameter rotor_mass must be > 0"),
+    ('pipe = { inclination = 3.0 }', r"run 'a': key 'pipe'.*inclination must lie in \[-pi/2, pi/2\]"),
+])
+def test_scenario_options_and_overrides_are_checked_at_load(tmp_path, extra, match):
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(_scen(tmp_path, BASE + extra + "\n"))
+
+
+def test_scenario_pipe_tables(tmp_path):
+    sc = load_scenario(_scen(tmp_path, BASE.replace("t_end = 0.1", "t_end = 0.1\npipe = 0.5")
+                             + '[[runs]]\nid = "b"\n[runs.pipe]\ninclination = "horizontal"\n'))
+    assert sc.run("a").pipe.inclination == 0.5 and sc.run("b").pipe.inclination == 0.0
+    sc = load_scenario(_scen(tmp_path, BASE + '[defaults.pipe]\ninclination = 0.2\n'))
+    assert sc.run("a").pipe.inclination == 0.2
