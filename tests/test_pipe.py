@@ -4,6 +4,7 @@ model taking a :class:`Pipe` and the old spellings alike (same numbers)."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -171,3 +172,16 @@ def test_every_feature_is_listed_in_the_refusal():
     pipe = Pipe.parse({"deposits": [DEPOSIT], "weld_beads": [{"z": 0.2, "height": 0.001, "width": 0.004}]})
     with pytest.raises(ConfigError, match=r"got 1 deposit and 1 weld bead$"):
         make_model("corrected", T3, pipe=pipe)
+
+
+def test_refusals_of_a_pipe_file_name_the_file(tmp_path):
+    f = tmp_path / "narrow.toml"
+    f.write_text("[pipe]\nradius = 0.09\n")
+    pipe = Pipe.parse(str(f))
+    assert pipe.source == str(f) and pipe == Pipe(radius=0.09)   # the source is not part of the description
+    with pytest.raises(ConfigError, match=rf"^pipe \({re.escape(str(f))}\): radius 0.09 m needs every leg compressed by 20 mm"):
+        make_model("corrected", T3, pipe=pipe)
+    g = tmp_path / "deposit.toml"
+    g.write_text("[pipe]\n[[pipe.deposits]]\nz = 0.05\nangle = 1.2\nheight = 0.003\nlength = 0.01\nwidth = 0.3\n")
+    with pytest.raises(ConfigError, match=rf"got 1 deposit in {re.escape(str(g))}$"):
+        make_plant("analytic", T3, pipe=str(g))

@@ -172,6 +172,8 @@ class Pipe:
         Piecewise-linear inner radius along the axis [m], z strictly increasing; empty: none.
         Exclusive with ``radius``.
     deposits, weld_beads, friction_zones : tuples of :class:`Deposit`, :class:`WeldBead`, :class:`FrictionZone`
+    source : str
+        The file it was read from, named in refusals ("pipe (FILE.toml): ..."); ignored by ``==``.
     """
 
     inclination: float = math.pi / 2
@@ -180,6 +182,8 @@ class Pipe:
     deposits: tuple[Deposit, ...] = ()
     weld_beads: tuple[WeldBead, ...] = ()
     friction_zones: tuple[FrictionZone, ...] = ()
+    #: Where the pipe was read from (a file path), for messages; not part of the description.
+    source: str = dataclasses.field(default="", compare=False)
 
     def __post_init__(self):
         inc = self.inclination
@@ -231,7 +235,7 @@ class Pipe:
         """``R - rho`` [m]: how far each leg is pushed in from its nominal length (negative: extended)."""
         return params.pipe_radius - self.radius_for(params)
 
-    def seated_params(self, params, *, where: str = "pipe"):
+    def seated_params(self, params, *, where: str = ""):
         """The robot ``params`` as it sits in this pipe: leg length ``b - (R - rho)``, so that
         ``R`` becomes ``rho``, and normal force ``F_N + k (R - rho)``.
 
@@ -242,6 +246,7 @@ class Pipe:
         """
         if self.radius is None or self.radius == params.pipe_radius:
             return params
+        where = where or self._label()
         rho, R, k = self.radius, params.pipe_radius, params.spring_stiffness
         dr = R - rho
         if dr > params.leg_travel:
@@ -264,6 +269,9 @@ class Pipe:
         return {"pipe_radius": seated.pipe_radius, "leg_compression": self.leg_compression(params),
                 "normal_force": seated.normal_force}
 
+    def _label(self) -> str:
+        return f"pipe ({self.source})" if self.source else "pipe"
+
     def features(self) -> list[str]:
         """Descriptions of the features beyond a straight pipe of one radius (empty if none)."""
         out = []
@@ -283,8 +291,9 @@ class Pipe:
             if n and attr not in allowed:
                 got.append((one if n == 1 else many).format(n=n))
         if got:
+            src = f" in {self.source}" if self.source else ""
             raise ConfigError(f"{who} represent{'' if who.endswith('s') else 's'} {represents}; "
-                              f"got {' and '.join(got)}")
+                              f"got {' and '.join(got)}{src}")
 
     def as_dict(self) -> dict[str, Any]:
         """The ``[pipe]`` table of this pipe, every key (for manifests; :meth:`parse` reads it back)."""
@@ -385,4 +394,4 @@ class Pipe:
         table = data.get("pipe")
         if not isinstance(table, dict):
             raise ConfigError(f"{where}: {path!r} has no [pipe] table")
-        return cls.from_mapping(table, where=f"{where} ({path})")
+        return dataclasses.replace(cls.from_mapping(table, where=f"{where} ({path})"), source=str(path))
