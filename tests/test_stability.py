@@ -66,13 +66,44 @@ def test_mujoco_linearisation_predicts_the_measured_growth(table3_10):
     assert abs(g.rate / fl.rates[top].real - 1.0) < 0.03
 
 
-def test_independent_model_matches_mujoco_at_10_rad_s(table3_10):
-    """Growth rate and frequency of the whirl: the rolling model (no contact model at all)
-    against MuJoCo's linearisation. 10 %: MuJoCo's soft friction lets the wheels creep, which
-    lowers the growth by 3-8 % at 5-20 rad/s (more at lower speed, where creep dominates)."""
-    p, fl = table3_10
+@pytest.mark.parametrize("table, omega, alpha", [("table3", 10.0, 0.3), ("table1", 5.0, 0.8), ("table3", 10.0, -0.3)])
+def test_independent_model_matches_mujoco(table, omega, alpha, table3_10):
+    """Leading exponent (growth rate and whirl frequency) of the rolling model, which has no
+    contact model at all, against MuJoCo's linearisation at three operating points (the third
+    screws the other way: a different mode, the model's second, becomes the growing one).
+    10 % of the eigenvalue's magnitude (growth and frequency together; the reversed mode's
+    frequency is small, 0.16 rad/s against a growth of 1.8 1/s): MuJoCo's soft friction lets the
+    wheels creep, which lowers the growth by 3-8 % at 5-20 rad/s (measured; the creep model
+    below accounts for it)."""
+    from pipesim.stability.mujoco_linear import floquet
+
+    if (table, omega, alpha) == ("table3", 10.0, 0.3):
+        p, fl = table3_10
+    else:
+        p = load_params(table)
+        fl = floquet(p, OperatingPoint(omega, alpha))
     top = fl.physical()[0]
-    kin = floquet_exponents(RollingGeometry.from_params(p), 0.3)
+    kin = floquet_exponents(RollingGeometry.from_params(p), alpha)
     s = kin.kappa[0] * fl.omega
-    assert abs(fl.rates[top].real / s.real - 1.0) < 0.10
-    assert abs(abs(fl.rates[top].imag) / abs(s.imag) - 1.0) < 0.10
+    assert fl.rates[top].real > 1.0
+    mj = complex(fl.rates[top].real, abs(fl.rates[top].imag))
+    model = complex(s.real, abs(s.imag))
+    assert abs(mj - model) < 0.10 * abs(model)
+
+
+def test_creep_model_with_mujocos_friction_softness_matches_mujoco(table3_10):
+    """The rolling model plus a viscous lateral creep per wheel (c = B/R of MuJoCo's friction
+    rows, read at the steady state, nothing fitted) and the leg springs: MuJoCo's growth at
+    10 rad/s to 2 % (measured 0.8 %; 0.2-0.5 % at 0.5-2 rad/s, where the neglected inertia
+    matters less), where the creep-free model is 5 % high."""
+    from pipesim.stability.held import HeldScrew
+    from pipesim.stability.rolling import creep_exponents
+
+    p, fl = table3_10
+    held = HeldScrew(p, OperatingPoint(fl.omega, 0.3))
+    held.start(0.1)
+    c = held.creep_coefficients()
+    assert np.all(np.isfinite(c)) and np.all(c > 1e3)
+    s = creep_exponents(RollingGeometry.from_params(p), 0.3, fl.omega, p.spring_stiffness, p.normal_force, c)[0]
+    top = fl.physical()[0]
+    assert abs(s.real / fl.rates[top].real - 1.0) < 0.02

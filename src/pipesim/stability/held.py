@@ -39,6 +39,9 @@ __all__ = ["HeldScrew", "OperatingPoint"]
 class OperatingPoint:
     """Steady screw motion: rotor speed ``omega`` [rad/s] and steering angle ``alpha`` [rad] held.
 
+    ``alpha < 0`` screws the robot the other way (towards -z, stator ring leading) for the same
+    rotor sense; the rotor speed is positive (the physics is symmetric under reversing both).
+
     ``pipe`` and ``gravity`` as for :class:`~pipesim.plants.mujoco_plant.MujocoPlant`.
     """
 
@@ -50,8 +53,8 @@ class OperatingPoint:
     def __post_init__(self):
         if not (math.isfinite(self.omega) and self.omega > 0):
             raise ConfigError(f"speed must be a finite rotor speed > 0 rad/s, got {self.omega}")
-        if not (math.isfinite(self.alpha) and 0 <= self.alpha < 0.5 * math.pi - 1e-3):
-            raise ConfigError(f"alpha must lie in [0, pi/2) rad, got {self.alpha}")
+        if not (math.isfinite(self.alpha) and abs(self.alpha) < 0.5 * math.pi - 1e-3):
+            raise ConfigError(f"alpha must lie in (-pi/2, pi/2) rad, got {self.alpha}")
 
 
 @dataclass
@@ -66,12 +69,16 @@ class HeldScrew:
         ``k_v / m_phi`` of the speed servo [1/s].
     plant_options : dict
         Extra keyword arguments of :class:`MujocoPlant` (``contact``, ``timestep``, ``wall_update``...).
+    model_edit : callable, optional
+        ``model_edit(model)`` is called once the hold is configured (sensitivity studies: e.g.
+        scale the leg damping ``model.dof_damping``).
     """
 
     params: RobotParams
     point: OperatingPoint
     speed_bandwidth: float = 50.0
     plant_options: dict = field(default_factory=dict)
+    model_edit: object = None
 
     def __post_init__(self):
         opts = {"check_failures": False, **self.plant_options}
@@ -91,6 +98,8 @@ class HeldScrew:
             m.eq_data[e, 0], m.eq_data[e, 1] = a, 0.0
         self._ctrl = (w + h_phi / kv, 0.0)
         self.dt = float(m.opt.timestep)
+        if self.model_edit is not None:
+            self.model_edit(m)
 
     # ------------------------------------------------------------------------------------------
     def start(self, settle: float = 0.3) -> None:
@@ -132,6 +141,26 @@ class HeldScrew:
         d.ctrl[:] = self._ctrl
         self.plant._stale = True
         self.plant._place_walls(0.0)
+
+    def creep_coefficients(self) -> np.ndarray:
+        """MuJoCo's viscous creep of each wheel's friction [N s/m] (6,: rotor wheels 0..2, stator
+        wheels 0..2) at the current state: ``B / R`` of the contact's first friction row.
+
+        MuJoCo's soft friction constraint asks for the acceleration ``a_ref = -B v`` with
+        regulariser ``R``; in steady slip (constraint acceleration zero) its force is
+        ``f = R^-1 a_ref = -(B / R) v``: a viscous creep law. (Both friction rows of a contact
+        have the same ``B`` and ``R``.)"""
+        m, d, ix = self.model, self.data, self.idx
+        mujoco.mj_forward(m, d)
+        self.plant._stale = False
+        out = np.full(6, np.nan)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            body = m.geom_bodyid[con.geom[0]] if m.geom_bodyid[con.geom[0]] in ix.wheel_bodies else m.geom_bodyid[con.geom[1]]
+            k = int(np.flatnonzero(ix.wheel_bodies == body)[0])
+            row = con.efc_address + 1
+            out[k] = d.efc_KBIP[row, 1] / d.efc_R[row]
+        return out
 
     # ------------------------------------------------------------------------------------------
     def transverse(self) -> np.ndarray:

@@ -135,18 +135,22 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
         return "neutral"
     total = sum(groups.values())
     # the wheel spin rates are slaved to every other coordinate by the rolling contacts (large
-    # entries in any mode): a mode is "spin" only if they carry nearly all of it
-    if groups.get("spin", 0.0) > 0.99 * total:
+    # entries in any mode): a mode is "spin" only if they carry most of it
+    if groups.get("spin", 0.0) > 0.9 * total:
         return "spin"
     groups.pop("spin", None)
     return max(groups, key=groups.get)
 
 
 def _scales(labels: list[str], period: float) -> np.ndarray:
-    """Coordinate scales making positions [1 mm], angles [10 mrad], rates [same per 0.1 s] comparable."""
+    """Coordinate scales making positions [1 mm], angles [10 mrad], rates [the same per 0.1 s]
+    comparable; wheel spin rates [1 rad/s]: 1 cm/s at a 1 cm rim, as a rate of 1 cm/s elsewhere."""
     s = []
     for lab in labels:
         n = lab[2:]
+        if n.endswith("_spin"):
+            s.append(1e-2 if lab.startswith("q:") else 1.0)
+            continue
         ang = not (n.endswith(":x") or n.endswith(":y") or n.endswith(":z") or n.endswith("_slide"))
         base = 1e-2 if ang else 1e-3
         s.append(base if lab.startswith("q:") else base / 0.1)
@@ -203,7 +207,10 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     jac = np.empty((2 * nv, 2 * nv))
     for i in range(2 * nv):
         dx = np.zeros(2 * nv)
-        h = eps * scale[i]
+        # wheel spin rates: the rolling contacts remove a spin-rate perturbation within a few
+        # steps; a 10x larger step keeps it above the solver's noise (1e-3 rad/s left spurious
+        # exponents of +4.5 to +91 1/s made of stator-wheel spin rates; 1e-2 removes them)
+        h = eps * scale[i] * (10.0 if labels[i].startswith("v:") and labels[i].endswith("_spin") else 1.0)
         dx[i] = h
         plus = run(dx)
         dx[i] = -h

@@ -48,7 +48,8 @@ import numpy as np
 
 from pipesim.params import RobotParams
 
-__all__ = ["RollingGeometry", "transverse_rates", "axis_velocities", "floquet_exponents", "KinematicResult"]
+__all__ = ["RollingGeometry", "transverse_rates", "axis_velocities", "floquet_exponents", "KinematicResult",
+           "linear_matrix", "leg_extensions", "spring_stiffness_matrix", "creep_matrix", "creep_exponents"]
 
 _N = 3
 
@@ -214,3 +215,65 @@ def floquet_exponents(geo: RollingGeometry, alpha: float, *, n_phi: int = 12) ->
     vec = S @ vec
     order = np.argsort(-kappa.real)
     return KinematicResult(alpha=alpha, kappa=kappa[order], vectors=vec[:, order], A0=A0)
+
+
+# ---- creep: the wheels' lateral slip under the forces that the leg springs ask of the wall -----
+
+def leg_extensions(geo: RollingGeometry, q: np.ndarray, phi: float, alpha: float) -> np.ndarray:
+    """Leg lengths (6,) [m] at ``q`` minus those on the axis (positive: the leg extends)."""
+    on_axis = [w[3] for w in geo.wheels(np.zeros(5), phi, alpha)]
+    now = [w[3] for w in geo.wheels(np.asarray(q, dtype=float), phi, alpha)]
+    # lever p - X = rho n + h e: rho is the lever's component along the leg unit n
+    return np.array([a @ w[1] - b @ w0[1] for a, b, w, w0 in
+                     zip(now, on_axis, geo.wheels(np.asarray(q, dtype=float), phi, alpha),
+                         geo.wheels(np.zeros(5), phi, alpha))])
+
+
+def spring_stiffness_matrix(geo: RollingGeometry, k: float, preload: float, alpha: float,
+                            phi: float = 0.0, h: float = 1e-5) -> np.ndarray:
+    """Stiffness (5, 5) of the six leg springs in ``q``: Hessian of
+    ``U = sum(-F_N e + k e^2 / 2)`` over the leg extensions ``e(q)`` (the preload's term is the
+    geometric stiffness of the true cylinder). Centred second differences, step ``h``."""
+    def U(q):
+        e = leg_extensions(geo, q, phi, alpha)
+        return float(np.sum(-preload * e + 0.5 * k * e * e))
+
+    K = np.zeros((5, 5))
+    I = np.eye(5) * h
+    for i in range(5):
+        for j in range(i, 5):
+            K[i, j] = K[j, i] = (U(I[i] + I[j]) - U(I[i] - I[j]) - U(-I[i] + I[j]) + U(-I[i] - I[j])) / (4 * h * h)
+    return K
+
+
+def creep_matrix(geo: RollingGeometry, k: float, preload: float, alpha: float, creep,
+                 phi: float = 0.0) -> np.ndarray:
+    """``G`` (5, 5) [1/s]: with a viscous lateral creep law ``F_i = -c_i s_i`` at each wheel
+    (``s_i`` its lateral slip velocity [m/s], ``c_i`` [N s/m]) and no inertia, the transverse
+    rates become
+
+        dq/dt = omega A q - G q ,   G = P (J^T diag(c) J)^-1 K_u
+
+    where ``J`` (6, 6) maps the stator velocities ``(V, Omega)`` to the slips, ``K_u`` is the
+    spring stiffness (:func:`spring_stiffness_matrix`) carried to ``(V, Omega)`` and ``P`` keeps
+    ``(V_x, V_y, Omega)``: the leg springs' centring force is held by the wall's lateral forces
+    (``J^T F = -K_u q``), which need slip to exist. ``creep``: one ``c`` for every wheel or six
+    (rotor wheels 0..2, stator wheels 0..2); ``c -> inf`` is the rolling model.
+    """
+    c = np.broadcast_to(np.asarray(creep, dtype=float), (2 * _N,))
+    if not np.all(c > 0):
+        raise ValueError(f"creep coefficients must be > 0 N s/m, got {c}")
+    J = _constraint_matrix(geo, np.zeros(5), phi, alpha)[:, :6]
+    K = spring_stiffness_matrix(geo, k, preload, alpha, phi)
+    sel = [0, 1, 3, 4, 5]                 # q = (x, y, th_x, th_y, th_z) -> u = (V, Omega) indices
+    Ku = np.zeros((6, 5))
+    Ku[sel, :] = K
+    G = np.linalg.solve(J.T @ (c[:, None] * J), Ku)
+    return G[sel, :]
+
+
+def creep_exponents(geo: RollingGeometry, alpha: float, omega: float, k: float, preload: float, creep) -> np.ndarray:
+    """Exponents (5,) [1/s] of ``dq/dt = (omega A - G) q`` (:func:`creep_matrix`), fastest growth first."""
+    A = linear_matrix(geo, 0.0, alpha)
+    ev = np.linalg.eigvals(omega * A - creep_matrix(geo, k, preload, alpha, creep)).astype(complex)
+    return ev[np.argsort(-ev.real)]

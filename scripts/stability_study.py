@@ -1,0 +1,161 @@
+"""Stability study behind docs/stability.md: growth rates of steady screw motion.
+
+Writes into ``docs/`` (or ``--out``):
+
+* ``stability_sweep.csv``: per table, alpha and rotor speed, MuJoCo's Floquet exponents (the
+  two leading non-neutral ones), the growth measured in a MuJoCo run from a 1 um stator offset,
+  and the rolling model's exponents;
+* ``stability_sensitivity.csv``: Table 3, alpha 0.3, 2 and 10 rad/s: MuJoCo's leading exponent
+  with leg stiffness, preload, leg damping, masses and contact settings changed one at a time;
+* ``figures/stability_growth.png``: growth rate against rotor speed, both plants.
+
+Zero gravity, horizontal pipe, speed and steering held (see pipesim.stability.held).
+About 10 minutes on one core (the 0.5 rad/s points take 20-60 s each); ``--quick``: 2, 10 rad/s.
+
+    PYTHONPATH=src python scripts/stability_study.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from pipesim.multibody.mjcf import ContactSettings
+from pipesim.params import load_params, with_overrides
+from pipesim.stability.held import OperatingPoint
+from pipesim.stability.measured import measure_growth
+from pipesim.stability.mujoco_linear import floquet
+from pipesim.stability.rolling import RollingGeometry, floquet_exponents
+
+
+def _leg_damping(factor):
+    def edit(m):
+        for k in range(3):
+            for kind in ("rotor", "stator"):
+                m.dof_damping[m.joint(f"{kind}_leg_{k}_slide").dofadr[0]] *= factor
+    return edit
+
+
+def sweep(speeds, out_csv):
+    rows = []
+    for table in ("table3", "table1"):
+        p = load_params(table)
+        geo = RollingGeometry.from_params(p)
+        for alpha in (0.3, 0.8, -0.3):
+            kin = floquet_exponents(geo, alpha).kappa
+            for w in speeds:
+                t0 = time.perf_counter()
+                fl = floquet(p, OperatingPoint(w, alpha))
+                sec = time.perf_counter() - t0
+                idx = fl.physical()
+                s1, s2 = fl.rates[idx[0]], fl.rates[idx[2] if len(idx) > 2 else idx[-1]]
+                try:
+                    g = measure_growth(p, OperatingPoint(fl.omega, alpha))
+                    meas, window = g.rate, f"{g.window[0]:.2f}-{g.window[1]:.2f}"
+                except ValueError as exc:
+                    meas, window = float("nan"), str(exc)
+                k1 = kin[0] * fl.omega
+                k2 = kin[3] * fl.omega
+                row = {"table": table, "alpha": alpha, "speed": fl.omega,
+                       "mujoco_growth": s1.real, "mujoco_frequency": abs(s1.imag), "mujoco_kind": fl.kinds[idx[0]],
+                       "mujoco_second": s2.real, "measured_growth": meas, "measured_window_s": window,
+                       "model_growth": k1.real, "model_frequency": abs(k1.imag), "model_second": k2.real,
+                       "ratio_mujoco_model": s1.real / k1.real, "floquet_seconds": sec}
+                rows.append(row)
+                print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
+    with open(out_csv, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
+def sensitivity(speeds, out_csv):
+    p0 = load_params("table3")
+    C = ContactSettings()
+    variants = [
+        ("base", p0, {}),
+        ("spring_stiffness x0.3", with_overrides(p0, {"spring_stiffness": 900.0}), {}),
+        ("spring_stiffness x3", with_overrides(p0, {"spring_stiffness": 9000.0}), {}),
+        ("normal_force x0.5", with_overrides(p0, {"normal_force": 7.5}), {}),
+        ("normal_force x2", with_overrides(p0, {"normal_force": 30.0}), {}),
+        ("leg damping x0.2", p0, {"model_edit": _leg_damping(0.2)}),
+        ("leg damping x5", p0, {"model_edit": _leg_damping(5.0)}),
+        ("stator_mass x2", with_overrides(p0, {"stator_mass": 2.4}), {}),
+        ("wheel_mass x3", with_overrides(p0, {"wheel_mass": 0.036}), {}),
+        ("contact timeconst 2e-3 s", p0, {"plant_options": {"contact": replace(C, timeconst=2e-3)}}),
+        ("contact timeconst 5e-4 s, dt 2.5e-4 s", p0, {"plant_options": {
+            "contact": replace(C, timeconst=5e-4, equality_timeconst=5e-4, friction_timeconst=5e-4),
+            "timestep": 2.5e-4}}),
+        ("impratio 10", p0, {"plant_options": {"contact": replace(C, impratio=10.0)}}),
+        ("impratio 1000", p0, {"plant_options": {"contact": replace(C, impratio=1000.0)}}),
+        ("noslip_iterations 10", p0, {"plant_options": {"contact": replace(C, noslip_iterations=10)}}),
+    ]
+    rows = []
+    for name, p, opts in variants:
+        kin = floquet_exponents(RollingGeometry.from_params(p), 0.3).kappa[0]
+        for w in speeds:
+            fl = floquet(p, OperatingPoint(w, 0.3), **opts)
+            i = fl.physical()[0]
+            row = {"variant": name, "speed": fl.omega, "mujoco_growth": fl.rates[i].real,
+                   "mujoco_frequency": abs(fl.rates[i].imag), "model_growth": kin.real * fl.omega,
+                   "deficit": kin.real * fl.omega - fl.rates[i].real}
+            rows.append(row)
+            print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
+    with open(out_csv, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
+def figure(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, table in zip(axes, ("table3", "table1")):
+        for alpha, colour in ((0.3, "C0"), (0.8, "C1"), (-0.3, "C2")):
+            sel = [r for r in rows if r["table"] == table and r["alpha"] == alpha]
+            sp = np.array([r["speed"] for r in sel])
+            ax.plot(sp, [r["model_growth"] for r in sel], "-", color=colour, label=f"model, alpha {alpha:g}")
+            ax.plot(sp, [r["mujoco_growth"] for r in sel], "o", color=colour, mfc="none",
+                    label=f"MuJoCo Floquet, alpha {alpha:g}")
+            ax.plot(sp, [r["measured_growth"] for r in sel], "x", color=colour, label=f"MuJoCo run, alpha {alpha:g}")
+        ax.set_xscale("log")
+        ax.set_xlabel("rotor speed [rad/s]")
+        ax.set_title(f"{table}: zero gravity, speed and alpha held", fontsize=9)
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("largest growth rate [1/s]")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default="docs")
+    ap.add_argument("--skip-sensitivity", action="store_true")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    speeds = (2.0, 10.0) if args.quick else (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0)
+    rows = sweep(speeds, out / "stability_sweep.csv")
+    figure(rows, out / "figures" / "stability_growth.png")
+    if not args.skip_sensitivity:
+        sensitivity((2.0, 10.0), out / "stability_sensitivity.csv")
+
+
+if __name__ == "__main__":
+    main()

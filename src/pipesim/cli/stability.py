@@ -1,0 +1,137 @@
+"""``pipesim stability``: exponents of steady screw motion, one operating point or a speed sweep.
+
+``pipesim stability --params table3 --pipe horizontal --speed 10 --alpha 0.3 [--plant mujoco|model]``
+prints the exponents, the largest growth rate [1/s] and, last, the verdict (``stable`` or
+``unstable``; see :mod:`pipesim.stability.analysis`). ``--sweep-speed A:B:N`` instead writes
+``stability.csv`` and ``stability.png`` (growth rate against rotor speed) into ``--out``.
+
+:func:`register` adds the command to the ``pipesim`` subparsers (it sets ``func``).
+Exit status: 0 ok; 1 a sweep point failed (the others are written); 2 bad input.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from pipesim.errors import ConfigError
+
+__all__ = ["register", "parse_sweep"]
+
+
+def parse_sweep(text: str) -> list[float]:
+    """``A:B:N`` -> N speeds from A to B [rad/s] (linear; A, B > 0, N >= 2)."""
+    parts = text.split(":")
+    try:
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+        if len(parts) != 3:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise ConfigError(f"--sweep-speed expects A:B:N (two speeds in rad/s and a count), got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and 0 < a < b and n >= 2):
+        raise ConfigError(f"--sweep-speed expects 0 < A < B and N >= 2, got {text!r}")
+    return [a + (b - a) * i / (n - 1) for i in range(n)]
+
+
+def _number(text: str, name: str, positive: bool = False) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"{name} expects a number, got {text!r}") from None
+    if not math.isfinite(v) or (positive and not v > 0):
+        raise ConfigError(f"{name} expects a finite number{' > 0' if positive else ''}, got {text!r}")
+    return v
+
+
+def register(sub) -> None:
+    """Add ``stability`` to an argparse subparsers object."""
+    p = sub.add_parser("stability", help="growth rates of steady screw motion (MuJoCo linearisation or rolling model)")
+    a = p.add_argument
+    a("--params", default="table3", help="table1 | table3 | FILE.toml (default table3)")
+    a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
+    a("--pipe", default="horizontal", help="vertical | horizontal | inclination in rad (default horizontal)")
+    a("--gravity", action="store_true", help="gravity on (default off: the instability needs none)")
+    a("--speed", default="10", help="rotor speed held [rad/s] (default 10)")
+    a("--alpha", default="0.3", help="steering angle held [rad] (default 0.3)")
+    a("--plant", default="mujoco", help="mujoco | model (default mujoco); a sweep runs both")
+    a("--horizon", default="5", help="horizon of the verdict [s] (default 5)")
+    a("--sweep-speed", default=None, metavar="A:B:N", help="sweep N speeds from A to B, write a table and figure")
+    a("--out", default=None, help="folder of the sweep's stability.csv/png (default runs/stability)")
+    p.set_defaults(func=_cmd_stability)
+
+
+def _cmd_stability(args) -> int:
+    from pipesim.params import load_params, with_overrides
+    from pipesim.stability.analysis import PLANTS, stability, sweep_speed
+
+    params = load_params(args.params)
+    if args.overrides:
+        kv = {}
+        for item in args.overrides:
+            if "=" not in item:
+                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+            k, v = item.split("=", 1)
+            kv[k.strip()] = v.strip()
+        params = with_overrides(params, kv)
+    alpha = _number(args.alpha, "--alpha")
+    horizon = _number(args.horizon, "--horizon", positive=True)
+    if args.plant not in PLANTS:
+        raise ConfigError(f"--plant expects one of {', '.join(PLANTS)}, got {args.plant!r}")
+    common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
+    if args.sweep_speed is None:
+        speed = _number(args.speed, "--speed", positive=True)
+        r = stability(params, speed, alpha, plant=args.plant, **common)
+        print(f"plant {r.plant}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
+              f"rotor speed {r.omega:.6g} rad/s, alpha {alpha:g} rad")
+        print("exponents [1/s] (growth rate, frequency), fastest growth first:")
+        for rate, kind in list(zip(r.rates, r.kinds))[:12]:
+            print(f"  {rate.real:+10.4f} {rate.imag:+10.4f}j  {kind}")
+        if len(r.rates) > 12:
+            print(f"  ... {len(r.rates) - 12} more, all decaying faster")
+        print(f"largest growth rate: {r.largest_growth:.4g} 1/s ({r.reason})")
+        print(r.verdict)
+        return 0
+    speeds = parse_sweep(args.sweep_speed)
+    out = Path(args.out or "runs/stability")
+    out.mkdir(parents=True, exist_ok=True)
+    rows = sweep_speed(params, speeds, alpha, plants=PLANTS, **common)
+    keys = ["speed", "mujoco_speed", "mujoco_growth", "mujoco_frequency", "mujoco_verdict",
+            "model_growth", "model_frequency", "model_verdict", "mujoco_error"]
+    with open(out / "stability.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow(row)
+    _figure(rows, out / "stability.png", f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, "
+                                         f"gravity {'on' if args.gravity else 'off'}")
+    failed = [r for r in rows if "mujoco_error" in r]
+    for row in rows:
+        mg = row.get("mujoco_growth", float("nan"))
+        print(f"speed {row['speed']:8.4g} rad/s: growth mujoco {mg:+9.4f}, model {row['model_growth']:+9.4f} 1/s")
+    print(f"wrote {out / 'stability.csv'} and {out / 'stability.png'}")
+    if failed:
+        print(f"{len(failed)} MuJoCo point(s) failed: " + "; ".join(f"{r['speed']:g}: {r['mujoco_error']}" for r in failed))
+        return 1
+    return 0
+
+
+def _figure(rows, path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    sp = [r["speed"] for r in rows]
+    ax.plot(sp, [r.get("model_growth", float("nan")) for r in rows], "-", label="rolling model (no slip)")
+    ax.plot([r.get("mujoco_speed", r["speed"]) for r in rows], [r.get("mujoco_growth", float("nan")) for r in rows],
+            "o", label="MuJoCo (Floquet)")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("rotor speed [rad/s]")
+    ax.set_ylabel("largest growth rate [1/s]")
+    ax.set_title(title, fontsize=9)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

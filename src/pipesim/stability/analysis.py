@@ -1,0 +1,118 @@
+"""Stability of steady screw motion from Python: one operating point or a sweep of rotor speeds.
+
+:func:`stability` returns the exponents of either plant at an operating point with the
+largest growth rate and a verdict; :func:`sweep_speed` does it over speeds. ``plant="mujoco"``
+is the Floquet linearisation of the MuJoCo plant (:mod:`pipesim.stability.mujoco_linear`),
+``plant="model"`` the independent rolling model (:mod:`pipesim.stability.rolling`; it has no
+gravity, springs or masses: its exponents do not depend on them).
+
+Verdict: ``unstable`` if the largest growth rate ``s`` would multiply a perturbation by more
+than 2 over ``horizon`` seconds (``s > ln 2 / horizon``), else ``stable`` (a positive rate below
+that bound is reported as too slow to matter over the horizon).
+
+>>> from pipesim.params import load_params
+>>> r = stability(load_params("table3"), 10.0, 0.3, plant="model")
+>>> r.verdict, round(r.largest_growth, 2)
+('unstable', 4.84)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipesim.errors import ConfigError
+from pipesim.params import RobotParams
+from pipesim.stability.held import OperatingPoint
+
+__all__ = ["StabilityResult", "stability", "sweep_speed", "PLANTS"]
+
+PLANTS = ("mujoco", "model")
+
+
+@dataclass
+class StabilityResult:
+    """Exponents ``rates`` (complex, [1/s], fastest growth first) with a label each (``kinds``:
+    the coordinates that carry the mode), the largest growth rate [1/s], the verdict and its
+    reason. ``omega`` is the speed used [rad/s] (MuJoCo: rounded to a whole number of steps per
+    third of a turn)."""
+
+    plant: str
+    omega: float
+    alpha: float
+    rates: np.ndarray
+    kinds: list
+    largest_growth: float
+    horizon: float
+    verdict: str
+    reason: str
+    extra: dict = field(default_factory=dict)
+
+
+def _verdict(s: float, horizon: float) -> tuple[str, str]:
+    bound = math.log(2.0) / horizon
+    if s > bound:
+        return "unstable", f"growth {s:.3g} 1/s doubles a perturbation in {math.log(2.0) / s:.3g} s"
+    if s > 0:
+        return "stable", (f"growth {s:.3g} 1/s is below ln2/{horizon:g} s = {bound:.3g} 1/s: "
+                          f"too slow to matter over the {horizon:g} s horizon")
+    return "stable", f"no exponent grows (largest real part {s:.3g} 1/s)"
+
+
+def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "mujoco",
+              pipe: str | float = "horizontal", gravity: bool = False, horizon: float = 5.0,
+              **mujoco_options) -> StabilityResult:
+    """Exponents of steady screw motion at rotor speed ``omega`` [rad/s] and ``alpha`` [rad]."""
+    if plant not in PLANTS:
+        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ConfigError(f"horizon must be a finite number of seconds > 0, got {horizon}")
+    point = OperatingPoint(omega, alpha, pipe, gravity)
+    if plant == "mujoco":
+        from pipesim.stability.mujoco_linear import floquet
+
+        fl = floquet(params, point, **mujoco_options)
+        idx = fl.physical()
+        rates, kinds = fl.rates[idx], [fl.kinds[i] for i in idx]
+        s = float(rates.real.max())
+        extra = {"period": fl.period, "steps": fl.steps, "seconds": fl.seconds}
+        om = fl.omega
+    else:
+        from pipesim.stability.rolling import RollingGeometry, floquet_exponents
+
+        kin = floquet_exponents(RollingGeometry.from_params(params), alpha)
+        rates = kin.kappa * omega
+        kinds = ["offset/tilt" if abs(r) > 1e-9 else "neutral (roll)" for r in rates]
+        s = float(rates.real.max())
+        extra = {"kappa": kin.kappa}
+        om = omega
+    verdict, reason = _verdict(s, horizon)
+    return StabilityResult(plant=plant, omega=om, alpha=alpha, rates=rates, kinds=kinds, largest_growth=s,
+                           horizon=horizon, verdict=verdict, reason=reason, extra=extra)
+
+
+def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", "model"), **kwargs) -> list[dict]:
+    """Rows ``{"speed", "<plant>_growth", "<plant>_frequency", "<plant>_verdict"}`` for each speed.
+
+    A MuJoCo point that fails (e.g. a divergence) keeps the other rows and records the error in
+    ``"<plant>_error"``.
+    """
+    rows = []
+    for w in speeds:
+        row = {"speed": float(w)}
+        for plant in plants:
+            try:
+                r = stability(params, float(w), alpha, plant=plant, **kwargs)
+            except (ConfigError, ValueError, np.linalg.LinAlgError) as exc:
+                row[f"{plant}_error"] = str(exc)
+                continue
+            top = int(np.argmax(r.rates.real))
+            row[f"{plant}_growth"] = r.largest_growth
+            row[f"{plant}_frequency"] = float(abs(r.rates[top].imag))
+            row[f"{plant}_verdict"] = r.verdict
+            if plant == "mujoco":
+                row["mujoco_speed"] = r.omega
+        rows.append(row)
+    return rows
