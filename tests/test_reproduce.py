@@ -50,6 +50,23 @@ def test_every_run_is_saved_as_csv(quick):
             assert (out / name / spec.id / "manifest.json").is_file()
 
 
+def test_validation_steps_are_recorded_like_runs(quick):
+    """The steered comparison and the inverse dynamics are saved runs, and the claims read them."""
+    out, info = quick
+    for name in STUDY_SCENARIOS:
+        for vspec in load_scenario(name, quick=True).validation:
+            for rid in vspec.result_ids:
+                rec = next(r for r in info["records"] if r.scenario == name and r.run_id == rid)
+                assert rec.status == "ok", rec.message
+                d = out / name / "validation" / rid
+                assert (d / "results.csv").read_text().splitlines()[0] == ",".join(CSV_COLUMNS)
+                assert (d / "manifest.json").is_file()
+    rows = {r.key: r for r in info["claims"]}
+    assert "steered comparison" in rows["model_vs_adams"].values[0]
+    assert rows["model_vs_adams"].verdict != "not checkable", rows["model_vs_adams"].why
+    assert rows["inverse_dynamics"].verdict == "reproduced", rows["inverse_dynamics"].why
+
+
 def test_report_has_a_row_per_claim(quick):
     out, info = quick
     md = (out / "report.md").read_text()

@@ -298,26 +298,33 @@ def fig_helix(scenario, results, out_dir):
 
 
 def fig_inverse_dynamics(scenario, results, out_dir):
-    """Fig. 6: inputs from the inverse dynamics along the reference, no disturbance, both models."""
-    from pipesim.references import make_reference
-    from pipesim.study.scenarios import build_params
+    """Fig. 6: inputs from the inverse dynamics along the reference, no disturbance, both models.
 
-    spec = scenario.runs[0]
-    params = build_params(spec)
-    ref = make_reference(spec.reference)
-    t = np.linspace(0.0, spec.t_end, 701)
+    Draws the results of the scenario's ``inverse_dynamics`` validation step
+    (:mod:`pipesim.study.steps`): ``<id>_paper`` and ``<id>_corrected``; None if it did not run.
+    """
+    steps = [v for v in scenario.validation if v.step == "inverse_dynamics"]
+    if not steps:
+        return None
+    vspec = steps[0]
+    curves = [(name, color, results.get(f"{vspec.id}_{name}")) for name, color in
+              (("paper", "tab:red"), ("corrected", "tab:blue"))]
+    curves = [(n, c, r) for n, c, r in curves if r is not None and len(r.t)]
+    if not curves:
+        return None
     with plt.rc_context(STYLE):
         fig, axes = _grid(2, 1, w=5.0)
-        for name, color in (("paper", "tab:red"), ("corrected", "tab:blue")):
-            u = analysis.inverse_dynamics_inputs(params, name, ref, t, pipe=spec.pipe, gravity=spec.gravity)
-            axes[0, 0].plot(t, u[:, 0], color=color, label=f"{name} model")
-            axes[1, 0].plot(t, u[:, 1], color=color, label=f"{name} model")
+        for name, color, res in curves:
+            axes[0, 0].plot(res.t, res.u[:, 0], color=color, label=f"{name} model")
+            axes[1, 0].plot(res.t, res.u[:, 1], color=color, label=f"{name} model")
         axes[0, 0].set_ylabel("motor torque T_m [N m]")
         axes[1, 0].set_ylabel("steering torque T_s [N m]")
         axes[1, 0].set_yscale("symlog", linthresh=1e-6)
         axes[1, 0].set_xlabel("time t [s]")
         axes[0, 0].legend()
-        _finish(fig, f"{scenario.title}: inverse-dynamics inputs along {spec.reference} (paper Fig. 6)")
+        base = scenario.run(vspec.base)
+        _finish(fig, f"{scenario.title}: inverse-dynamics inputs along {base.reference} "
+                     f"({paper_reference('inverse_dynamics', scenario.paper_figures) or 'paper Fig. 6'})")
         return _save(fig, out_dir, f"{scenario.name}_inverse_dynamics")
 
 

@@ -6,6 +6,7 @@ Layout of ``out_dir``::
     runs.json                       status, horizon and wall time of every run
     <scenario>/<run id>/            results.csv, results.mat, manifest.json (Result.save)
     <scenario>/sweeps/<run id>/     the domain-of-attraction runs
+    <scenario>/validation/<id>/     the results of the scenario's validation steps (pipesim.study.steps)
     figures/<scenario>_<kind>.png   and .pdf
     videos/<scenario>.mp4           with videos=True (MuJoCo runs only)
 
@@ -39,12 +40,13 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, disable=not enabled, unit="run", desc="reproduce", dynamic_ncols=True)
 
 
-def _record(scen: str, spec, res, wall: float, err: str = "") -> RunRecord:
+def _record(scen: str, spec, res, wall: float, err: str = "", *, run_id: str = "", short: str = "") -> RunRecord:
+    run_id, short = run_id or spec.id, short or spec.short()
     if res is None:
-        return RunRecord(scen, spec.id, spec.short(), "error", None, wall, err)
+        return RunRecord(scen, run_id, short, "error", None, wall, err)
     status = "ok" if res.ok else f"failed: {res.failure_cause}"
-    msg = "" if res.ok else res.failure_message
-    return RunRecord(scen, spec.id, spec.short(), status, float(res.t[-1]) if len(res.t) else None, wall, msg,
+    msg = err or ("" if res.ok else res.failure_message)
+    return RunRecord(scen, run_id, short, status, float(res.t[-1]) if len(res.t) else None, wall, msg,
                      res.summary_line())
 
 
@@ -62,6 +64,29 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None):
     except (OSError, PipesimError) as exc:
         return res, _record(scen, spec, res, wall, f"could not save: {exc}")
     return res, _record(scen, spec, res, wall)
+
+
+def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None) -> tuple[dict, list[RunRecord]]:
+    """Execute validation step ``vspec`` of scenario ``sc``; save each result like a run under ``out_dir``."""
+    from pipesim.study.steps import run_step
+
+    t0 = time.perf_counter()
+    try:
+        results = run_step(vspec, sc, wall_limit=wall_limit)
+    except Exception as exc:  # noqa: BLE001 - one broken step must not stop the study
+        msg = " ".join(str(exc).split()) if isinstance(exc, PipesimError) else f"{type(exc).__name__}: {exc}"
+        wall = time.perf_counter() - t0
+        return {}, [_record(scen, vspec, None, wall, msg, run_id=rid, short=vspec.short(rid))
+                    for rid in vspec.result_ids]
+    records = []
+    for rid, res in results.items():
+        err = ""
+        try:
+            res.save(out_dir / rid, overwrite=True)
+        except (OSError, PipesimError) as exc:
+            err = f"could not save: {exc}"
+        records.append(_record(scen, vspec, res, res.wall_time, err, run_id=rid, short=vspec.short(rid)))
+    return results, records
 
 
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
@@ -108,7 +133,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     for s in scenarios:
         sc = load_scenario(s, quick=quick)
         loaded[sc.name] = sc
-    total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) for sc in loaded.values())
+    total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) + len(sc.validation)
+                for sc in loaded.values())
     results: dict[str, dict] = {}
     sweeps: dict[str, dict] = {}
     records: list[RunRecord] = []
@@ -135,6 +161,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
                     bar.update(1)
                 sw_out[sw.id] = items
             sweeps[name] = sw_out
+            for vspec in sc.validation:
+                bar.set_postfix_str(f"{name}/validation/{vspec.id}")
+                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit)
+                res_s.update(step_res)
+                records.extend(recs)
+                bar.update(1)
     finally:
         bar.close()
 

@@ -9,6 +9,11 @@ applied after the scenario's ``[quick]``. The run keys are those of :class:`~pip
 earlier run whose recorded inputs ``u`` are replayed open loop) implies ``controller = "none"``.
 ``pipe`` may be a name, an inclination or a ``[defaults.pipe]`` / ``[runs.pipe]`` table.
 
+An optional array ``[[validation]]`` lists computations that are not one run (e.g. the steered
+comparison of the plants; keys ``id``, ``step``, ``base``, ``t_end``, ``quick``;
+:class:`ValidationSpec` and :mod:`pipesim.study.steps`). ``pipesim reproduce`` runs and records
+sweeps and validation steps like runs.
+
 Every key is validated on loading, options and parameter overrides included; an error names the
 key (with the run's id), what was expected and what was found. Nothing here integrates anything:
 :func:`pipesim.runs.execute` runs a RunSpec.
@@ -37,9 +42,11 @@ __all__ = ["Scenario", "SweepSpec", "RunSpec", "load_scenario", "scenario_from_m
 _SCENARIO_DIR = "data/scenarios"
 _ID_RE = ID_RE
 
-_SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps")
+_SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps",
+                  "validation")
 _SWEEP_KEYS = ("id", "bases", "axis", "offsets", "t_end", "tolerance", "quick")
 _OUTPUT_KEYS = ("figures", "video_run")
+_VALIDATION_KEYS = ("id", "step", "base", "t_end", "quick")
 
 
 def _where(scen: str, run: str | None, key: str) -> str:
@@ -84,6 +91,7 @@ class Scenario:
     quick: bool
     source: str
     sweeps: tuple["SweepSpec", ...] = ()
+    validation: tuple["ValidationSpec", ...] = ()
 
     def run(self, run_id: str) -> RunSpec:
         """The run called ``run_id``."""
@@ -188,9 +196,10 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
     if not isinstance(vrun, str) or vrun not in seen:
         raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id, got {vrun!r}")
     sweeps = _parse_sweeps(name, data.get("sweeps", []), {r.id: r for r in runs}, quick)
+    validation = _parse_validation(name, data.get("validation", []), {r.id: r for r in runs}, quick)
     return Scenario(name=name, title=data.get("title", name), description=data.get("description", ""),
                     paper_figures=tuple(figs), runs=tuple(runs), figures=tuple(ofigs), video_run=vrun,
-                    quick=quick, source=source, sweeps=sweeps)
+                    quick=quick, source=source, sweeps=sweeps, validation=validation)
 
 
 @dataclass(frozen=True)
@@ -267,4 +276,74 @@ def _parse_sweeps(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> t
         tol = _check_number(name, sid, "tolerance", sw.get("tolerance"), positive=True)
         out.append(SweepSpec(id=sid, bases=tuple(bases), axis=axis, offsets=tuple(float(v) for v in sorted(offs)),
                              t_end=t_end, tolerance=tol))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """A validation step of a scenario (:mod:`pipesim.study.steps`): a computation that is not one run.
+
+    ``step`` names the kind (:data:`pipesim.study.steps.STEPS`), ``base`` the run whose parameters,
+    pipe, gravity, control interval and reference it uses, ``t_end`` [s] its horizon (default the
+    base run's). Its results are named ``<id>_<part>`` (:attr:`result_ids`).
+    """
+
+    id: str
+    step: str
+    base: str
+    t_end: float
+
+    @property
+    def result_ids(self) -> tuple[str, ...]:
+        from pipesim.study.steps import STEPS
+
+        return tuple(f"{self.id}_{p}" for p in STEPS[self.step].parts)
+
+    def short(self, result_id: str) -> str:
+        """Short description of one result of the step."""
+        from pipesim.study.steps import STEPS
+
+        return f"validation {self.step} ({result_id.removeprefix(self.id + '_')}): {STEPS[self.step].description}"
+
+
+def _parse_validation(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> tuple[ValidationSpec, ...]:
+    from pipesim.study.steps import STEP_NAMES
+
+    if not isinstance(raw, list):
+        raise ConfigError(f"scenario {name!r}: key 'validation' must be an array of tables ([[validation]]), "
+                          f"got {raw!r}")
+    out: list[ValidationSpec] = []
+    taken = set(runs)
+    for k, v in enumerate(raw):
+        if not isinstance(v, dict):
+            raise ConfigError(f"scenario {name!r}: validation[{k}] must be a table, got {v!r}")
+        vid = v.get("id")
+        if not isinstance(vid, str) or not _ID_RE.match(vid):
+            raise ConfigError(f"scenario {name!r}: validation[{k}] key 'id' must be a lower-case slug, got {vid!r}")
+        for key in v:
+            if key not in _VALIDATION_KEYS:
+                raise ConfigError(f"scenario {name!r}, validation {vid!r}: key {key!r} is unknown; expected one of "
+                                  f"{', '.join(_VALIDATION_KEYS)}")
+        v = dict(v)
+        q = v.pop("quick", {})
+        if not isinstance(q, dict) or any(key != "t_end" for key in q):
+            raise ConfigError(f"scenario {name!r}, validation {vid!r}: key 'quick' must be a table of t_end, got {q!r}")
+        if quick:
+            v.update(q)
+        step = v.get("step")
+        if not isinstance(step, str) or step not in STEP_NAMES:
+            raise ConfigError(f"scenario {name!r}, validation {vid!r}: key 'step' must be one of "
+                              f"{', '.join(STEP_NAMES)}, got {step!r}")
+        base = v.get("base")
+        if base not in runs:
+            raise ConfigError(f"scenario {name!r}, validation {vid!r}: key 'base' must name a run, got {base!r}; "
+                              f"runs: {', '.join(runs)}")
+        t_end = runs[base].t_end if "t_end" not in v else _check_number(name, vid, "t_end", v["t_end"], positive=True)
+        spec = ValidationSpec(id=vid, step=step, base=base, t_end=t_end)
+        for rid in spec.result_ids:
+            if rid in taken:
+                raise ConfigError(f"scenario {name!r}, validation {vid!r}: result id {rid!r} is already taken "
+                                  "by a run or another validation step")
+            taken.add(rid)
+        out.append(spec)
     return tuple(out)

@@ -1,0 +1,192 @@
+"""Validation steps: the computations of a study that are not one scenario run, recorded like runs.
+
+A scenario lists them in ``[[validation]]`` tables (``id``, ``step``, ``base``, optional ``t_end``
+and ``quick``; see :class:`~pipesim.study.scenarios.ValidationSpec`). ``pipesim reproduce``
+executes each one after the scenario's runs and saves every result it returns like a run
+(``results.csv``, ``.mat``, manifest) under ``<scenario>/validation/<id>_<part>/``; the claims
+read them from the study like any run. Each step returns one
+:class:`~pipesim.simulate.Result` per part, named ``<id>_<part>``.
+
+Steps (:data:`STEPS`):
+
+``steered_comparison`` (parts ``mujoco``, ``paper``, ``corrected``)
+    The same open-loop ``T_m`` profile (:func:`~pipesim.study.validation.profile_motor_torque`)
+    on the MuJoCo plant and on the analytic plant of each model, with ``alpha`` driven along
+    :func:`~pipesim.study.validation.profile_alpha_ref` by one steering law
+    (:class:`~pipesim.study.validation.SteeringLaw`) evaluated on each plant's own state: on
+    MuJoCo with the corrected model's terms, on an analytic plant with its own model's terms.
+    No loads, from ``x0 = (0, 2 rad/s, alpha_ref(0), 0)``. The steering equation is open-loop
+    unstable, so an open-loop replay would measure that instability, not the model: this is the
+    like-for-like comparison of the plants (the same as
+    :func:`~pipesim.study.validation.dynamics_comparison`, recorded as runs).
+``inverse_dynamics`` (parts ``paper``, ``corrected``)
+    The inputs ``(T_m, T_s)`` that make each model follow the base run's reference exactly
+    with no loads (Fig. 6), at 701 instants over ``[0, t_end]``. The result's ``x`` is the
+    reference itself, ``u`` the inputs, ``z``, ``z_dot`` the reference's axial motion.
+
+This module imports nothing heavy at load (the scenarios validate step names against
+:data:`STEPS`); the plants and models are imported when a step runs.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import numpy as np
+
+from pipesim.errors import ConfigError
+
+__all__ = ["StepKind", "STEPS", "STEP_NAMES", "run_step", "steered_comparison", "inverse_dynamics"]
+
+
+@dataclass(frozen=True)
+class StepKind:
+    """One kind of validation step: name, function (``module:function``), description, result parts."""
+
+    name: str
+    function: str
+    description: str
+    parts: tuple[str, ...]
+
+
+STEPS: dict[str, StepKind] = {k.name: k for k in (
+    StepKind("steered_comparison", "pipesim.study.steps:steered_comparison",
+             "one T_m profile and one steering law on MuJoCo and on each analytic model",
+             ("mujoco", "paper", "corrected")),
+    StepKind("inverse_dynamics", "pipesim.study.steps:inverse_dynamics",
+             "inverse-dynamics inputs along the reference, paper and corrected models", ("paper", "corrected")),
+)}
+STEP_NAMES: tuple[str, ...] = tuple(STEPS)
+
+#: Initial rotor speed of the steered comparison [rad/s].
+STEERED_PHI_DOT0 = 2.0
+#: Instants of the inverse-dynamics step (701: 5 ms apart over the MATLAB study's 3.5 s).
+INVERSE_DYNAMICS_SAMPLES = 701
+
+
+def _params(base):
+    from pipesim.runs.execute import build_params
+
+    return build_params(base)
+
+
+def _guard(plant, wall_limit: float | None):
+    """``plant`` stopped (a failed result, cause "wall-time limit") after ``wall_limit`` s of wall time."""
+    if wall_limit is None:
+        return plant
+    from pipesim.runs.execute import _FeedbackLoopGuard, _LoopGuard
+
+    cls = _FeedbackLoopGuard if hasattr(plant, "step_feedback") else _LoopGuard
+    return cls(plant, wall_limit, None)
+
+
+class ProfileSteering:
+    """Controller of the steered comparison: ``T_m`` the open-loop profile, ``T_s`` the steering law.
+
+    ``torque_model`` (the corrected model) sets the profile's holding torque; ``steering_model``
+    supplies ``m_alpha``, ``h_alpha`` of the steering law. Implements the controller interface of
+    :func:`pipesim.simulate.simulate` (the reference is ignored).
+    """
+
+    name = "profile_steering"
+
+    def __init__(self, torque_model, steering_model):
+        from pipesim.study.validation import SteeringLaw, profile_alpha_ref
+
+        self._torque_model = torque_model
+        self._steer = SteeringLaw(steering_model, profile_alpha_ref)
+
+    def call_scalar(self, t, x, r) -> tuple[float, float]:
+        from pipesim.study.validation import profile_motor_torque
+
+        return float(profile_motor_torque(self._torque_model, t)), float(self._steer(t, x))
+
+    def __call__(self, t, x, r) -> np.ndarray:
+        return np.array(self.call_scalar(t, np.asarray(x, dtype=float), r))
+
+    def reset(self) -> None:
+        """No internal state."""
+
+    def describe(self) -> dict:
+        return {"controller": self.name, "torque_profile": "profile_motor_torque (corrected model's hold)",
+                "steering": f"SteeringLaw on the {self._steer.model.name} model, omega {self._steer.omega:g} rad/s"}
+
+
+def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
+                       metadata: Mapping | None = None) -> dict[str, object]:
+    """Parts ``mujoco``, ``paper``, ``corrected`` (see module docstring); ``base`` gives params, pipe, gravity, dt."""
+    from pipesim.dynamics import make_model
+    from pipesim.plants import make_plant
+    from pipesim.simulate import simulate
+    from pipesim.study.validation import profile_alpha_ref
+
+    params = _params(base)
+    cm = make_model("corrected", params, pipe=base.pipe, gravity=base.gravity)
+    x0 = np.array([0.0, STEERED_PHI_DOT0, profile_alpha_ref(0.0), 0.0])
+    out = {}
+    for part in STEPS["steered_comparison"].parts:
+        if part == "mujoco":
+            plant = make_plant("mujoco", params, pipe=base.pipe, gravity=base.gravity, control_dt=base.control_dt)
+            steering_model = cm
+        else:
+            plant = make_plant("analytic", params, model=part, pipe=base.pipe, gravity=base.gravity,
+                               control_dt=base.control_dt)
+            steering_model = plant.model
+        meta = dict(metadata or {}, part=part)
+        out[part] = simulate(_guard(plant, wall_limit), ProfileSteering(cm, steering_model), None, t_end=t_end,
+                             x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
+    return out
+
+
+def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None,
+                     metadata: Mapping | None = None) -> dict[str, object]:
+    """Parts ``paper``, ``corrected`` (see module docstring); ``base`` gives params, reference, pipe, gravity."""
+    from pipesim.references import make_reference
+    from pipesim.simulate import Result
+    from pipesim.study import analysis
+
+    params = _params(base)
+    ref = make_reference(base.reference)
+    t = np.linspace(0.0, t_end, INVERSE_DYNAMICS_SAMPLES)
+    r = ref.sample(t)
+    zd, z = analysis.reference_axial(r, t, params.pipe_radius)
+    out = {}
+    for part in STEPS["inverse_dynamics"].parts:
+        t0 = time.perf_counter()
+        u = analysis.inverse_dynamics_inputs(params, part, ref, t, pipe=base.pipe, gravity=base.gravity)
+        bad = np.nonzero(~np.all(np.isfinite(u), axis=1))[0]
+        n = int(bad[0]) if bad.size else len(t)
+        failed = n < len(t)
+        manifest = {"parameters": params.as_dict(), "model": part, "reference": ref.describe(),
+                    "pipe": str(base.pipe), "gravity": base.gravity, **dict(metadata or {}), "part": part}
+        out[part] = Result(
+            t=t[:n].copy(), x=r[:n][:, [0, 1, 3, 4]].copy(), u=u[:n].copy(), ref=r[:n].copy(),
+            channels={"z": z[:n].copy(), "z_dot": zd[:n].copy(), "drag_force": np.zeros(n)},
+            status="failed" if failed else "ok", failure_time=float(t[n]) if failed else None,
+            failure_cause="non-finite inverse dynamics" if failed else "",
+            failure_message=f"the {part} model's inverse dynamics is not finite at t = {t[n]:.6g} s" if failed else "",
+            wall_time=time.perf_counter() - t0, manifest=manifest)
+    return out
+
+
+def _function(name: str) -> Callable:
+    kind = STEPS.get(name)
+    if kind is None:
+        raise ConfigError(f"validation step must be one of {', '.join(STEP_NAMES)}, got {name!r}")
+    module, _, attr = kind.function.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def run_step(spec, scenario, *, wall_limit: float | None = None) -> dict[str, object]:
+    """Execute validation step ``spec`` of ``scenario``; returns ``{"<id>_<part>": Result}`` in part order.
+
+    ``wall_limit`` [s] applies to each closed-loop part (recorded as failed, cause ``"wall-time limit"``).
+    """
+    base = scenario.run(spec.base)
+    meta = {"scenario": scenario.name, "validation": {"id": spec.id, "step": spec.step, "base": spec.base,
+                                                      "t_end": spec.t_end}}
+    parts = _function(spec.step)(base, spec.t_end, wall_limit=wall_limit, metadata=meta)
+    return {f"{spec.id}_{part}": parts[part] for part in STEPS[spec.step].parts}

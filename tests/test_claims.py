@@ -1,0 +1,305 @@
+"""Claims on synthetic results: every claim's verdict for passing, failing, missing and failed runs.
+
+The results are built here (no simulation): a run follows the Eqs. 50-51 reference over 2 s with
+chosen errors and inputs, and its axial motion obeys the screw relation z' = R tan(alpha) phi'
+of the Table 1 robot unless a test breaks it. Each claim gets a study that meets its criterion
+and one that misses it by a clear margin (a factor 2 or more from the threshold), so the tests
+check the direction of each criterion, not its rounding.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pipesim.params import load_params
+from pipesim.references import make_reference
+from pipesim.simulate import Result
+from pipesim.study.claims import (
+    CLAIMS, COLUMNS, NOT_CHECKABLE, NOT_REPRODUCED, REPRODUCED, Claim, Show, Study, evaluate_claim,
+    evaluate_claims,
+)
+from pipesim.study.scenarios import load_scenario
+
+P1 = load_params("table1")
+R = P1.pipe_radius
+T_END, N = 2.0, 401
+SCEN = {n: load_scenario(n) for n in ("matlab_study", "adams_study", "fluid_vs_empty")}
+KEYS = [c.key for c in CLAIMS]
+
+
+def run(*, e_phi=0.0, e_alpha=0.0, u=(2.0, 0.5), t_end=T_END, n=N, z_dot_scale=1.0, x=None, fail_at=None):
+    """A synthetic Result on the Eq. 50 reference: ``x = reference + e``; ``e_*`` numbers or functions of t."""
+    t = np.linspace(0.0, t_end, n)
+    ref = make_reference("eq50").sample(t)
+    xs = ref[:, [0, 1, 3, 4]].copy()
+    for k, e in ((0, e_phi), (2, e_alpha)):
+        xs[:, k] += e(t) if callable(e) else e
+    if x is not None:
+        xs = x(t, xs)
+    uu = np.column_stack([np.broadcast_to(np.asarray(c(t) if callable(c) else c, dtype=float), t.shape)
+                          for c in u])
+    zd = z_dot_scale * R * np.tan(xs[:, 2]) * xs[:, 1]
+    z = np.concatenate([[0.0], np.cumsum(0.5 * (zd[1:] + zd[:-1]) * np.diff(t))])
+    res = Result(t=t, x=xs, u=uu, ref=ref, channels={"z": z, "z_dot": zd, "drag_force": np.zeros(n)},
+                 manifest={"parameters": P1.as_dict()})
+    return failed(res, fail_at) if fail_at is not None else res
+
+
+def failed(res, at=1.0, cause="test cause"):
+    """``res`` cut at ``at`` [s] and marked failed with ``cause``."""
+    k = int(np.searchsorted(res.t, at + 1e-12))
+    cut = {f: getattr(res, f)[:k] for f in ("t", "x", "u", "ref")}
+    ch = {nm: v[:k] for nm, v in res.channels.items()}
+    return dataclasses.replace(res, **cut, channels=ch, status="failed", failure_time=float(res.t[k - 1]),
+                               failure_cause=cause, failure_message=f"stopped: {cause}")
+
+
+def study(results=None, sweeps=None) -> Study:
+    res: dict[str, dict] = {}
+    for ref, r in (results or {}).items():
+        scen, _, rid = ref.partition("/")
+        res.setdefault(scen, {})[rid] = r
+    return Study(results=res, scenarios=SCEN, sweeps=sweeps or {})
+
+
+def row(key, st):
+    return evaluate_claim(next(c for c in CLAIMS if c.key == key), st)
+
+
+def decaying(off, rate=5.0):
+    return lambda t: off * np.exp(-rate * t)
+
+
+def ringing(off):
+    """Under-damped return: overshoots the reference by about 0.3 of the offset."""
+    return lambda t: off * np.exp(-2.0 * t) * np.cos(6.0 * t)
+
+
+def growing(off):
+    return lambda t: off * np.exp(2.0 * t)
+
+
+def sweep_items(axis, base, offsets, shape):
+    """``[(base, offset, Result)]``: ``shape(offset)`` gives the error on ``axis`` as a function of t."""
+    key = "e_phi" if axis == "phi" else "e_alpha"
+    return [(base, off, run(**{key: shape(off)})) for off in offsets]
+
+
+def doa_sweeps(lqr_alpha_ok=True, smc_ringing=False):
+    """The paper model's sweeps: LQR attracted up to 1 rad (alpha) and 15 rad (phi), SMC everywhere."""
+    a_off, p_off = (0.25, 0.5, 1.0, 1.25), (1.0, 5.0, 15.0, 30.0)
+
+    def lqr(limit):
+        return lambda off: decaying(off) if off <= limit else growing(off)
+
+    smc_shape = ringing if smc_ringing else decaying
+    alpha = (sweep_items("alpha", "lqr_table2_paper", a_off, lqr(1.0 if lqr_alpha_ok else 0.1))
+             + sweep_items("alpha", "smc_paper", a_off, smc_shape))
+    phi = (sweep_items("phi", "lqr_table2_paper", p_off, lambda off: ringing(off) if off <= 15 else growing(off))
+           + sweep_items("phi", "smc_paper", p_off, smc_shape))
+    return {"matlab_study": {"doa_alpha": alpha, "doa_phi": phi}}
+
+
+SMC3 = ("matlab_study/smc_paper", "matlab_study/smc_corrected", "matlab_study/smc_mujoco")
+STEERED = ("adams_study/steered_mujoco", "adams_study/steered_paper", "adams_study/steered_corrected")
+FLUID = [(f"fluid_vs_empty/smc_flow_{c}", f"fluid_vs_empty/smc_empty_{c}") for c in ("paper", "corrected", "mujoco")]
+ENERGY = [(f"matlab_study/smc_{c}", f"matlab_study/lqr_computed_{c}") for c in ("paper", "corrected", "mujoco")]
+
+
+def _steered(z_scale):
+    mj = run()
+    model = dataclasses.replace(mj, channels=dict(mj.channels, z=mj.channels["z"] * z_scale))
+    return {STEERED[0]: mj, STEERED[1]: model, STEERED[2]: mj}
+
+
+def _slowing(t, x):
+    """Steering held at 0.3 rad while the rotor slows: z' falls all along."""
+    x = x.copy()
+    x[:, 1], x[:, 2], x[:, 3] = 3.0 - t, 0.3, 0.0
+    return x
+
+
+#: key -> (study meeting the criterion, study missing it)
+CASES = {
+    "smc_accuracy": (
+        lambda: study({r: run(e_phi=0.01) for r in SMC3[1:] + ("adams_study/smc_corrected",)}),
+        lambda: study({r: run(e_phi=0.2) for r in SMC3[1:] + ("adams_study/smc_corrected",)})),
+    "smc_inputs": (lambda: study({r: run(u=(2.0, 0.5)) for r in SMC3}),
+                   lambda: study({r: run(u=(10.0, 0.5)) for r in SMC3})),
+    "lqr_inputs": (lambda: study({"matlab_study/lqr_table2_paper": run(u=(10.0, 15.0))}),
+                   lambda: study({"matlab_study/lqr_table2_paper": run(u=(1.0, 1.0))})),
+    # alpha_d peaks at 0.4 rad over 2 s: an error of amplitude 0.04 rad changing sign is 10 % with overshoot
+    "lqr_alpha_error": (
+        lambda: study({"matlab_study/lqr_table2_paper": run(e_alpha=lambda t: 0.04 * np.sin(np.pi * t))}),
+        lambda: study({"matlab_study/lqr_table2_paper": run(e_alpha=lambda t: 0.002 * np.sin(np.pi * t))})),
+    "table2_lqr": (lambda: study({"matlab_study/lqr_table2_paper": run()}),
+                   lambda: study({"matlab_study/lqr_table2_paper": run(fail_at=0.5)})),
+    "doa": (lambda: study(sweeps=doa_sweeps()), lambda: study(sweeps=doa_sweeps(lqr_alpha_ok=False))),
+    "overdamped": (lambda: study(sweeps=doa_sweeps()), lambda: study(sweeps=doa_sweeps(smc_ringing=True))),
+    "fluid_tracking": (lambda: study({r: run(e_phi=e) for a, b in FLUID for r, e in ((a, 0.012), (b, 0.010))}),
+                       lambda: study({r: run(e_phi=e) for a, b in FLUID for r, e in ((a, 0.05), (b, 0.010))})),
+    "fluid_input": (lambda: study({r: run(u=(tm, 0.0)) for a, b in FLUID for r, tm in ((a, 2.1), (b, 2.0))}),
+                    lambda: study({r: run(u=(tm, 0.0)) for a, b in FLUID for r, tm in ((a, 1.9), (b, 2.0))})),
+    "adams_ratio": (
+        lambda: study({"adams_study/smc_corrected": run(e_phi=0.001), "adams_study/fl_corrected": run(e_phi=0.01)}),
+        lambda: study({"adams_study/smc_corrected": run(e_phi=0.01), "adams_study/fl_corrected": run(e_phi=0.01)})),
+    "fl_fails": (lambda: study({"adams_study/fl_corrected": run(e_phi=0.3)}),
+                 lambda: study({"adams_study/fl_corrected": run(e_phi=0.01)})),
+    # the paper model's z off MuJoCo's by 10 % against the criterion's 3 %
+    "model_vs_adams": (lambda: study(_steered(1.0)), lambda: study(_steered(1.1))),
+    "kinematics": (lambda: study({"adams_study/smc_corrected": run()}),
+                   lambda: study({"adams_study/smc_corrected": run(z_dot_scale=0.9)})),
+    "axial_velocity": (lambda: study({r: run() for r in SMC3}),
+                       lambda: study({r: run(x=_slowing) for r in SMC3})),
+    "linear_rates": (lambda: study({r: run() for r in SMC3}),
+                     lambda: study({r: run(x=lambda t, x: x + np.stack([0 * t, np.sin(6 * t), 0 * t, 0 * t], -1))
+                                    for r in SMC3})),
+    # 401 samples: a ramp moves 0.25 % of its range per sample; a unit step moves 100 % at once
+    "inverse_dynamics": (
+        lambda: study({f"matlab_study/inverse_dynamics_{m}": run(u=(lambda t: t, lambda t: -t))
+                       for m in ("paper", "corrected")}),
+        lambda: study({f"matlab_study/inverse_dynamics_{m}": run(u=(lambda t: t, lambda t: (t > 1.0) * 1.0))
+                       for m in ("paper", "corrected")})),
+    "energy": (lambda: study({r: run(u=(tm, 0.0)) for a, b in ENERGY for r, tm in ((a, 3.0), (b, 1.0))}),
+               lambda: study({r: run(u=(tm, 0.0)) for a, b in ENERGY for r, tm in ((a, 1.0), (b, 3.0))})),
+}
+#: claims whose verdict does not depend on runs
+FIXED = {"wheel_path": NOT_CHECKABLE, "horizon": NOT_REPRODUCED}
+
+
+def test_every_claim_has_cases():
+    assert set(CASES) | set(FIXED) == set(KEYS)
+    assert len(set(KEYS)) == len(KEYS)
+
+
+@pytest.mark.parametrize("key", sorted(CASES))
+def test_claim_passes_and_fails_on_its_criterion(key):
+    good, bad = CASES[key]
+    r_good, r_bad = row(key, good()), row(key, bad())
+    assert r_good.verdict == REPRODUCED, r_good.why
+    assert r_bad.verdict == NOT_REPRODUCED, r_bad.why
+    assert len(r_good.values) == len(COLUMNS)
+    assert "criterion" in r_good.why
+
+
+@pytest.mark.parametrize("key", sorted(CASES))
+def test_claim_without_runs_is_not_checkable(key):
+    r = row(key, study())
+    assert r.verdict == NOT_CHECKABLE
+    assert "not run" in r.why or "did not run" in r.why or "missing" in r.why, r.why
+    assert any("not run" in v for v in r.values), r.values
+
+
+#: claims whose criterion judges a failed run itself (the run stopping is part of the physics)
+JUDGES_FAILURES = {"lqr_inputs": NOT_REPRODUCED, "lqr_alpha_error": NOT_REPRODUCED, "table2_lqr": NOT_REPRODUCED,
+                   "fl_fails": REPRODUCED, "kinematics": REPRODUCED, "doa": NOT_REPRODUCED,
+                   "overdamped": NOT_CHECKABLE}
+
+
+def _all_failed(st: Study) -> Study:
+    res = {s: {k: failed(r, 1.0) for k, r in d.items()} for s, d in st.results.items()}
+    sw = {s: {k: [(b, o, failed(r, 1.0)) for b, o, r in items] for k, items in d.items()} for s, d in st.sweeps.items()}
+    return Study(results=res, scenarios=st.scenarios, sweeps=sw)
+
+
+@pytest.mark.parametrize("key", sorted(CASES))
+def test_claim_on_failed_runs(key):
+    """Runs that stopped at t = 1 s: claims on finished runs are not checkable and say when and why."""
+    r = row(key, _all_failed(CASES[key][0]()))
+    assert r.verdict == JUDGES_FAILURES.get(key, NOT_CHECKABLE), r.why
+    if key not in JUDGES_FAILURES:
+        assert "failed at t = 1 s: test cause" in r.why, r.why
+    assert any("test cause" in v or "stops" in v for v in r.values), r.values
+
+
+def test_any_claim_judges_the_finished_runs_and_lists_the_others():
+    st = CASES["smc_inputs"][0]()
+    st.results["matlab_study"]["smc_paper"] = run(u=(50.0, 0.5), fail_at=0.4)  # would fail the criterion
+    r = row("smc_inputs", st)
+    assert r.verdict == REPRODUCED
+    assert "Left out: smc_paper failed at t = 0.4 s: test cause." in r.why
+    assert r.values[0].endswith("(failed at t = 0.4 s: test cause)")
+
+
+def test_all_claim_with_one_failed_run_is_not_checkable():
+    st = CASES["adams_ratio"][0]()
+    st.results["adams_study"]["fl_corrected"] = failed(st.results["adams_study"]["fl_corrected"], 0.3)
+    r = row("adams_ratio", st)
+    assert r.verdict == NOT_CHECKABLE
+    assert "fl_corrected failed at t = 0.3 s: test cause" in r.why
+    assert "not comparable: fl_corrected failed at t = 0.3 s" in r.values[2]
+
+
+def test_partial_horizon_is_flagged():
+    """The LQR start window is 0.5 s; a run of 0.2 s is judged but flagged."""
+    r = row("lqr_inputs", study({"matlab_study/lqr_table2_paper": run(u=(10.0, 15.0), t_end=0.2, n=201)}))
+    assert r.verdict == REPRODUCED
+    assert "Partial horizon (the criterion reads 0.5 s): lqr_table2_paper reached t = 0.2 s." in r.why
+
+
+def test_fixed_claims():
+    st = study()
+    for key, verdict in FIXED.items():
+        assert row(key, st).verdict == verdict
+    assert "alpha_d = pi/2 at t = 3.963 s" in row("horizon", st).values[0]
+    w = row("wheel_path", study({"matlab_study/smc_paper": run(e_phi=0.1)}))
+    # 0.1 rad of phi at R = 0.12 m is 0.012 m on the wall
+    assert w.values[0].startswith("LQR Table 2: not run; LQR computed: not run; SMC: 0.012 m at t = 2 s")
+
+
+def test_values_come_from_the_runs():
+    """Doubling FL's error halves the SMC/FL ratio printed in the MuJoCo column."""
+    import re
+
+    good = CASES["adams_ratio"][0]()
+    r1 = row("adams_ratio", good)
+    good.results["adams_study"]["fl_corrected"] = run(e_phi=0.02)
+    r2 = row("adams_ratio", good)
+    v1 = float(re.search(r"phi ([0-9.e+-]+)", r1.values[2]).group(1))
+    v2 = float(re.search(r"phi ([0-9.e+-]+)", r2.values[2]).group(1))
+    assert v1 == pytest.approx(0.1) and v2 == pytest.approx(0.05)
+
+
+def test_a_claim_that_raises_is_reported_not_fatal():
+    def boom(groups, s):
+        raise RuntimeError("broken criterion")
+
+    bad = Claim("boom", "a claim", "nowhere", "none", ("", "", ""), judged=(), criterion=boom)
+    rows = evaluate_claims(study(), claims=[bad, CLAIMS[0]])
+    assert rows[0].verdict == NOT_CHECKABLE and "RuntimeError: broken criterion" in rows[0].why
+    assert rows[1].key == CLAIMS[0].key
+
+
+def test_a_value_that_cannot_be_computed_is_na():
+    show = Show("x", ("matlab_study/smc_paper",), lambda r: f"{r.channels['no such channel']}")
+    c = Claim("na", "c", "s", "v", ((show,), "", ""), judged=(), criterion=lambda g, s: (None, "none"))
+    assert evaluate_claim(c, study({"matlab_study/smc_paper": run()})).values[0] == "x: n/a"
+
+
+def test_every_run_a_claim_reads_exists_in_the_shipped_scenarios():
+    """A misspelt run id would leave a claim 'not run' for ever."""
+    known = set()
+    for name, sc in SCEN.items():
+        known |= {f"{name}/{r.id}" for r in sc.runs}
+        known |= {f"{name}/sweep:{sw.id}" for sw in sc.sweeps}
+        known |= {f"{name}/{rid}" for v in sc.validation for rid in v.result_ids}
+    read = set()
+    for c in CLAIMS:
+        read |= {r for g in c.judged for r in g}
+        read |= {r for col in c.columns if not isinstance(col, str) for s in col for r in s.runs}
+    assert read - known == set()
+
+
+def test_claims_do_not_simulate():
+    """Evaluating every claim on synthetic results imports no plant, validation run or step runner."""
+    code = ("import sys; sys.path.insert(0, 'tests'); import test_claims as t; from pipesim.study.claims import "
+            "evaluate_claims; [evaluate_claims(g()) for g, _ in t.CASES.values()]; "
+            "print(sorted(m for m in ('pipesim.plants.mujoco_plant', 'pipesim.study.validation', 'mujoco', "
+            "'pipesim.dynamics') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
