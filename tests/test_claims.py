@@ -252,6 +252,16 @@ def test_fixed_claims():
     assert w.values[0].startswith("LQR Table 2: not run; LQR computed: not run; SMC: 0.012 m at t = 2 s")
 
 
+def test_screw_relation_uses_the_recorded_contact_radius():
+    """A run in a pipe of radius 0.11 m (legs pushed in by 1 cm) obeys z' = rho tan(alpha) phi', not R."""
+    rho = R - 0.01
+    res = run(z_dot_scale=rho / R)
+    seated = dataclasses.replace(res, manifest=dict(res.manifest, plant={"seated": {"pipe_radius": rho}}))
+    assert row("kinematics", study({"adams_study/smc_corrected": seated})).verdict == REPRODUCED
+    # the same samples read with the robot's own R = 0.12 m leave an 8 % slip, beyond the 3 % criterion
+    assert row("kinematics", study({"adams_study/smc_corrected": res})).verdict == NOT_REPRODUCED
+
+
 def test_values_come_from_the_runs():
     """Doubling FL's error halves the SMC/FL ratio printed in the MuJoCo column."""
     import re

@@ -269,8 +269,15 @@ def _fl(rid: str) -> str:
     return f"{F}/{rid}"
 
 
-def _robot_radius(res) -> float:
-    """``R = b + r`` [m] of the parameter set the run recorded in its manifest."""
+def _contact_radius(res) -> float:
+    """Radius [m] at which the run's wheels touch the wall, from its manifest.
+
+    The seated robot's ``pipe_radius`` the plant recorded (``plant.seated``), else ``R = b + r``
+    of the recorded parameter set (a pipe of the robot's own radius).
+    """
+    seated = (res.manifest.get("plant") or {}).get("seated") or {}
+    if "pipe_radius" in seated:
+        return float(seated["pipe_radius"])
     from pipesim.params import RobotParams
 
     return RobotParams(**res.manifest["parameters"]).pipe_radius
@@ -296,7 +303,7 @@ def _alpha_rel_err(r) -> float:
 def _screw_slip(r) -> float:
     """max ``|z' - R tan(alpha) phi'|`` over max ``|z'|`` (Eq. 1's residual, relative)."""
     zd = np.asarray(r.channels["z_dot"])
-    sl = zd - _robot_radius(r) * np.tan(r.x[:, 2]) * r.x[:, 1]
+    sl = zd - _contact_radius(r) * np.tan(r.x[:, 2]) * r.x[:, 1]
     return float(np.max(np.abs(sl)) / max(float(np.max(np.abs(zd))), 1e-12))
 
 
@@ -515,7 +522,7 @@ def _crit_overdamped(groups, s):
 
 
 def _wheel_text(r) -> str:
-    return f"{_f(float(analysis.wheel_path_error(r, _robot_radius(r))[-1]), 'm')} at t = {_horizon(r):.3g} s"
+    return f"{_f(float(analysis.wheel_path_error(r, _contact_radius(r))[-1]), 'm')} at t = {_horizon(r):.3g} s"
 
 
 def _wheel_col(suffix: str) -> tuple[Show, ...]:

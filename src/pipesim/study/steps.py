@@ -144,15 +144,17 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
 def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None,
                      metadata: Mapping | None = None) -> dict[str, object]:
     """Parts ``paper``, ``corrected`` (see module docstring); ``base`` gives params, reference, pipe, gravity."""
+    from pipesim.pipe import Pipe
     from pipesim.references import make_reference
     from pipesim.simulate import Result
     from pipesim.study import analysis
 
     params = _params(base)
+    pipe = Pipe.parse(base.pipe)
     ref = make_reference(base.reference)
     t = np.linspace(0.0, t_end, INVERSE_DYNAMICS_SAMPLES)
     r = ref.sample(t)
-    zd, z = analysis.reference_axial(r, t, params.pipe_radius)
+    zd, z = analysis.reference_axial(r, t, pipe.radius_for(params))
     out = {}
     for part in STEPS["inverse_dynamics"].parts:
         t0 = time.perf_counter()
@@ -160,8 +162,10 @@ def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None,
         bad = np.nonzero(~np.all(np.isfinite(u), axis=1))[0]
         n = int(bad[0]) if bad.size else len(t)
         failed = n < len(t)
-        manifest = {"parameters": params.as_dict(), "model": part, "reference": ref.describe(),
-                    "pipe": str(base.pipe), "gravity": base.gravity, **dict(metadata or {}), "part": part}
+        manifest = {"parameters": params.as_dict(), "reference": ref.describe(), "gravity": base.gravity,
+                    "plant": {"plant": "inverse dynamics", "model": part, "pipe": pipe.as_dict(),
+                              "seated": pipe.seated_summary(params)},
+                    **dict(metadata or {}), "part": part}
         out[part] = Result(
             t=t[:n].copy(), x=r[:n][:, [0, 1, 3, 4]].copy(), u=u[:n].copy(), ref=r[:n].copy(),
             channels={"z": z[:n].copy(), "z_dot": zd[:n].copy(), "drag_force": np.zeros(n)},
