@@ -10,9 +10,6 @@ check the direction of each criterion, not its rounding.
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -305,11 +302,24 @@ def test_every_run_a_claim_reads_exists_in_the_shipped_scenarios():
     assert read - known == set()
 
 
-def test_claims_do_not_simulate():
-    """Evaluating every claim on synthetic results imports no plant, validation run or step runner."""
-    code = ("import sys; sys.path.insert(0, 'tests'); import test_claims as t; from pipesim.study.claims import "
-            "evaluate_claims; [evaluate_claims(g()) for g, _ in t.CASES.values()]; "
-            "print(sorted(m for m in ('pipesim.plants.mujoco_plant', 'pipesim.study.validation', 'mujoco', "
-            "'pipesim.dynamics') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+def test_claims_do_not_simulate(monkeypatch):
+    """Every way to run a plant raises here; every claim still evaluates on the recorded results."""
+    import importlib
+
+    import pipesim.plants
+    import pipesim.simulate
+    import pipesim.study.steps
+    import pipesim.study.validation
+
+    runs_execute = importlib.import_module("pipesim.runs.execute")  # the module, not the function it exports
+
+    def forbidden(*a, **k):
+        raise AssertionError("a claim tried to simulate")
+
+    for mod, name in ((pipesim.simulate, "simulate"), (runs_execute, "execute"),
+                      (runs_execute, "build_run"), (pipesim.plants, "make_plant"),
+                      (pipesim.study.steps, "run_step"), (pipesim.study.validation, "dynamics_comparison")):
+        monkeypatch.setattr(mod, name, forbidden)
+    for key, (good, _) in CASES.items():
+        rows = {r.key: r for r in evaluate_claims(good())}
+        assert "raised" not in rows[key].why and rows[key].verdict == REPRODUCED, rows[key].why
