@@ -218,7 +218,7 @@ def test_bad_controller_options_are_refused(tmp_path):
         design_lqr(m, operating_point=(0, 1, 1.6, 0))
     with pytest.raises(ConfigError, match="needs --inputs FILE.csv"):
         make_controller("none")
-    with pytest.raises(ConfigError, match="controller must be one of smc, fl, lqr, none, got 'pid'"):
+    with pytest.raises(ConfigError, match="controller must be one of smc, fl, lqr, steer, none, got 'pid'"):
         make_controller("pid", model=m)
     with pytest.raises(ConfigError, match="kp must be a number or a pair"):
         FeedbackLinearization(m, kp=(1, 2, 3))

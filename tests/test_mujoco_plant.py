@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from pipesim.controllers import SteeringHold
 from pipesim.study import validation as mv
 from pipesim.loads.laws import SinDisturbance
 from pipesim.errors import ConfigError, SimulationFailure
@@ -238,11 +239,10 @@ def test_slip_is_detected():
     p = with_overrides(T1, SLIP_OVERRIDES)
     plant = MujocoPlant(p, pipe="vertical")
     plant.reset(np.array([0.0, 0.0, 1.2, 0.0]))
-    steer = mv.SteeringLaw(plant.analytic, lambda t: 1.2, omega=200.0)
+    steer = SteeringHold(plant.analytic, omega=200.0)
     with pytest.raises(SimulationFailure) as exc:
         for _ in range(500):
-            x = plant.state
-            plant.step((0.0, steer(plant.t, x)))
+            plant.step(steer.call_scalar(plant.t, plant.state, mv.alpha_sample(1.2)))
     assert exc.value.cause == "slip", str(exc.value)
     assert 0 < exc.value.time < 0.1 and "screw slip" in str(exc.value)  # measured: 8 ms
 

@@ -1,4 +1,4 @@
-"""Controllers: feedback linearization, sliding mode, LQR and open-loop replay.
+"""Controllers: feedback linearization, sliding mode, LQR, steering hold and open-loop replay.
 
 :data:`CONTROLLERS` is the registry of controller names, factories and options;
 :func:`make_controller` builds one by name for the CLI, run descriptions and scripts. The
@@ -14,6 +14,7 @@ from pipesim.controllers.lqr import (DEFAULT_ACCEL_SCALE, DEFAULT_OPERATING_POIN
                                      GAIN_SOURCES, TABLE2_LQR, LQRController, design_lqr, linearize)
 from pipesim.controllers.openloop import INTERPOLATIONS, OpenLoopReplay
 from pipesim.controllers.smc import SWITCHING_FUNCTIONS, TABLE2_SMC, SlidingModeController
+from pipesim.controllers.steering import DEFAULT_STEERING_OMEGA, SteeringHold
 from pipesim.dynamics.base import AnalyticModel
 from pipesim.errors import ConfigError
 from pipesim.loads.laws import check_loads
@@ -21,7 +22,7 @@ from pipesim.registry import Entry, Option, Registry
 
 __all__ = [
     "Controller", "ModelBasedController", "FeedbackLinearization", "SlidingModeController",
-    "LQRController", "OpenLoopReplay", "design_lqr", "linearize", "make_controller",
+    "LQRController", "SteeringHold", "OpenLoopReplay", "design_lqr", "linearize", "make_controller",
     "CONTROLLERS", "CONTROLLER_NAMES", "model_based", "TABLE2_LQR", "TABLE2_SMC",
 ]
 
@@ -70,6 +71,13 @@ CONTROLLERS = Registry.of("controller", [
         Option("accel_scale", "vector", DEFAULT_ACCEL_SCALE, "Bryson scales of the accelerations", size=2),
         Option("control_dt", "positive", 1e-3, "control interval of the discrete design [s] (a run sets its own)"),
     )),
+    Entry("steer", model_based(SteeringHold), "steering hold of the validation runs: T_s takes alpha to "
+          "the reference's alpha_d, T_m constant", (
+        Option("omega", "positive", DEFAULT_STEERING_OMEGA, "double pole of the steering error [rad/s]",
+               flag="--steer-omega"),
+        Option("motor_torque", "number", 0.0, "constant motor torque T_m [N m]", flag="--motor-torque"),
+        Option("feedforward", "bool", False, "add the reference's alpha_d'' + 2 omega alpha_d'"),
+    )),
     Entry("none", _replay, "open-loop replay of recorded inputs t,T_m,T_s", (
         Option("interpolation", "choice", "zoh", "between input samples", choices=INTERPOLATIONS,
                flag="--interpolation"),
@@ -85,7 +93,7 @@ def make_controller(name: str, *, model=None, inputs=None, loads=(), compensate:
     Parameters
     ----------
     name : str
-        A name of :data:`CONTROLLERS` (``smc``, ``fl``, ``lqr``, ``none``).
+        A name of :data:`CONTROLLERS` (``smc``, ``fl``, ``lqr``, ``steer``, ``none``).
     model : AnalyticModel
         Internal model (required by the model-based controllers), e.g. ``make_model("corrected", params)``.
     inputs : str or Path

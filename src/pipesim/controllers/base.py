@@ -17,6 +17,8 @@ plant's. Loads (drag, disturbance) are known to a controller only if it is given
 
 from __future__ import annotations
 
+import functools
+import math
 from abc import ABC, abstractmethod
 from typing import Sequence
 
@@ -80,22 +82,45 @@ class ModelBasedController(Controller):
         self.model = model
         self.compensate = bool(compensate)
         self.loads = tuple(loads) if compensate else ()
-        self._terms = model.terms_scalar
-        self._sload = scalar_load_fn(self.loads, model) if self.compensate else None
-        self._aload = array_load_fn(self.loads, model) if self.compensate else None
+        # the model's equations once for both namespaces: (m_phi, h_phi, h_alpha); m_alpha is constant
+        self._terms = model._terms
+        self._m_alpha = float(model.mass(np.zeros(4))[1])
+        # ``ops -> fn(t, phid, a, ad, m_phi) -> (Q_phi, Q_alpha, F_axial)``, or None without compensation
+        sload = scalar_load_fn(self.loads, model)
+        self._load_fn = {math: sload, np: array_load_fn(self.loads, model)} if sload is not None else None
+        # the float path straight into the law (a partial costs less than a method calling it)
+        self.call_scalar = functools.partial(self._law, math)
 
-    def _apply(self, t, x, a_cmd0, a_cmd1) -> np.ndarray:
-        """``u = M(x) a_cmd + h(x) - Q_est`` for arrays: ``x`` (..., 4), ``a_cmd*`` (...) -> (..., 2)."""
-        phid, a, ad = x[..., 1], x[..., 2], x[..., 3]
-        m_phi, m_a, h_phi, h_a = self.model.terms_array(phid, a, ad)
+    @abstractmethod
+    def _law(self, ops, t, x, r):
+        """The control law, once: ``(T_m, T_s)`` [N m].
+
+        ``ops`` is :mod:`math` (``x`` 4 floats, ``r`` 6 floats; returns two floats) or numpy
+        (``x`` an array (4, ...) and ``r`` (6, ...), i.e. the components first; returns arrays).
+        """
+
+    def __call__(self, t, x, r):
+        x = np.asarray(x, dtype=float)
+        r = np.asarray(r, dtype=float)
+        u0, u1 = self._law(np, t, np.moveaxis(x, -1, 0), np.moveaxis(r, -1, 0))
+        shape = np.broadcast_shapes(x.shape[:-1], r.shape[:-1])
+        return np.stack([np.broadcast_to(u0, shape), np.broadcast_to(u1, shape)], axis=-1)
+
+    def call_scalar(self, t, x, r):
+        """The law for floats (replaced per instance by a partial of :meth:`_law` with :mod:`math`)."""
+        return self._law(math, t, x, r)
+
+    def _apply(self, ops, t, phid, a, ad, a_cmd0, a_cmd1):
+        """``u = M(x) a_cmd + h(x) - Q_est`` [N m] at ``(phi', alpha, alpha')`` for commanded
+        accelerations ``a_cmd`` [rad/s^2]; floats or arrays as ``ops``."""
+        m_phi, h_phi, h_a = self._terms(ops, phid, a, ad)
         u0 = m_phi * a_cmd0 + h_phi
-        u1 = m_a * a_cmd1 + h_a
-        if self._aload is not None:
-            qp, qa, _ = self._aload(t, phid, a, ad, m_phi)
+        u1 = self._m_alpha * a_cmd1 + h_a
+        if self._load_fn is not None:
+            qp, qa, _ = self._load_fn[ops](t, phid, a, ad, m_phi)
             u0 = u0 - qp
             u1 = u1 - qa
-        u0, u1 = np.broadcast_arrays(u0, u1)
-        return np.stack([u0, u1], axis=-1)
+        return u0, u1
 
     def load_estimate(self, t: float, x: np.ndarray) -> np.ndarray | None:
         """Estimated ``q_ext`` (..., 2) [N m] of the known loads, or None without compensation."""

@@ -16,8 +16,6 @@ Default gains put both error channels at a critically damped double pole at -20 
 
 from __future__ import annotations
 
-import numpy as np
-
 from pipesim.controllers.base import ModelBasedController, as_pair
 
 __all__ = ["FeedbackLinearization"]
@@ -43,25 +41,11 @@ class FeedbackLinearization(ModelBasedController):
         self.kp = as_pair(kp, name="kp")
         self.kd = as_pair(kd, name="kd")
 
-    def __call__(self, t, x, r):
-        x = np.asarray(x, dtype=float)
-        r = np.asarray(r, dtype=float)
-        v0 = r[..., 2] - self.kd[0] * (x[..., 1] - r[..., 1]) - self.kp[0] * (x[..., 0] - r[..., 0])
-        v1 = r[..., 5] - self.kd[1] * (x[..., 3] - r[..., 4]) - self.kp[1] * (x[..., 2] - r[..., 3])
-        return self._apply(t, x, v0, v1)
-
-    def call_scalar(self, t, x, r):
+    def _law(self, ops, t, x, r):
         phi, phid, a, ad = x
-        m_phi, m_a, h_phi, h_a = self._terms(phid, a, ad)
         v0 = r[2] - self.kd[0] * (phid - r[1]) - self.kp[0] * (phi - r[0])
         v1 = r[5] - self.kd[1] * (ad - r[4]) - self.kp[1] * (a - r[3])
-        u0 = m_phi * v0 + h_phi
-        u1 = m_a * v1 + h_a
-        if self._sload is not None:
-            qp, qa, _ = self._sload(t, phid, a, ad, m_phi)
-            u0 -= qp
-            u1 -= qa
-        return u0, u1
+        return self._apply(ops, t, phid, a, ad, v0, v1)
 
     def describe(self):
         d = super().describe()

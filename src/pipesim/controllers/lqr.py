@@ -178,29 +178,16 @@ class LQRController(ModelBasedController):
         self.K = np.ascontiguousarray(K)
         self._Kt = tuple(tuple(float(v) for v in row) for row in self.K)
 
-    def __call__(self, t, x, r):
-        x = np.asarray(x, dtype=float)
-        r = np.asarray(r, dtype=float)
-        xr = r[..., [0, 1, 3, 4]]
-        u = -(x - xr) @ self.K.T
-        if self.feedforward == "inverse":
-            aref = r[..., [2, 5]]
-            u = u + self.model.inverse_dynamics(xr, aref, self.load_estimate(t, xr))
-        return u
-
-    def call_scalar(self, t, x, r):
-        e = (x[0] - r[0], x[1] - r[1], x[2] - r[3], x[3] - r[4])
+    def _law(self, ops, t, x, r):
+        e0, e1, e2, e3 = x[0] - r[0], x[1] - r[1], x[2] - r[3], x[3] - r[4]
         k0, k1 = self._Kt
-        u0 = -(k0[0] * e[0] + k0[1] * e[1] + k0[2] * e[2] + k0[3] * e[3])
-        u1 = -(k1[0] * e[0] + k1[1] * e[1] + k1[2] * e[2] + k1[3] * e[3])
+        u0 = -(k0[0] * e0 + k0[1] * e1 + k0[2] * e2 + k0[3] * e3)
+        u1 = -(k1[0] * e0 + k1[1] * e1 + k1[2] * e2 + k1[3] * e3)
         if self.feedforward == "inverse":
-            m_phi, m_a, h_phi, h_a = self._terms(r[1], r[3], r[4])
-            u0 += m_phi * r[2] + h_phi
-            u1 += m_a * r[5] + h_a
-            if self._sload is not None:
-                qp, qa, _ = self._sload(t, r[1], r[3], r[4], m_phi)
-                u0 -= qp
-                u1 -= qa
+            # inverse dynamics of the internal model along the reference
+            f0, f1 = self._apply(ops, t, r[1], r[3], r[4], r[2], r[5])
+            u0 = u0 + f0
+            u1 = u1 + f1
         return u0, u1
 
     def describe(self):

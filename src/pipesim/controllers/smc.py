@@ -38,20 +38,20 @@ SWITCHING_FUNCTIONS = ("tanh", "sat", "sign")
 TABLE2_SMC = {"c": (80.0, 30.0), "eta": (60.0, 20.0)}
 
 
-def _sw_np(kind: str, y: np.ndarray) -> np.ndarray:
-    if kind == "tanh":
-        return np.tanh(y)
-    if kind == "sat":
-        return np.clip(y, -1.0, 1.0)
-    return np.sign(y)
+def _sat(y: float) -> float:
+    return -1.0 if y < -1.0 else (1.0 if y > 1.0 else y)
 
 
-def _sw_f(kind: str):
-    if kind == "tanh":
-        return math.tanh
-    if kind == "sat":
-        return lambda y: -1.0 if y < -1.0 else (1.0 if y > 1.0 else y)
-    return lambda y: 1.0 if y > 0 else (-1.0 if y < 0 else 0.0)
+def _sign(y: float) -> float:
+    return 1.0 if y > 0 else (-1.0 if y < 0 else 0.0)
+
+
+#: Each switching function for floats (:mod:`math`) and for arrays (numpy).
+_SWITCHING = {
+    "tanh": {math: math.tanh, np: np.tanh},
+    "sat": {math: _sat, np: lambda y: np.clip(y, -1.0, 1.0)},
+    "sign": {math: _sign, np: np.sign},
+}
 
 
 class SlidingModeController(ModelBasedController):
@@ -84,7 +84,7 @@ class SlidingModeController(ModelBasedController):
         self.eta = as_pair(eta, name="eta")
         self.switching = switching
         self.boundary_layer = as_pair(boundary_layer, name="boundary_layer")
-        self._sw = _sw_f(switching)
+        self._sw = _SWITCHING[switching]
 
     def sliding_variable(self, x, r) -> np.ndarray:
         """``s = c e + e'`` per channel, shape ``(..., 2)`` [rad/s]."""
@@ -94,36 +94,17 @@ class SlidingModeController(ModelBasedController):
         ed = np.stack([x[..., 1] - r[..., 1], x[..., 3] - r[..., 4]], axis=-1)
         return np.asarray(self.c) * e + ed
 
-    def __call__(self, t, x, r):
-        x = np.asarray(x, dtype=float)
-        r = np.asarray(r, dtype=float)
-        (c0, c1), (e0, e1), (b0, b1) = self.c, self.eta, self.boundary_layer
-        ed0 = x[..., 1] - r[..., 1]
-        ed1 = x[..., 3] - r[..., 4]
-        s0 = c0 * (x[..., 0] - r[..., 0]) + ed0
-        s1 = c1 * (x[..., 2] - r[..., 3]) + ed1
-        a0 = r[..., 2] - c0 * ed0 - e0 * _sw_np(self.switching, s0 / b0)
-        a1 = r[..., 5] - c1 * ed1 - e1 * _sw_np(self.switching, s1 / b1)
-        return self._apply(t, x, a0, a1)
-
-    def call_scalar(self, t, x, r):
+    def _law(self, ops, t, x, r):
         phi, phid, a, ad = x
-        m_phi, m_a, h_phi, h_a = self._terms(phid, a, ad)
-        c0, c1 = self.c
+        (c0, c1), (e0, e1), (b0, b1) = self.c, self.eta, self.boundary_layer
+        sw = self._sw[ops]
         ed0 = phid - r[1]
         ed1 = ad - r[4]
         s0 = c0 * (phi - r[0]) + ed0
         s1 = c1 * (a - r[3]) + ed1
-        sw = self._sw
-        a0 = r[2] - c0 * ed0 - self.eta[0] * sw(s0 / self.boundary_layer[0])
-        a1 = r[5] - c1 * ed1 - self.eta[1] * sw(s1 / self.boundary_layer[1])
-        u0 = m_phi * a0 + h_phi
-        u1 = m_a * a1 + h_a
-        if self._sload is not None:
-            qp, qa, _ = self._sload(t, phid, a, ad, m_phi)
-            u0 -= qp
-            u1 -= qa
-        return u0, u1
+        a0 = r[2] - c0 * ed0 - e0 * sw(s0 / b0)
+        a1 = r[5] - c1 * ed1 - e1 * sw(s1 / b1)
+        return self._apply(ops, t, phid, a, ad, a0, a1)
 
     def describe(self):
         d = super().describe()

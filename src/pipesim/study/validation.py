@@ -12,18 +12,20 @@ Steering. The corrected model's steering equation
 model amplifies a 1e-6 rad change of ``alpha(0)`` about 760-fold over 2 s (Table 1, horizontal)
 and reaches pi/2 within 1.1-1.6 s in the vertical pipe
 (:func:`open_loop_sensitivity`). The dynamics comparisons therefore replay an open-loop ``T_m``
-profile and hold or move ``alpha`` with the same steering law, ``T_s = h_alpha(x) +
-m_alpha (w^2 (a_ref - a) - 2 w a')``, evaluated on each plant's own state.
+profile and hold or move ``alpha`` with the same steering law,
+:class:`~pipesim.controllers.steering.SteeringHold` (``T_s = h_alpha(x) + m_alpha (w^2 (a_ref - a)
+- 2 w a')``), evaluated on each plant's own state.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
 
+from pipesim.controllers.steering import SteeringHold
 from pipesim.loads.laws import Eq60Drag
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.params import RobotParams, with_overrides
@@ -32,7 +34,7 @@ from pipesim.plants.analytic import AnalyticPlant
 from pipesim.plants.mujoco_plant import MujocoPlant
 
 __all__ = [
-    "SteeringLaw", "kinematic_ratio", "rolling_resistance", "dynamics_comparison", "rest_normal_forces",
+    "alpha_sample", "kinematic_ratio", "rolling_resistance", "dynamics_comparison", "rest_normal_forces",
     "drag_torque_check", "open_loop_sensitivity", "profile_alpha_ref", "profile_motor_torque",
 ]
 
@@ -42,18 +44,9 @@ def _rrms(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(b**2)))
 
 
-@dataclass(frozen=True)
-class SteeringLaw:
-    """``T_s = h_alpha(x) + m_alpha (omega^2 (a_ref(t) - a) - 2 omega a')`` [N m] (critically damped)."""
-
-    model: CorrectedModel
-    alpha_ref: Callable[[float], float]
-    omega: float = 60.0
-
-    def __call__(self, t: float, x: np.ndarray) -> float:
-        _, m_alpha, _, h_alpha = self.model.terms_scalar(x[1], x[2], x[3])
-        w = self.omega
-        return h_alpha + m_alpha * (w * w * (self.alpha_ref(t) - x[2]) - 2.0 * w * x[3])
+def alpha_sample(alpha: float) -> tuple[float, ...]:
+    """A reference sample that asks :class:`SteeringHold` for ``alpha`` [rad] (phi entries unused)."""
+    return (0.0, 0.0, 0.0, alpha, 0.0, 0.0)
 
 
 def kinematic_ratio(params: RobotParams, pipe: Pipe | str, alpha: float, *, phi_dot: float = 5.0,
@@ -67,14 +60,15 @@ def kinematic_ratio(params: RobotParams, pipe: Pipe | str, alpha: float, *, phi_
     """
     plant = MujocoPlant(params, pipe=pipe, **plant_opts)
     cm = plant.analytic
-    steer = SteeringLaw(cm, lambda t: alpha, omega=200.0)
+    steer = SteeringHold(cm, omega=200.0).call_scalar
+    hold = alpha_sample(alpha)
     plant.reset(np.array([0.0, phi_dot, alpha, 0.0]))
     n = int(round(t_end / plant.control_dt))
     zd, screw, aerr, pd = [], [], [], []
     for _ in range(n):
         x = plant.state
         m_phi, _, h_phi, _ = cm.terms_scalar(x[1], x[2], x[3])
-        plant.step((h_phi + 50.0 * m_phi * (phi_dot - x[1]), steer(plant.t, x)))
+        plant.step((h_phi + 50.0 * m_phi * (phi_dot - x[1]), steer(plant.t, x, hold)[1]))
         if plant.t > t_skip:
             x = plant.state
             zd.append(plant.z_dot)
@@ -131,7 +125,7 @@ def profile_motor_torque(model: CorrectedModel, t: float) -> float:
 def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True, t_end: float = 2.0,
                         steering: str = "feedback", phi_dot0: float = 2.0, against: str = "corrected",
                         **plant_opts) -> dict:
-    """Replay :func:`profile_motor_torque` on both plants; ``alpha`` by :class:`SteeringLaw` tracking
+    """Replay :func:`profile_motor_torque` on both plants; ``alpha`` by :class:`SteeringHold` tracking
     :func:`profile_alpha_ref` (``steering="feedback"``, each plant's own state) or the analytic
     run's ``T_s`` sequence replayed open loop (``steering="open"``).
 
@@ -148,8 +142,9 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
     am = make_model(against, params, pipe=pipe, gravity=gravity)
     ana = AnalyticPlant(am, control_dt=plant.control_dt)
-    steer = SteeringLaw(cm, profile_alpha_ref)
-    steer_ana = SteeringLaw(am, profile_alpha_ref) if against != "corrected" else steer
+    motor = functools.partial(profile_motor_torque, cm)
+    steer = SteeringHold(cm, motor_torque=motor)
+    steer_ana = SteeringHold(am, motor_torque=motor) if against != "corrected" else steer
     x0 = np.array([0.0, phi_dot0, profile_alpha_ref(0.0), 0.0])
     ana.reset(x0)
     plant.reset(x0)
@@ -159,7 +154,7 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     for k in range(n):
         t = k * dt
         x = ana.state
-        u = np.array([profile_motor_torque(cm, t), steer_ana(t, x)])
+        u = np.array(steer_ana.call_scalar(t, x, alpha_sample(profile_alpha_ref(t))))
         ts_seq.append(u[1])
         ana.step(u)
         xa.append(ana.state)
@@ -169,8 +164,8 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     for k in range(n):
         t = k * dt
         x = plant.state
-        t_s = ts_seq[k] if steering == "open" else steer(t, x)
-        plant.step((profile_motor_torque(cm, t), t_s))
+        u = steer.call_scalar(t, x, alpha_sample(profile_alpha_ref(t)))
+        plant.step((u[0], ts_seq[k]) if steering == "open" else u)
         xm.append(plant.state)
         zm.append(plant.z)
         ch = plant.channels()
@@ -195,7 +190,7 @@ def open_loop_sensitivity(params: RobotParams, pipe: str, *, gravity: bool = Tru
     from pipesim.errors import SimulationFailure
 
     cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
-    steer = SteeringLaw(cm, profile_alpha_ref)
+    steer = SteeringHold(cm, motor_torque=functools.partial(profile_motor_torque, cm))
     a, b = AnalyticPlant(cm, control_dt=1e-3), AnalyticPlant(cm, control_dt=1e-3)
     x0 = np.array([0.0, 2.0, profile_alpha_ref(0.0), 0.0])
     a.reset(x0)
@@ -203,7 +198,7 @@ def open_loop_sensitivity(params: RobotParams, pipe: str, *, gravity: bool = Tru
     worst = 0.0
     for k in range(int(round(t_end / 1e-3))):
         t = k * 1e-3
-        u = np.array([profile_motor_torque(cm, t), steer(t, a.state)])
+        u = np.array(steer.call_scalar(t, a.state, alpha_sample(profile_alpha_ref(t))))
         a.step(u)
         try:
             b.step(u)
@@ -234,7 +229,8 @@ def drag_torque_check(params: RobotParams, *, alpha: float = 0.5, phi_dot: float
     for label, loads in (("none", []), ("drag", [drag])):
         plant = MujocoPlant(params, pipe="horizontal", gravity=False, loads=loads, **plant_opts)
         cm = plant.analytic
-        steer = SteeringLaw(cm, lambda t: alpha, omega=200.0)
+        steer = SteeringHold(cm, omega=200.0).call_scalar
+        hold = alpha_sample(alpha)
         plant.reset(np.array([0.0, phi_dot, alpha, 0.0]))
         kp, ki = 2.0, 200.0
         integ = 0.0
@@ -245,7 +241,7 @@ def drag_torque_check(params: RobotParams, *, alpha: float = 0.5, phi_dot: float
             err = phi_dot - x[1]
             integ += err * plant.control_dt
             u_m = kp * err + ki * integ
-            plant.step((u_m, steer(plant.t, x)))
+            plant.step((u_m, steer(plant.t, x, hold)[1]))
             if loads:
                 rec = plant.channels()["drag_force"]
                 expect = float(drag.axial_force(0.0, x, z_dot_now))
