@@ -48,6 +48,19 @@ def test_run_open_loop_replay_and_options(tmp_path, capsys):
     assert man["control_dt"] == 5e-4 and man["controller"]["interpolation"] == "zoh"
 
 
+def test_run_steering_hold_by_name_with_its_flags(tmp_path, capsys):
+    status, stdout, stderr = _run(capsys, "--controller", "steer", "--motor-torque", "0.05", "--steer-omega", "80",
+                                  "--reference", "eq61", "--t-end", "0.2", "--out", str(tmp_path / "s"))
+    assert status == 0, stderr
+    with open(tmp_path / "s" / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {float(r["T_m"]) for r in rows} == {0.05}
+    man = json.loads((tmp_path / "s" / "manifest.json").read_text())
+    assert man["controller"]["controller"] == "steer" and man["controller"]["omega"] == 80.0
+    status, _, stderr = _run(capsys, "--controller", "smc", "--motor-torque", "0.05", "--out", str(tmp_path / "x"))
+    assert status == 2 and "--motor-torque applies to --controller steer only, got --controller smc" in stderr
+
+
 def test_run_paper_model_continuous_and_lqr_options(tmp_path, capsys):
     status, stdout, stderr = _run(capsys, "--model", "paper", "--controller-model", "paper", "--controller", "smc",
                                   "--hold", "continuous", "--integrator", "rk4", "--switching", "sat",
@@ -65,7 +78,7 @@ def test_run_paper_model_continuous_and_lqr_options(tmp_path, capsys):
     (["--set", "normal_force"], r"--set expects KEY=VALUE, got 'normal_force'"),
     (["--set", "normal_force=abc"], r"--set normal_force=... expects a number, got 'abc'"),
     (["--set", "rotor_mass=0"], r"parameter rotor_mass must be > 0, got 0.0"),
-    (["--controller", "pid"], r"--controller must be one of smc, fl, lqr, none, got 'pid'"),
+    (["--controller", "pid"], r"--controller must be one of smc, fl, lqr, steer, none, got 'pid'"),
     (["--controller-model", "exact"], r"--controller-model must be one of corrected, paper, got 'exact'"),
     (["--reference", "eq99"], r"--reference must be one of eq50, eq61, none \(open loop\) or a CSV file, got 'eq99'"),
     (["--t-end", "4"], r"reaches \|alpha\| >= 1.4 rad .* at t = 3.742 s"),

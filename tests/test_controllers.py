@@ -7,8 +7,8 @@ import pytest
 
 from pipesim import load_params
 from pipesim.controllers import (
-    TABLE2_LQR, FeedbackLinearization, LQRController, OpenLoopReplay, SlidingModeController, design_lqr,
-    linearize, make_controller,
+    TABLE2_LQR, FeedbackLinearization, LQRController, OpenLoopReplay, SlidingModeController, SteeringHold,
+    design_lqr, linearize, make_controller,
 )
 from pipesim.loads.laws import make_disturbance, make_drag
 from pipesim.dynamics import make_model
@@ -161,20 +161,28 @@ def test_computed_lqr_tracks_eq61(table, gains):
 
 # ---- interfaces ------------------------------------------------------------------------------
 @pytest.mark.parametrize("name,opts", [("smc", {}), ("smc", {"switching": "sat"}), ("smc", {"switching": "sign"}),
-                                       ("fl", {}), ("lqr", {}), ("lqr", {"feedforward": "none"})])
+                                       ("fl", {}), ("lqr", {}), ("lqr", {"feedforward": "none"}),
+                                       ("steer", {}), ("steer", {"feedforward": True, "motor_torque": 0.3})])
 @pytest.mark.parametrize("model", ["corrected", "paper"])
-def test_scalar_and_batched_paths_agree(name, opts, model):
+@pytest.mark.parametrize("compensate", [False, True])
+def test_scalar_and_batched_paths_agree(name, opts, model, compensate):
+    # One law (_law over ops) evaluated with math on floats and with numpy on arrays: the only
+    # difference is libm against numpy's sin/cos/tan/tanh (<= 1 ulp each), so 1e-12 relative
+    # holds; atol 1e-18 N m for entries that cancel to ~0 (T_s is ~1e-6 N m on Table 1).
     p = load_params("table1")
     loads = [make_disturbance("sin"), make_drag("eq60", p)]
-    c = make_controller(name, model=make_model(model, p), loads=loads, compensate=True, **opts)
+    c = make_controller(name, model=make_model(model, p), loads=loads, compensate=compensate, **opts)
     rng = np.random.default_rng(3)
-    x = rng.uniform([-1, -2, -1.2, -1], [1, 2, 1.2, 1], size=(16, 4))
-    r = rng.uniform(-1, 1, size=(16, 6))
+    x = rng.uniform([-1, -2, -1.2, -1], [1, 2, 1.2, 1], size=(64, 4))
+    r = rng.uniform(-1, 1, size=(64, 6))
     ub = c(0.7, x, r)
-    assert ub.shape == (16, 2)
-    us = np.array([c.call_scalar(0.7, tuple(xi), tuple(ri)) for xi, ri in zip(x, r)])
-    # same formulas, numpy vs math: rounding only
-    np.testing.assert_allclose(us, ub, rtol=1e-9, atol=1e-15)
+    assert ub.shape == (64, 2)
+    us = np.array([c.call_scalar(0.7, tuple(xi), tuple(ri)) for xi, ri in zip(x.tolist(), r.tolist())])
+    assert all(type(v) is float for v in c.call_scalar(0.7, tuple(x[0].tolist()), tuple(r[0].tolist())))
+    np.testing.assert_allclose(us, ub, rtol=1e-12, atol=1e-18)
+    # one state against many reference samples (and the other way round) broadcasts
+    assert c(0.7, x[0], r).shape == (64, 2) and c(0.7, x, r[0]).shape == (64, 2)
+    np.testing.assert_allclose(c(0.7, x[0], r)[5], c(0.7, x[0], r[5]), rtol=1e-12, atol=1e-18)
 
 
 def test_smc_is_eq40_term_by_term():
@@ -226,3 +234,58 @@ def test_bad_controller_options_are_refused(tmp_path):
     bad.write_text("t,T_m,T_s\n0.1,1,1\n", encoding="utf-8")
     with pytest.raises(ConfigError, match=r"must start at t <= 0 s, got first sample at t = 0.1 s"):
         OpenLoopReplay.from_csv(bad)
+
+
+# ---- steering hold -----------------------------------------------------------------------
+def test_steering_hold_is_its_law_term_by_term():
+    m = make_model("corrected", load_params("table1"))
+    x = np.array([0.3, 0.9, 0.4, -0.1])
+    r = np.array([9.0, 9.0, 9.0, 0.38, 0.05, 0.2])   # phi entries must not matter
+    w = 60.0
+    h_alpha, m_alpha = m.bias(x)[1], m.mass(x)[1]
+    u = SteeringHold(m, motor_torque=lambda t: 2.0 * t)(0.25, x, r)
+    assert u[0] == 0.5
+    np.testing.assert_allclose(u[1], h_alpha + m_alpha * (w * w * (0.38 - 0.4) - 2 * w * -0.1), rtol=1e-12)
+    ff = SteeringHold(m, omega=w, feedforward=True)(0.0, x, r)
+    np.testing.assert_allclose(ff[1], u[1] + m_alpha * (0.2 + 2 * w * 0.05), rtol=1e-12)
+
+
+@pytest.mark.parametrize("table", TABLES)
+def test_steering_hold_settles_alpha_as_a_double_pole(table):
+    # alpha_d constant 0.3 rad from alpha(0) = 0.25 rad with the internal model equal to the
+    # plant: e'' + 2 w e' + w^2 e = 0 sampled at 1 kHz (w dt = 0.06), so e(t) = e0 (1 + w t)
+    # e^(-w t) to within the zero-order hold's delay of about dt / 2, i.e. w dt / 2 = 3 % of the
+    # initial error (measured 1.1 % on both tables), and alpha stays put afterwards (measured 9.5e-13 rad). T_m = 0: the rotor is left to gravity
+    # and friction, which the steering law's h_alpha absorbs.
+    from pipesim.references import PolynomialReference
+
+    p = load_params(table)
+    plant = make_plant("analytic", p, pipe="horizontal", control_dt=1e-3)
+    c = SteeringHold(make_model("corrected", p, pipe="horizontal"), motor_torque=0.0)
+    hold = PolynomialReference(phi=(0.0,), alpha=(0.3,), name="alpha_d = 0.3")
+    res = simulate(plant, c, hold, t_end=0.5, x0=[0.0, 1.0, 0.25, 0.0])
+    assert res.ok
+    e = res.x[:, 2] - 0.3
+    w, t = 60.0, res.t
+    expected = -0.05 * (1 + w * t) * np.exp(-w * t)
+    assert np.max(np.abs(e - expected)) < 0.03 * 0.05
+    assert abs(e[-1]) < 1e-6
+
+
+def test_steer_by_name_and_its_option_checks():
+    m = make_model("corrected", load_params("table1"))
+    c = make_controller("steer", model=m, omega=100.0, motor_torque=0.1, feedforward=True)
+    x, r = (0.0, 1.0, 0.3, 0.0), (0.0, 0.0, 0.0, 0.3, 0.0, 0.0)
+    assert c.call_scalar(0.2, x, r)[0] == 0.1
+    d = c.describe()
+    assert (d["controller"], d["omega"], d["motor_torque"], d["feedforward"]) == ("steer", 100.0, 0.1, True)
+    profile = SteeringHold(m, motor_torque=lambda t: 3.0 * t)   # a T_m profile, from Python
+    assert profile.call_scalar(0.5, x, r)[0] == 1.5
+    with pytest.raises(ConfigError, match="omega"):
+        make_controller("steer", model=m, omega=-1.0)
+    with pytest.raises(ConfigError, match="omega must be a finite number > 0 rad/s, got -1"):
+        SteeringHold(m, omega=-1)
+    with pytest.raises(ConfigError, match="motor_torque must be a finite number"):
+        SteeringHold(m, motor_torque="a lot")
+    with pytest.raises(ConfigError, match="feedforward must be true or false"):
+        SteeringHold(m, feedforward="yes")

@@ -47,7 +47,7 @@ def test_as_dict_is_json_and_round_trips():
 def test_replace_validates_again():
     s = RunSpec()
     assert s.replace(t_end=1.0).t_end == 1.0
-    with pytest.raises(ConfigError, match=r"run 'run': key 'controller' must be one of smc, fl, lqr, none, got 'pid'"):
+    with pytest.raises(ConfigError, match=r"run 'run': key 'controller' must be one of smc, fl, lqr, steer, none, got 'pid'"):
         s.replace(controller="pid")
     with pytest.raises(ConfigError, match=r"key 'plant_options': option 'integrator' does not apply to 'mujoco'"):
         s.replace(plant_options={"integrator": "rk4"}).replace(plant="mujoco")
@@ -165,7 +165,7 @@ def test_execute_records_the_resolved_spec():
 def test_registries_hold_the_names():
     assert PLANTS.names == ("analytic", "mujoco")
     assert MODELS.names == ("corrected", "paper")
-    assert CONTROLLERS.names[:4] == ("smc", "fl", "lqr", "none")
+    assert CONTROLLERS.names[:5] == ("smc", "fl", "lqr", "steer", "none")
     assert DRAGS.names == ("none", "eq60", "eq14")
     assert REFERENCES.names == ("eq50", "eq61")
     assert CONTROLLERS.get("smc").option("switching").choices == ("tanh", "sat", "sign")

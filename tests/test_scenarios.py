@@ -108,7 +108,7 @@ def test_a_user_file_loads(tmp_path):
 
 @pytest.mark.parametrize("body, match", [
     (GOOD.replace('controller = "smc"', 'controler = "smc"'), r"run 'a': key 'controler' is unknown"),
-    (GOOD.replace('controller = "smc"', 'controller = "pid"'), r"key 'controller' must be one of smc, fl, lqr, none, got 'pid'"),
+    (GOOD.replace('controller = "smc"', 'controller = "pid"'), r"key 'controller' must be one of smc, fl, lqr, steer, none, got 'pid'"),
     (GOOD.replace("t_end = 0.1", 't_end = "long"'), r"key 't_end' must be a finite number, got 'long' \(str\)"),
     (GOOD.replace("t_end = 0.1", "t_end = -1.0"), r"key 't_end' must be > 0, got -1.0"),
     (GOOD + '[[runs]]\nid = "a"\n', r"run id 'a' appears twice"),

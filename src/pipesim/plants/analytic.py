@@ -184,7 +184,7 @@ class AnalyticPlant(Plant):
             u0, u1 = float(u[0]), float(u[1])
 
             def integrate(t0):
-                self._y = (self._rk4(self._y, t0, self._deriv, u0, u1) if self.integrator == "rk4"
+                self._y = (self._rk4(self._y, t0, self._deriv, (u0, u1)) if self.integrator == "rk4"
                            else self._ivp(u0, u1, t0))
                 return self._single_checks()
         self._advance(integrate)
@@ -201,7 +201,7 @@ class AnalyticPlant(Plant):
             raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
 
         def integrate(t0):
-            self._y = (self._rk4(self._y, t0, self._deriv_law, law) if self.integrator == "rk4"
+            self._y = (self._rk4(self._y, t0, self._deriv_law, law, stage_phi=True) if self.integrator == "rk4"
                        else self._ivp(None, None, t0, law=law))
             return self._single_checks()
         self._advance(integrate)
@@ -243,9 +243,11 @@ class AnalyticPlant(Plant):
         return d
 
     # -- right-hand sides -----------------------------------------------------------------------
-    # each ``(t, phi, phid, a, ad, *args) -> (phi'', alpha'', z')``; phi is unused (cyclic) but
-    # passed so the continuous-feedback law sees the whole stage state
-    def _deriv(self, t, phi, phid, a, ad, u0, u1):
+    # each ``(t, phi, phid, a, ad, arg) -> (phi'', alpha'', z')`` with ``arg`` the held input
+    # ``(T_m, T_s)`` or the feedback law; phi is unused (cyclic) but passed so the continuous-
+    # feedback law sees the whole stage state
+    def _deriv(self, t, phi, phid, a, ad, u):
+        u0, u1 = u
         m_phi, m_a, h_phi, h_a = self._terms(phid, a, ad)
         r0 = u0 - h_phi
         r1 = u1 - h_a
@@ -256,10 +258,10 @@ class AnalyticPlant(Plant):
         return r0 / m_phi, r1 / m_a, self._R * math.tan(a) * phid
 
     def _deriv_law(self, t, phi, phid, a, ad, law):
-        u = law(t, (phi, phid, a, ad))
-        return self._deriv(t, phi, phid, a, ad, u[0], u[1])
+        return self._deriv(t, phi, phid, a, ad, law(t, (phi, phid, a, ad)))
 
-    def _deriv_batch(self, t, phi, phid, a, ad, u0, u1):
+    def _deriv_batch(self, t, phi, phid, a, ad, u):
+        u0, u1 = u
         m_phi, m_a, h_phi, h_a = self._terms_array(phid, a, ad)
         r0 = u0 - h_phi
         r1 = u1 - h_a
@@ -269,37 +271,47 @@ class AnalyticPlant(Plant):
             r1 = r1 + qa
         return r0 / m_phi, r1 / m_a, self._R * np.tan(a) * phid
 
-    def _rk4(self, y, t0, deriv, *args):
+    def _rk4(self, y, t0, deriv, arg, *, stage_phi: bool = False):
         """Classical RK4 over one control interval in ``substeps`` steps.
 
         ``y = [phi, phi', alpha, alpha', z]`` as floats (single run) or (n,) arrays (batch, the
-        same arithmetic elementwise); ``deriv(t, phi, phi', alpha, alpha', *args)`` gives
-        ``(phi'', alpha'', z')``. Returns the new ``y``.
+        same arithmetic elementwise); ``deriv(t, phi, phi', alpha, alpha', arg)`` gives
+        ``(phi'', alpha'', z')``. ``phi`` enters no right-hand side but a feedback law's: only
+        with ``stage_phi`` are the stages' ``phi`` computed (else the step's start is passed).
+        Returns the new ``y``.
         """
         phi, phid, a, ad, z = y
         h = self.control_dt / self.substeps
         t = t0
+        f2 = f3 = f4 = phi
         for _ in range(self.substeps):
-            k1p, k1a, k1z = deriv(t, phi, phid, a, ad, *args)
-            f2, p2, b2, a2 = phi + 0.5 * h * phid, phid + 0.5 * h * k1p, a + 0.5 * h * ad, ad + 0.5 * h * k1a
-            k2p, k2a, k2z = deriv(t + 0.5 * h, f2, p2, b2, a2, *args)
-            f3, p3, b3, a3 = phi + 0.5 * h * p2, phid + 0.5 * h * k2p, a + 0.5 * h * a2, ad + 0.5 * h * k2a
-            k3p, k3a, k3z = deriv(t + 0.5 * h, f3, p3, b3, a3, *args)
-            f4, p4, b4, a4 = phi + h * p3, phid + h * k3p, a + h * a3, ad + h * k3a
-            k4p, k4a, k4z = deriv(t + h, f4, p4, b4, a4, *args)
+            k1p, k1a, k1z = deriv(t, phi, phid, a, ad, arg)
+            p2, b2, a2 = phid + 0.5 * h * k1p, a + 0.5 * h * ad, ad + 0.5 * h * k1a
+            if stage_phi:
+                f2 = phi + 0.5 * h * phid
+            k2p, k2a, k2z = deriv(t + 0.5 * h, f2, p2, b2, a2, arg)
+            p3, b3, a3 = phid + 0.5 * h * k2p, a + 0.5 * h * a2, ad + 0.5 * h * k2a
+            if stage_phi:
+                f3 = phi + 0.5 * h * p2
+            k3p, k3a, k3z = deriv(t + 0.5 * h, f3, p3, b3, a3, arg)
+            p4, b4, a4 = phid + h * k3p, a + h * a3, ad + h * k3a
+            if stage_phi:
+                f4 = phi + h * p3
+            k4p, k4a, k4z = deriv(t + h, f4, p4, b4, a4, arg)
             phi = phi + h / 6.0 * (phid + 2.0 * p2 + 2.0 * p3 + p4)
             a = a + h / 6.0 * (ad + 2.0 * a2 + 2.0 * a3 + a4)
             z = z + h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
             phid = phid + h / 6.0 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
             ad = ad + h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
             t += h
+            f2 = f3 = f4 = phi
         return [phi, phid, a, ad, z]
 
     def _rk4_batch(self, u, t0):
         """RK4 on the batch, state held as five contiguous (n,) arrays; ``u`` (n, 2) or (2,)."""
         u = np.broadcast_to(u, (self._yb[1].shape[0], 2))
         u0, u1 = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
-        return self._rk4(self._yb, t0, self._deriv_batch, u0, u1)
+        return self._rk4(self._yb, t0, self._deriv_batch, (u0, u1))
 
     def _ivp(self, u0, u1, t0, *, law=None):
         from scipy.integrate import solve_ivp
@@ -308,12 +320,12 @@ class AnalyticPlant(Plant):
 
         if law is None:
             def fun(t, y):
-                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], u0, u1)
+                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], (u0, u1))
                 return [y[1], ap, y[3], aa, zd]
         else:
             def fun(t, y):
                 uu = law(t, (y[0], y[1], y[2], y[3]))
-                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], uu[0], uu[1])
+                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], uu)
                 return [y[1], ap, y[3], aa, zd]
 
         sol = solve_ivp(fun, (t0, t0 + self.control_dt), self._y, method=self.integrator,
