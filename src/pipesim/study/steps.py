@@ -13,7 +13,7 @@ Steps (:data:`STEPS`):
     The same open-loop ``T_m`` profile (:func:`~pipesim.study.validation.profile_motor_torque`)
     on the MuJoCo plant and on the analytic plant of each model, with ``alpha`` driven along
     :func:`~pipesim.study.validation.profile_alpha_ref` by one steering law
-    (:class:`~pipesim.study.validation.SteeringLaw`) evaluated on each plant's own state: on
+    (:class:`~pipesim.controllers.steering.SteeringHold`) evaluated on each plant's own state: on
     MuJoCo with the corrected model's terms, on an analytic plant with its own model's terms.
     No loads, from ``x0 = (0, 2 rad/s, alpha_ref(0), 0)``. The steering equation is open-loop
     unstable, so an open-loop replay would measure that instability, not the model: this is the
@@ -94,15 +94,19 @@ class ProfileSteering:
     name = "profile_steering"
 
     def __init__(self, torque_model, steering_model):
-        from pipesim.study.validation import SteeringLaw, profile_alpha_ref
+        import functools
 
-        self._torque_model = torque_model
-        self._steer = SteeringLaw(steering_model, profile_alpha_ref)
-
-    def call_scalar(self, t, x, r) -> tuple[float, float]:
+        from pipesim.controllers.steering import SteeringHold
         from pipesim.study.validation import profile_motor_torque
 
-        return float(profile_motor_torque(self._torque_model, t)), float(self._steer(t, x))
+        self._torque_model = torque_model
+        self._steer = SteeringHold(steering_model, motor_torque=functools.partial(profile_motor_torque, torque_model))
+
+    def call_scalar(self, t, x, r) -> tuple[float, float]:
+        from pipesim.study.validation import alpha_sample, profile_alpha_ref
+
+        u = self._steer.call_scalar(t, x, alpha_sample(profile_alpha_ref(t)))
+        return float(u[0]), float(u[1])
 
     def __call__(self, t, x, r) -> np.ndarray:
         return np.array(self.call_scalar(t, np.asarray(x, dtype=float), r))
@@ -112,7 +116,7 @@ class ProfileSteering:
 
     def describe(self) -> dict:
         return {"controller": self.name, "torque_profile": "profile_motor_torque (corrected model's hold)",
-                "steering": f"SteeringLaw on the {self._steer.model.name} model, omega {self._steer.omega:g} rad/s"}
+                "steering": f"SteeringHold on the {self._steer.model.name} model, omega {self._steer.omega:g} rad/s"}
 
 
 def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
