@@ -4,7 +4,6 @@ key by key when it is made; misuse of the Python API named in one line."""
 from __future__ import annotations
 
 import json
-import textwrap
 
 import numpy as np
 import pytest
@@ -20,7 +19,6 @@ from pipesim.references import REFERENCES
 from pipesim.registry import Entry, Option, Registry
 from pipesim.runs import RUN_DEFAULTS, RUN_KEYS, RunSpec, execute
 from pipesim.runs.execute import BYTES_PER_STEP, MAX_STEPS, check_run_size
-from pipesim.study.scenarios import load_scenario
 
 T1 = load_params("table1")
 NF_LINE = "normal_force = 15.0"
@@ -246,45 +244,3 @@ def test_numpy_scalars_are_accepted_by_the_factories():
     c = make_controller("smc", model=m, boundary_layer=np.float32(0.1), c=np.array([80.0, 30.0], dtype=np.float32))
     assert plant.control_dt == 1e-3 * 1.0 or abs(plant.control_dt - 1e-3) < 1e-10  # float32(1e-3) = 1e-3 to 5e-11
     assert c.boundary_layer[0] == pytest.approx(0.1, rel=1e-7)  # float32 rounding
-
-
-# ---- scenario keys validated at load ---------------------------------------------------------
-
-def _scen(tmp_path, body):
-    p = tmp_path / "s.toml"
-    p.write_text(textwrap.dedent(body), encoding="utf-8")
-    return p
-
-
-BASE = '''
-name = "mine"
-[defaults]
-t_end = 0.1
-[[runs]]
-id = "a"
-'''
-
-
-@pytest.mark.parametrize("extra, match", [
-    ('controller = "fl"\ncontroller_options = { switching = "sat" }', r"scenario 'mine', run 'a': key 'controller_options': "
-                                                                     r"option 'switching' does not apply to 'fl'"),
-    ('controller_options = { boundary_layer = "wide" }', r"run 'a': key 'controller_options': boundary_layer must be a "
-                                                         r"finite number, got 'wide'"),
-    ('plant_options = { integrator = "euler" }', r"run 'a': key 'plant_options': integrator must be one of rk4"),
-    ('plant = "mujoco"\nplant_options = { integrator = "rk4" }', r"option 'integrator' does not apply to 'mujoco'"),
-    ('set = { normal_forse = 20.0 }', r"run 'a': key 'set': parameter 'normal_forse' is unknown"),
-    ('set = { normal_force = "strong" }', r"expects a number, got 'strong'"),
-    ('set = { rotor_mass = -1.0 }', r"scenario 'mine', run 'a': parameter rotor_mass must be > 0"),
-    ('pipe = { inclination = 3.0 }', r"run 'a': key 'pipe'.*inclination must lie in \[-pi/2, pi/2\]"),
-])
-def test_scenario_options_and_overrides_are_checked_at_load(tmp_path, extra, match):
-    with pytest.raises(ConfigError, match=match):
-        load_scenario(_scen(tmp_path, BASE + extra + "\n"))
-
-
-def test_scenario_pipe_tables(tmp_path):
-    sc = load_scenario(_scen(tmp_path, BASE.replace("t_end = 0.1", "t_end = 0.1\npipe = 0.5")
-                             + '[[runs]]\nid = "b"\n[runs.pipe]\ninclination = "horizontal"\n'))
-    assert sc.run("a").pipe.inclination == 0.5 and sc.run("b").pipe.inclination == 0.0
-    sc = load_scenario(_scen(tmp_path, BASE + '[defaults.pipe]\ninclination = 0.2\n'))
-    assert sc.run("a").pipe.inclination == 0.2

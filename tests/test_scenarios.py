@@ -118,6 +118,8 @@ def test_a_user_file_loads(tmp_path):
     (GOOD.replace('controller = "smc"', 'x0 = [1, 2]'), r"key 'x0' must be a list of 4 finite numbers"),
     (GOOD.replace('controller = "smc"', 'plant = "mujoco"\nhold = "continuous"'), r"'hold' = 'continuous' needs plant 'analytic'"),
     ('name = "x"\n', r"key 'runs' must be a non-empty array"),
+    (GOOD.replace('name = "mine"', 'name = "../../x"'), r"key 'name' must be a lower-case slug .*got '../../x'"),
+    (GOOD.replace('name = "mine"', 'name = "/tmp/x"'), r"key 'name' must be a lower-case slug"),
     ('name = "x"\n[[runs]]\nlabel = "no id"\n', r"runs\[0\] needs key 'id'"),
 ])
 def test_bad_scenarios_are_refused_with_key_expected_and_found(tmp_path, body, match):
@@ -128,3 +130,50 @@ def test_bad_scenarios_are_refused_with_key_expected_and_found(tmp_path, body, m
 def test_unknown_scenario_name():
     with pytest.raises(ConfigError, match=r"scenario must be one of .*matlab_study.* got 'nope'"):
         load_scenario("nope")
+
+
+# ---- scenario keys validated at load ---------------------------------------------------------
+
+BASE = '''
+name = "mine"
+[defaults]
+t_end = 0.1
+[[runs]]
+id = "a"
+'''
+
+
+@pytest.mark.parametrize("extra, match", [
+    ('controller = "fl"\ncontroller_options = { switching = "sat" }', r"scenario 'mine', run 'a': key 'controller_options': "
+                                                                     r"option 'switching' does not apply to 'fl'"),
+    ('controller_options = { boundary_layer = "wide" }', r"run 'a': key 'controller_options': boundary_layer must be a "
+                                                         r"finite number, got 'wide'"),
+    ('plant_options = { integrator = "euler" }', r"run 'a': key 'plant_options': integrator must be one of rk4"),
+    ('plant = "mujoco"\nplant_options = { integrator = "rk4" }', r"option 'integrator' does not apply to 'mujoco'"),
+    ('set = { normal_forse = 20.0 }', r"run 'a': key 'set': parameter 'normal_forse' is unknown"),
+    ('set = { normal_force = "strong" }', r"expects a number, got 'strong'"),
+    ('set = { rotor_mass = -1.0 }', r"scenario 'mine', run 'a': parameter rotor_mass must be > 0"),
+    ('pipe = { inclination = 3.0 }', r"run 'a': key 'pipe'.*inclination must lie in \[-pi/2, pi/2\]"),
+])
+def test_scenario_options_and_overrides_are_checked_at_load(tmp_path, extra, match):
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(_write(tmp_path, BASE + extra + "\n"))
+
+
+def test_scenario_pipe_tables(tmp_path):
+    sc = load_scenario(_write(tmp_path, BASE.replace("t_end = 0.1", "t_end = 0.1\npipe = 0.5")
+                             + '[[runs]]\nid = "b"\n[runs.pipe]\ninclination = "horizontal"\n'))
+    assert sc.run("a").pipe.inclination == 0.5 and sc.run("b").pipe.inclination == 0.0
+    sc = load_scenario(_write(tmp_path, BASE + '[defaults.pipe]\ninclination = 0.2\n'))
+    assert sc.run("a").pipe.inclination == 0.2
+
+
+def test_two_scenarios_of_one_name_are_refused_by_reproduce(tmp_path):
+    from pipesim.study.reproduce import reproduce
+
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text(GOOD, encoding="utf-8")
+    b.write_text(GOOD, encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"have the same name 'mine'; their outputs would be merged"):
+        reproduce(tmp_path / "out", scenarios=[str(a), str(b)], progress=False)
+    assert not any((tmp_path / "out").iterdir())  # refused before any run

@@ -36,7 +36,7 @@ def _mujoco(params, *, model, pipe, loads, control_dt, gravity, **options):
 #: Plant names, factories and options (``plant_options`` of a run).
 PLANTS = Registry.of("plant", [
     Entry("analytic", _analytic, "the analytic model's equations integrated (corrected or paper, see --model)", (
-        Option("integrator", "choice", None, "rk4 for the corrected model, LSODA for the paper's",
+        Option("integrator", "choice", None, "integration method (default rk4 on the corrected model, LSODA on the paper's)",
                choices=INTEGRATORS, flag="--integrator"),
         Option("substeps", "int", None, "RK4 steps per control interval (default ceil(control_dt / 0.25 ms))"),
         Option("rtol", "positive", 1e-9, "relative tolerance of the solve_ivp integrators"),

@@ -132,6 +132,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     loaded = {}
     for s in scenarios:
         sc = load_scenario(s, quick=quick)
+        if sc.name in loaded:
+            raise ConfigError(f"scenarios {loaded[sc.name].source} and {sc.source} have the same name {sc.name!r}; "
+                              "their outputs would be merged: rename one")
         loaded[sc.name] = sc
     total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) + len(sc.validation)
                 for sc in loaded.values())

@@ -137,6 +137,8 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise ConfigError(f"scenario {source}: key 'name' must be a non-empty string, got {name!r}")
+    if not _ID_RE.match(name):  # it names output folders: no separators, no '..'
+        raise ConfigError(f"scenario {source}: key 'name' must be a lower-case slug (a-z, 0-9, _ or -), got {name!r}")
     for key in data:
         if key not in _SCENARIO_KEYS:
             raise ConfigError(f"scenario {name!r}: top-level key {key!r} is unknown; expected one of "
