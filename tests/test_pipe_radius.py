@@ -120,7 +120,10 @@ def test_closed_loop_motor_torque_follows_the_seated_model(closed_loop_runs, d):
     """T_m of the MuJoCo run within 1 % rel RMS of the analytic plant at the same rho (measured
     0.47 % at R - 1 mm, 0.28 % at R + 1 mm; the plants differ by 0.37 % at rho = R), where the
     nominal robot's T_m is 5.7 % off (Eq. 13's friction changes by Gamma b mu k (R - rho) = 0.18 N m
-    at sin(alpha) = 1)."""
+    at sin(alpha) = 1). The MuJoCo plant imposes Eq. 13 on the rotor hinge from the same predicted
+    F_N + k (R - rho) (the wheels' contact force itself is measured by the leg-force test above), so
+    this checks that plant, controller model and analytic plant use one seated robot, and that the
+    kinematics and inertias at rho agree."""
     mj, an, nominal = (closed_loop_runs[("mujoco", d)], closed_loop_runs[("analytic", d)],
                        closed_loop_runs[("analytic", 0.0)])
     assert _rrms(mj.u[:, 0], an.u[:, 0]) < 0.01
