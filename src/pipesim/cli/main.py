@@ -186,16 +186,8 @@ def _scenario_run(args):
     return sc, spec
 
 
-def spec_from_args(args):
-    """The :class:`~pipesim.runs.RunSpec` of a parsed ``pipesim run`` command line.
-
-    Starts from the defaults, or from the scenario's run; every flag typed (not None) replaces
-    its key. Returns ``(spec, typed)`` where ``typed`` maps each typed flag to its text.
-    """
-    from pipesim.loads import DRAGS
-    from pipesim.runs import RUN_DEFAULTS, RunSpec
-
-    flags = _run_flags()
+def _typed(args, flags):
+    """``(typed, values, names)``: the run flags typed (flag -> text), their run-key values, key -> flag."""
     typed: dict[str, Any] = {}
     values: dict[str, Any] = {}
     names: dict[str, str] = {}
@@ -214,7 +206,53 @@ def spec_from_args(args):
     if args.overrides is not None:
         typed["--set"] = list(args.overrides)
         names["set"] = "--set"
+    return typed, values, names
 
+
+def _refuse(flag: str, applies, choice_flag: str, got: str):
+    raise ConfigError(f"{flag} applies to {choice_flag} {', '.join(applies)} only, got {choice_flag} {got}")
+
+
+def _check_flags_apply(typed, controller: str, plant: str, drag: str) -> None:
+    """Refuse a typed run flag that means nothing for the chosen controller, plant or drag."""
+    from pipesim.controllers import CONTROLLERS
+    from pipesim.loads import DRAGS
+
+    model_based = [e.name for e in CONTROLLERS if e.name != "none"]
+    for flag, applies, choice_flag, got in (
+            ("--inputs", ["none"], "--controller", controller),
+            ("--model", ["analytic"], "--plant", plant),
+            ("--controller-model", model_based, "--controller", controller),
+            ("--compensate", model_based, "--controller", controller),
+            ("--flow-speed", [e.name for e in DRAGS if e.option("flow_speed")], "--drag", drag)):
+        if flag in typed and got not in applies:
+            _refuse(flag, applies, choice_flag, got)
+
+
+def _option_flag_values(args, typed, mapping, controller: str, plant: str) -> None:
+    """Put the typed option flags (``--switching``, ``--integrator``, ...) into ``mapping``'s options tables."""
+    for flag, (reg, key, pairs) in _option_flags().items():
+        text = getattr(args, _dest(flag))
+        if text is None:
+            continue
+        typed[flag] = text
+        chosen = controller if key == "controller_options" else plant
+        match = [o for e, o in pairs if e.name == chosen]
+        if not match:
+            _refuse(flag, [e.name for e, _ in pairs], f"--{reg.kind}", chosen)
+        mapping[key] = {**mapping.get(key, {}), match[0].name: match[0].parse(text, flag)}
+
+
+def spec_from_args(args):
+    """The :class:`~pipesim.runs.RunSpec` of a parsed ``pipesim run`` command line.
+
+    Starts from the defaults, or from the scenario's run; every flag typed (not None) replaces
+    its key. Returns ``(spec, typed)`` where ``typed`` maps each typed flag to its text.
+    """
+    from pipesim.runs import RUN_DEFAULTS, RunSpec
+
+    flags = _run_flags()
+    typed, values, names = _typed(args, flags)
     if args.scenario:
         sc, base_spec = _scenario_run(args)
         base = base_spec.as_dict()
@@ -222,8 +260,7 @@ def spec_from_args(args):
     else:
         if args.run is not None or args.quick:
             raise ConfigError("--run and --quick apply only with --scenario")
-        base = {}
-        where = ""
+        base, where = {}, ""
         names.update({key: flag for flag, key, _p, _h in flags})
         names.update({"set": "--set", "compensate": "--compensate", "gravity": "--gravity"})
     mapping = dict(base)
@@ -241,38 +278,12 @@ def spec_from_args(args):
             sets[k.strip()] = v.strip()
         mapping["set"] = sets
     resolved = {**RUN_DEFAULTS, **mapping}
-    controller, plant, drag = resolved["controller"], resolved["plant"], resolved["drag"]
+    controller, plant = resolved["controller"], resolved["plant"]
     if controller == "none" and "reference" not in values and not args.scenario:
-        mapping["reference"] = "none"
-
-    def refuse(flag, applies, choice_flag, got):
-        raise ConfigError(f"{flag} applies to {choice_flag} {', '.join(applies)} only, got {choice_flag} {got}")
-
-    from pipesim.controllers import CONTROLLERS
-
-    model_based = [e.name for e in CONTROLLERS if e.name != "none"]
-    for flag, applies, choice_flag, got in (
-            ("--inputs", ["none"], "--controller", controller),
-            ("--model", ["analytic"], "--plant", plant),
-            ("--controller-model", model_based, "--controller", controller),
-            ("--compensate", model_based, "--controller", controller),
-            ("--flow-speed", [e.name for e in DRAGS if e.option("flow_speed")], "--drag", drag)):
-        if flag in typed and got not in applies:
-            refuse(flag, applies, choice_flag, got)
-    for flag, (reg, key, pairs) in _option_flags().items():
-        text = getattr(args, _dest(flag))
-        if text is None:
-            continue
-        typed[flag] = text
-        chosen = controller if key == "controller_options" else plant
-        match = [o for e, o in pairs if e.name == chosen]
-        if not match:
-            refuse(flag, [e.name for e, _ in pairs], f"--{reg.kind}", chosen)
-        opts = dict(mapping.get(key, {}))
-        opts[match[0].name] = match[0].parse(text, flag)
-        mapping[key] = opts
-    spec = RunSpec.from_mapping(mapping, where=where, names=names)
-    return spec, typed
+        mapping["reference"] = "none"   # open loop: no reference unless one is asked for
+    _check_flags_apply(typed, controller, plant, resolved["drag"])
+    _option_flag_values(args, typed, mapping, controller, plant)
+    return RunSpec.from_mapping(mapping, where=where, names=names), typed
 
 
 def _run(args, argv: Sequence[str]) -> int:
