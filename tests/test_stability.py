@@ -107,3 +107,31 @@ def test_creep_model_with_mujocos_friction_softness_matches_mujoco(table3_10):
     s = creep_exponents(RollingGeometry.from_params(p), 0.3, fl.omega, p.spring_stiffness, p.normal_force, c)[0]
     top = fl.physical()[0]
     assert abs(s.real / fl.rates[top].real - 1.0) < 0.02
+
+
+def test_cli_stability_prints_the_verdict_last(capsys):
+    """`pipesim stability --plant model`: exponents, the largest growth rate, then the verdict."""
+    from pipesim.cli.main import main
+
+    assert main(["stability", "--params", "table3", "--pipe", "horizontal", "--speed", "10", "--alpha", "0.3",
+                 "--plant", "model"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-1] == "unstable"
+    assert lines[-2].startswith("largest growth rate: 4.84")
+    # alpha = 0: the rotor spins in place, nothing grows
+    assert main(["stability", "--speed", "10", "--alpha", "0", "--plant", "model"]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1] == "stable"
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--speed", "-1"], "--speed expects a finite number > 0"),
+    (["--sweep-speed", "1:2"], "--sweep-speed expects A:B:N"),
+    (["--plant", "drake"], "--plant expects one of mujoco, model"),
+    (["--creep", "soft", "--plant", "model"], "--creep expects a number"),
+])
+def test_cli_stability_bad_input_is_one_line_exit_2(argv, fragment, capsys):
+    from pipesim.cli.main import main
+
+    assert main(["stability", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1

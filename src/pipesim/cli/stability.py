@@ -55,6 +55,8 @@ def register(sub) -> None:
     a("--speed", default="10", help="rotor speed held [rad/s] (default 10)")
     a("--alpha", default="0.3", help="steering angle held [rad] (default 0.3)")
     a("--plant", default="mujoco", help="mujoco | model (default mujoco); a sweep runs both")
+    a("--creep", default=None, metavar="C|mujoco",
+      help="model: add a viscous lateral creep per wheel [N s/m], or MuJoCo's own (mujoco); default none")
     a("--horizon", default="5", help="horizon of the verdict [s] (default 5)")
     a("--sweep-speed", default=None, metavar="A:B:N", help="sweep N speeds from A to B, write a table and figure")
     a("--out", default=None, help="folder of the sweep's stability.csv/png (default runs/stability)")
@@ -78,11 +80,16 @@ def _cmd_stability(args) -> int:
     horizon = _number(args.horizon, "--horizon", positive=True)
     if args.plant not in PLANTS:
         raise ConfigError(f"--plant expects one of {', '.join(PLANTS)}, got {args.plant!r}")
+    creep = None
+    if args.creep is not None:
+        creep = "mujoco" if args.creep == "mujoco" else _number(args.creep, "--creep", positive=True)
     common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
     if args.sweep_speed is None:
         speed = _number(args.speed, "--speed", positive=True)
-        r = stability(params, speed, alpha, plant=args.plant, **common)
-        print(f"plant {r.plant}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
+        r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant == "model" else None, **common)
+        label = r.plant if r.plant == "mujoco" else (
+            "model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
+        print(f"plant {label}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
               f"rotor speed {r.omega:.6g} rad/s, alpha {alpha:g} rad")
         print("exponents [1/s] (growth rate, frequency), fastest growth first:")
         for rate, kind in list(zip(r.rates, r.kinds))[:12]:
@@ -95,7 +102,7 @@ def _cmd_stability(args) -> int:
     speeds = parse_sweep(args.sweep_speed)
     out = Path(args.out or "runs/stability")
     out.mkdir(parents=True, exist_ok=True)
-    rows = sweep_speed(params, speeds, alpha, plants=PLANTS, **common)
+    rows = sweep_speed(params, speeds, alpha, plants=PLANTS, creep=creep, **common)
     keys = ["speed", "mujoco_speed", "mujoco_growth", "mujoco_frequency", "mujoco_verdict",
             "model_growth", "model_frequency", "model_verdict", "mujoco_error"]
     with open(out / "stability.csv", "w", newline="") as fh:
@@ -103,7 +110,8 @@ def _cmd_stability(args) -> int:
         w.writeheader()
         for row in rows:
             w.writerow(row)
-    _figure(rows, out / "stability.png", f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, "
+    _figure(rows, out / "stability.png", "rolling model (no slip)" if creep is None else f"rolling model + creep {args.creep}",
+            f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, "
                                          f"gravity {'on' if args.gravity else 'off'}")
     failed = [r for r in rows if "mujoco_error" in r]
     for row in rows:
@@ -116,7 +124,7 @@ def _cmd_stability(args) -> int:
     return 0
 
 
-def _figure(rows, path: Path, title: str) -> None:
+def _figure(rows, path: Path, model_label: str, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -124,7 +132,7 @@ def _figure(rows, path: Path, title: str) -> None:
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     sp = [r["speed"] for r in rows]
-    ax.plot(sp, [r.get("model_growth", float("nan")) for r in rows], "-", label="rolling model (no slip)")
+    ax.plot(sp, [r.get("model_growth", float("nan")) for r in rows], "-", label=model_label)
     ax.plot([r.get("mujoco_speed", r["speed"]) for r in rows], [r.get("mujoco_growth", float("nan")) for r in rows],
             "o", label="MuJoCo (Floquet)")
     ax.axhline(0.0, color="k", lw=0.6)

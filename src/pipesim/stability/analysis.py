@@ -4,7 +4,10 @@
 largest growth rate and a verdict; :func:`sweep_speed` does it over speeds. ``plant="mujoco"``
 is the Floquet linearisation of the MuJoCo plant (:mod:`pipesim.stability.mujoco_linear`),
 ``plant="model"`` the independent rolling model (:mod:`pipesim.stability.rolling`; it has no
-gravity, springs or masses: its exponents do not depend on them).
+gravity, springs or masses: its exponents do not depend on them), optionally with a viscous
+lateral creep at the wheels (``creep``: a coefficient [N s/m] for every wheel, or ``"mujoco"``:
+MuJoCo's own, ``B / R`` of its friction rows at the operating point), which brings in the leg
+springs and reproduces MuJoCo's exponents to 0.2-2.6 %.
 
 Verdict: ``unstable`` if the largest growth rate ``s`` would multiply a perturbation by more
 than 2 over ``horizon`` seconds (``s > ln 2 / horizon``), else ``stable`` (a positive rate below
@@ -63,7 +66,7 @@ def _verdict(s: float, horizon: float) -> tuple[str, str]:
 
 def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "mujoco",
               pipe: str | float = "horizontal", gravity: bool = False, horizon: float = 5.0,
-              **mujoco_options) -> StabilityResult:
+              creep: float | str | None = None, **mujoco_options) -> StabilityResult:
     """Exponents of steady screw motion at rotor speed ``omega`` [rad/s] and ``alpha`` [rad]."""
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
@@ -80,20 +83,41 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
         extra = {"period": fl.period, "steps": fl.steps, "seconds": fl.seconds}
         om = fl.omega
     else:
-        from pipesim.stability.rolling import RollingGeometry, floquet_exponents
+        from pipesim.stability.rolling import RollingGeometry, creep_exponents, floquet_exponents
 
-        kin = floquet_exponents(RollingGeometry.from_params(params), alpha)
-        rates = kin.kappa * omega
-        kinds = ["offset/tilt" if abs(r) > 1e-9 else "neutral (roll)" for r in rates]
-        s = float(rates.real.max())
-        extra = {"kappa": kin.kappa}
+        geo = RollingGeometry.from_params(params)
         om = omega
+        if creep is None:
+            kin = floquet_exponents(geo, alpha)
+            keep = np.abs(kin.kappa) > 1e-9            # the stator's roll: neutral
+            if not keep.any():                         # alpha = 0: every direction is neutral
+                keep[:] = True
+            rates = kin.kappa[keep] * omega
+            extra = {"kappa": kin.kappa, "creep": None}
+        else:
+            if isinstance(creep, str):
+                if creep != "mujoco":
+                    raise ConfigError(f"creep must be a number of N s/m or 'mujoco', got {creep!r}")
+                from pipesim.stability.held import HeldScrew
+
+                held = HeldScrew(params, point)
+                held.start(0.1)
+                c = held.creep_coefficients()
+            else:
+                c = float(creep)
+                if not (math.isfinite(c) and c > 0):
+                    raise ConfigError(f"creep must be a finite number > 0 N s/m, got {creep!r}")
+            rates = creep_exponents(geo, alpha, omega, params.spring_stiffness, params.normal_force, c)
+            extra = {"creep": np.broadcast_to(c, (6,)).tolist()}
+        kinds = ["offset/tilt" if abs(r) > 1e-9 else "neutral" for r in rates]
+        s = float(rates.real.max())
     verdict, reason = _verdict(s, horizon)
     return StabilityResult(plant=plant, omega=om, alpha=alpha, rates=rates, kinds=kinds, largest_growth=s,
                            horizon=horizon, verdict=verdict, reason=reason, extra=extra)
 
 
-def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", "model"), **kwargs) -> list[dict]:
+def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", "model"), creep=None,
+                **kwargs) -> list[dict]:
     """Rows ``{"speed", "<plant>_growth", "<plant>_frequency", "<plant>_verdict"}`` for each speed.
 
     A MuJoCo point that fails (e.g. a divergence) keeps the other rows and records the error in
@@ -104,7 +128,8 @@ def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", 
         row = {"speed": float(w)}
         for plant in plants:
             try:
-                r = stability(params, float(w), alpha, plant=plant, **kwargs)
+                r = stability(params, float(w), alpha, plant=plant, creep=creep if plant == "model" else None,
+                              **kwargs)
             except (ConfigError, ValueError, np.linalg.LinAlgError) as exc:
                 row[f"{plant}_error"] = str(exc)
                 continue

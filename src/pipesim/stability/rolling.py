@@ -49,7 +49,8 @@ import numpy as np
 from pipesim.params import RobotParams
 
 __all__ = ["RollingGeometry", "transverse_rates", "axis_velocities", "floquet_exponents", "KinematicResult",
-           "linear_matrix", "leg_extensions", "spring_stiffness_matrix", "creep_matrix", "creep_exponents"]
+           "linear_matrix", "leg_extensions", "spring_stiffness_matrix", "creep_matrix", "creep_exponents",
+           "onset_speed", "rolling_speed_creep_threshold"]
 
 _N = 3
 
@@ -273,7 +274,64 @@ def creep_matrix(geo: RollingGeometry, k: float, preload: float, alpha: float, c
 
 
 def creep_exponents(geo: RollingGeometry, alpha: float, omega: float, k: float, preload: float, creep) -> np.ndarray:
-    """Exponents (5,) [1/s] of ``dq/dt = (omega A - G) q`` (:func:`creep_matrix`), fastest growth first."""
+    """Exponents (4,) [1/s] of ``dq/dt = (omega A - G) q`` (:func:`creep_matrix`) on the offset
+    and tilt ``(x, y, theta_x, theta_y)``, fastest growth first. The stator's roll
+    ``theta_z`` is left out: nothing in ``A`` or ``G`` acts on it (its column is zero: the
+    springs and the wheels do not resist a roll, the stator wheels' lateral creep only
+    damps its rate), so it is a neutral direction of its own."""
     A = linear_matrix(geo, 0.0, alpha)
-    ev = np.linalg.eigvals(omega * A - creep_matrix(geo, k, preload, alpha, creep)).astype(complex)
+    M = omega * A - creep_matrix(geo, k, preload, alpha, creep)
+    ev = np.linalg.eigvals(M[:4, :4]).astype(complex)
     return ev[np.argsort(-ev.real)]
+
+
+def onset_speed(geo: RollingGeometry, alpha: float, k: float, preload: float, creep,
+                omega_max: float = 1e3) -> float:
+    """Rotor speed [rad/s] above which the creep model grows (largest real part of
+    :func:`creep_exponents` crosses zero; bisection). ``inf`` if it is stable up to ``omega_max``,
+    0 if it grows at any speed (no creep)."""
+    def top(w):
+        return float(creep_exponents(geo, alpha, w, k, preload, creep)[0].real)
+
+    lo, hi = 0.0, omega_max
+    if top(hi) <= 0.0:
+        return math.inf
+    if top(1e-9) > 0.0:
+        return 0.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if top(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def rolling_speed_creep_threshold(geo: RollingGeometry, alpha: float, preload_compression: float,
+                                  ratio_max: float = 1e6) -> float:
+    """Wheels with a rolling-speed creep law (Kalker's linear theory: lateral force
+    ``F = -C s / v``, ``v`` the wheel's rolling speed, ``C`` [N] the lateral creep coefficient):
+    then ``c_i = C / v_i`` falls as ``1 / omega``, the creep term grows as ``omega`` like the
+    kinematic one, and stability does not depend on the speed but on ``k / C``. Returns the
+    smallest ``k / C`` [1/m] for which every exponent decays (``inf`` if none up to
+    ``ratio_max``), with the preload ``F_N = k * preload_compression`` [m].
+
+    Rolling speeds per unit rotor speed: rotor wheels ``R / cos(alpha)`` (Eq. 2), stator wheels
+    ``R |tan(alpha)|`` (they roll at ``z_dot``).
+    """
+    v = np.array([geo.R / math.cos(alpha)] * _N + [geo.R * abs(math.tan(alpha))] * _N)
+
+    def top(ratio):
+        # k = 1, C = 1 / ratio: the growth per unit omega is homogeneous in (k, C, F_N)
+        return float(creep_exponents(geo, alpha, 1.0, 1.0, preload_compression, (1.0 / ratio) / v)[0].real)
+
+    lo, hi = 0.0, ratio_max
+    if top(hi) > 0.0:
+        return math.inf
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if top(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
