@@ -218,7 +218,7 @@ def test_bad_controller_options_are_refused(tmp_path):
     m = make_model("corrected", load_params("table1"))
     with pytest.raises(ConfigError, match="switching must be one of tanh, sat, sign, got 'cube'"):
         SlidingModeController(m, switching="cube")
-    with pytest.raises(ConfigError, match=r"eta must be positive and finite, got \(60, -1\)"):
+    with pytest.raises(ConfigError, match=r"SlidingModeController\(eta=...\) must be positive and finite, got \(60, -1\)"):
         SlidingModeController(m, eta=(60, -1))
     with pytest.raises(ConfigError, match=r"shape \(2, 4\), got shape \(4,\)"):
         LQRController(m, gains=[1, 2, 3, 4])
@@ -228,7 +228,7 @@ def test_bad_controller_options_are_refused(tmp_path):
         make_controller("none")
     with pytest.raises(ConfigError, match="controller must be one of smc, fl, lqr, steer, none, got 'pid'"):
         make_controller("pid", model=m)
-    with pytest.raises(ConfigError, match="kp must be a number or a pair"):
+    with pytest.raises(ConfigError, match=r"FeedbackLinearization\(kp=...\) must be a number or a pair"):
         FeedbackLinearization(m, kp=(1, 2, 3))
     bad = tmp_path / "u.csv"
     bad.write_text("t,T_m,T_s\n0.1,1,1\n", encoding="utf-8")

@@ -217,7 +217,7 @@ def test_runner_refuses_bad_options():
         simulate(make_plant("analytic", p), c, eq50_reference(), t_end=0.0005)
     with pytest.raises(ConfigError, match="hold must be one of zoh, continuous, got 'foh'"):
         simulate(make_plant("analytic", p), c, eq50_reference(), t_end=0.1, hold="foh")
-    with pytest.raises(ConfigError, match=r"torque limits must be two positive numbers"):
+    with pytest.raises(ConfigError, match=r"simulate\(torque_limits=...\) must be two numbers > 0 \(T_m_max, T_s_max\)"):
         simulate(make_plant("analytic", p), c, eq50_reference(), t_end=0.1, torque_limits=(1.0, -1.0))
     with pytest.raises(ConfigError, match=r"x0 alpha must satisfy \|alpha\| < 1.5698 rad"):
         simulate(make_plant("analytic", p), c, eq50_reference(), t_end=0.1, x0=(0, 0, 1.6, 0))

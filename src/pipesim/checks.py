@@ -4,7 +4,11 @@ and what was found (a :class:`~pipesim.errors.ConfigError`).
 Every checker takes the value and ``where`` (the argument's name as the caller knows it, e.g.
 ``"make_plant(params=...)"``, ``"--t-end"`` or ``"scenario 'x', run 'y': key 't_end'"``) and
 returns the value normalised (Python ``float``/``int``/``bool``/``tuple``). Numpy scalars
-(``np.float32``, ``np.int64``, ``np.bool_``) are accepted wherever Python numbers are.
+(``np.float32``, ``np.int64``, ``np.bool_``) are accepted wherever Python numbers are. A scalar of
+less than double precision (``np.float32``, ``np.float16``) becomes the double of its shortest
+decimal, i.e. the number that was written: ``np.float32(1e-3)`` is 1e-3 s (a whole number of 0.5 ms
+physics steps), not 0.0010000000474974513. Arrays of samples (:func:`check_array`) are widened
+exactly.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from pipesim.errors import ConfigError
 
 __all__ = [
     "found", "check_number", "check_int", "check_bool", "check_str", "check_choice", "check_vector",
-    "check_mapping", "check_instance",
+    "check_mapping", "check_instance", "check_array", "as_float",
 ]
 
 
@@ -35,6 +39,13 @@ def _is_real(v: Any) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
 
 
+def as_float(v: Any) -> float:
+    """A real number as a Python float; a float32/float16 scalar through its shortest decimal."""
+    if isinstance(v, np.floating) and v.dtype.itemsize < 8:
+        return float(str(v))
+    return float(v)
+
+
 def check_number(v: Any, where: str, *, positive: bool = False, non_negative: bool = False,
                  allow_none: bool = False, low: float | None = None, high: float | None = None) -> float | None:
     """A finite real number (int, float or numpy scalar) as ``float``; optional range checks."""
@@ -42,7 +53,7 @@ def check_number(v: Any, where: str, *, positive: bool = False, non_negative: bo
         return None
     if not _is_real(v) or not math.isfinite(float(v)):
         raise ConfigError(f"{where} must be a finite number, got {found(v)}")
-    x = float(v)
+    x = as_float(v)
     if positive and not x > 0:
         raise ConfigError(f"{where} must be > 0, got {v!r}")
     if non_negative and x < 0:
@@ -97,7 +108,7 @@ def check_vector(v: Any, where: str, n: int, *, allow_none: bool = False,
         and all(_is_real(e) and math.isfinite(float(e)) for e in v)
     if not ok:
         raise ConfigError(f"{where} must be a list of {n} finite numbers, got {found(v)}")
-    out = tuple(float(e) for e in v)
+    out = tuple(as_float(e) for e in v)
     if positive and not all(e > 0 for e in out):
         raise ConfigError(f"{where} must be {n} numbers > 0, got {v!r}")
     return out
@@ -115,3 +126,20 @@ def check_instance(v: Any, where: str, cls: type | tuple[type, ...], expected: s
     if not isinstance(v, cls):
         raise ConfigError(f"{where} must be {expected}, got {found(v)}")
     return v
+
+
+def check_array(v: Any, where: str, *, ndim: int = 1, min_size: int = 1) -> np.ndarray:
+    """An array of real numbers (list, tuple or ndarray; not strings, booleans or objects) with
+    ``ndim`` dimensions and at least ``min_size`` elements, as a float64 ndarray (values not
+    checked for finiteness: the caller says what a NaN means)."""
+    if isinstance(v, (str, bytes)):
+        raise ConfigError(f"{where} must be an array of numbers, got {found(v)}")
+    try:
+        arr = np.asarray(v)
+    except (ValueError, TypeError):      # ragged nested lists
+        raise ConfigError(f"{where} must be an array of numbers, got {found(v)}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ConfigError(f"{where} must be an array of numbers, got {found(v)}")
+    if arr.ndim != ndim or arr.size < min_size:
+        raise ConfigError(f"{where} must be a {ndim}-D array of at least {min_size} number(s), got shape {arr.shape}")
+    return arr.astype(float)

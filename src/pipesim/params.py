@@ -26,6 +26,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from pipesim.checks import as_float
 from pipesim.errors import ParameterError
 from pipesim.inputfiles import read_text
 
@@ -116,7 +117,7 @@ class RobotParams:
                     f"parameter {f.name} must be a number, got {value!r} ({type(value).__name__}){self._where()}"
                 )
             else:
-                value = float(value)          # numpy scalars (float32, int64, ...) become Python floats
+                value = as_float(value)       # numpy scalars become Python floats (float32: the decimal written)
             object.__setattr__(self, f.name, value)
             if not math.isfinite(value):
                 raise ParameterError(
@@ -281,6 +282,11 @@ def params_from_mapping(data: Mapping[str, Any], *, source: str = "") -> RobotPa
 def load_params(name_or_path: str | Path) -> RobotParams:
     """Load a parameter set by built-in name (``"table1"``, ``"table3"``) or from a TOML file."""
     text_source: str
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ParameterError(
+            f"load_params(name_or_path=...) must be one of {', '.join(builtin_param_sets())} or the path of a "
+            f"TOML file, got {name_or_path!r} ({type(name_or_path).__name__})"
+        )
     s = str(name_or_path)
     if s in builtin_param_sets():
         res = resources.files("pipesim") / _BUILTIN_DIR / f"{s}.toml"
@@ -316,6 +322,12 @@ def _parse_value(key: str, text: str) -> Any:
 
 def with_overrides(params: RobotParams, overrides: Mapping[str, Any]) -> RobotParams:
     """Return a copy with some fields replaced; string values are parsed (for ``--set KEY=VALUE``)."""
+    if not isinstance(params, RobotParams):
+        raise ParameterError(f"with_overrides(params=...) must be a RobotParams (see load_params), "
+                             f"got {params!r} ({type(params).__name__})")
+    if not isinstance(overrides, Mapping):
+        raise ParameterError(f"with_overrides(overrides=...) must be a mapping of parameter names to values, "
+                             f"got {overrides!r} ({type(overrides).__name__})")
     names = _field_names() - {"source"}
     changes: dict[str, Any] = {}
     for key, value in overrides.items():
@@ -323,7 +335,5 @@ def with_overrides(params: RobotParams, overrides: Mapping[str, Any]) -> RobotPa
             raise ParameterError(
                 f"unknown parameter {key!r} in override; known: {', '.join(sorted(names))}"
             )
-        changes[key] = _parse_value(key, value) if isinstance(value, str) else value
-        if key not in _INT_FIELDS and isinstance(changes[key], int) and not isinstance(changes[key], bool):
-            changes[key] = float(changes[key])
+        changes[key] = _parse_value(key, value) if isinstance(value, str) else value   # numbers: __post_init__
     return dataclasses.replace(params, **changes)

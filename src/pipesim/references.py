@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipesim.checks import found
+from pipesim.checks import check_array, check_str, found
 from pipesim.errors import ReferenceError_
 from pipesim.inputfiles import read_csv_columns
 from pipesim.registry import Entry, Registry
@@ -121,10 +121,11 @@ class PolynomialReference(Reference):
     """
 
     def __init__(self, phi, alpha, *, name: str = "polynomial"):
-        self.name = name
+        self.name = check_str(name, "PolynomialReference(name=...)")
         polys = []
         for key, c in (("phi", phi), ("alpha", alpha)):
-            arr = np.atleast_1d(np.asarray(c, dtype=float))
+            arr = np.atleast_1d(check_array(np.atleast_1d(c) if not isinstance(c, (str, bytes)) else c,
+                                            f"PolynomialReference({key}=...)"))
             if arr.ndim != 1 or arr.size == 0:
                 raise ReferenceError_(f"{key} coefficients must be a non-empty 1-D sequence, got {c!r}")
             if not np.all(np.isfinite(arr)):
@@ -191,10 +192,10 @@ class SplineReference(Reference):
     def __init__(self, t, phi, alpha, *, name: str = "spline"):
         from scipy.interpolate import CubicSpline
 
-        self.name = name
-        t = np.ascontiguousarray(t, dtype=float)
-        phi = np.ascontiguousarray(phi, dtype=float)
-        alpha = np.ascontiguousarray(alpha, dtype=float)
+        self.name = check_str(name, "SplineReference(name=...)")
+        t = np.ascontiguousarray(check_array(t, "SplineReference(t=...)"))
+        phi = np.ascontiguousarray(check_array(phi, "SplineReference(phi=...)"))
+        alpha = np.ascontiguousarray(check_array(alpha, "SplineReference(alpha=...)"))
         if t.ndim != 1 or t.shape != phi.shape or t.shape != alpha.shape:
             raise ReferenceError_(
                 f"reference samples t, phi, alpha must be 1-D of equal length, got shapes "

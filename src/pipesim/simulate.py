@@ -30,6 +30,7 @@ import dataclasses
 import functools
 import json
 import math
+import numbers
 import platform
 import subprocess
 import sys
@@ -37,10 +38,11 @@ import time
 from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from pipesim.checks import check_number, check_vector, found
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.plants.base import Plant
 from pipesim.references import DEFAULT_ALPHA_MARGIN, Reference
@@ -51,13 +53,35 @@ CSV_COLUMNS = ("t", "phi", "phi_dot", "alpha", "alpha_dot", "z", "z_dot", "T_m",
                "phi_ref", "alpha_ref", "drag_force")
 
 
-def _torque_limits(limits) -> tuple[float, float] | None:
+def _torque_limits(limits, where: str = "torque_limits") -> tuple[float, float] | None:
+    """``(T_m_max, T_s_max)`` [N m] as floats, each > 0 (``inf``: that input unlimited), or None."""
     if limits is None:
         return None
-    arr = np.asarray(limits, dtype=float)
-    if arr.shape != (2,) or np.any(np.isnan(arr)) or np.any(arr <= 0):
-        raise ConfigError(f"torque limits must be two positive numbers (T_m_max, T_s_max) [N m], got {limits!r}")
-    return float(arr[0]), float(arr[1])
+    ok = isinstance(limits, (Sequence, np.ndarray)) and not isinstance(limits, (str, bytes)) \
+        and np.ndim(limits) == 1 and len(limits) == 2 \
+        and all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) and v > 0 for v in limits)
+    if not ok:      # v > 0 is False for NaN
+        raise ConfigError(f"{where} must be two numbers > 0 (T_m_max, T_s_max) [N m], got {found(limits)}")
+    return float(limits[0]), float(limits[1])
+
+
+def _checked_arguments(fn: str, plant, controller, reference, *, t_end, t0, z0, alpha_margin,
+                       metadata=None) -> tuple[float, float, float, float]:
+    """Types of :func:`simulate`'s and :func:`simulate_batch`'s arguments, checked before anything
+    runs; returns ``(t_end, t0, z0, alpha_margin)`` as floats (numpy scalars accepted)."""
+    if not all(callable(getattr(plant, a, None)) for a in ("reset", "step")) or not hasattr(plant, "control_dt"):
+        raise ConfigError(f"{fn}(plant=...) must be a plant (see pipesim.plants.make_plant), got {found(plant)}")
+    if not all(callable(getattr(controller, a, None)) for a in ("reset", "call_scalar")):
+        raise ConfigError(f"{fn}(controller=...) must be a controller (see pipesim.controllers.make_controller), "
+                          f"got {found(controller)}")
+    if reference is not None and not isinstance(reference, Reference):
+        hint = f" (make_reference({reference!r}) builds one)" if isinstance(reference, str) else ""
+        raise ConfigError(f"{fn}(reference=...) must be a Reference or None{hint}, got {found(reference)}")
+    if metadata is not None and not isinstance(metadata, Mapping):
+        raise ConfigError(f"{fn}(metadata=...) must be a mapping, got {found(metadata)}")
+    return (check_number(t_end, f"{fn}(t_end=...)", positive=True), check_number(t0, f"{fn}(t0=...)"),
+            check_number(z0, f"{fn}(z0=...)"), check_number(alpha_margin, f"{fn}(alpha_margin=...)", positive=True,
+                         high=math.pi / 2))
 
 
 def _n_steps(t_end: float, dt: float) -> int:
@@ -293,6 +317,11 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     metadata : mapping
         Extra entries for the manifest (parameters, command-line options).
     """
+    t_end, t0, z0, alpha_margin = _checked_arguments("simulate", plant, controller, reference, t_end=t_end, t0=t0,
+                                                     z0=z0, alpha_margin=alpha_margin, metadata=metadata)
+    if x0 is not None:
+        x0 = check_vector(x0, "simulate(x0=...)", 4)
+    lim = _torque_limits(torque_limits, "simulate(torque_limits=...)")
     dt = float(plant.control_dt)
     if hold not in HOLDS:
         raise ConfigError(f"hold must be one of {', '.join(HOLDS)}, got {hold!r}")
@@ -303,7 +332,6 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         reference.check_horizon(t0 + t_end, margin=alpha_margin)
     if hasattr(controller, "check_horizon"):
         controller.check_horizon(t0 + t_end)
-    lim = _torque_limits(torque_limits)
     x0 = _default_x0(reference, t0) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (4,):
         raise ConfigError(f"x0 must be 4 numbers (phi, phi_dot, alpha, alpha_dot), got shape {x0.shape}")
@@ -398,11 +426,13 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     controller is called with ``x`` (nb, 4) and the reference sample (6,). Same loop, limits
     and recording as :func:`simulate`; a failure stops the whole batch.
     """
+    t_end, t0, _, alpha_margin = _checked_arguments("simulate_batch", plant, controller, reference, t_end=t_end,
+                                                    t0=t0, z0=0.0, alpha_margin=alpha_margin)  # z0 may be (nb,)
+    lim = _torque_limits(torque_limits, "simulate_batch(torque_limits=...)")
     dt = float(plant.control_dt)
     n = _n_steps(t_end, dt)
     if reference is not None:
         reference.check_horizon(t0 + t_end, margin=alpha_margin)
-    lim = _torque_limits(torque_limits)
     x0 = np.asarray(x0, dtype=float)
     if x0.ndim != 2 or x0.shape[1] != 4:
         raise ConfigError(f"x0 of a batch must have shape (nb, 4), got {x0.shape}")

@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 from abc import ABC, abstractmethod
 from typing import Sequence
 
 import numpy as np
 
-from pipesim.loads.laws import Load
+from pipesim.checks import as_float, check_bool, check_instance, found
+from pipesim.loads.laws import Load, check_loads
 from pipesim.errors import ConfigError
 from pipesim.loads.evaluate import array_load_fn, load_terms, scalar_load_fn
 
@@ -33,14 +35,18 @@ __all__ = ["Controller", "ModelBasedController", "as_pair"]
 
 def as_pair(value, *, name: str, positive: bool = True) -> tuple[float, float]:
     """``value`` (a number or a pair) as a pair of floats, one per channel (phi, alpha)."""
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.shape == (1,):
-        arr = np.repeat(arr, 2)
-    if arr.shape != (2,):
-        raise ConfigError(f"{name} must be a number or a pair (phi, alpha), got {value!r}")
-    if not np.all(np.isfinite(arr)) or (positive and np.any(arr <= 0)):
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+        pair = (value, value)
+    elif isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes)) and np.ndim(value) == 1 \
+            and len(value) == 2 and all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+                                        for v in value):
+        pair = tuple(value)
+    else:
+        raise ConfigError(f"{name} must be a number or a pair (phi, alpha), got {found(value)}")
+    out = (as_float(pair[0]), as_float(pair[1]))
+    if not all(math.isfinite(v) for v in out) or (positive and not all(v > 0 for v in out)):
         raise ConfigError(f"{name} must be {'positive and ' if positive else ''}finite, got {value!r}")
-    return float(arr[0]), float(arr[1])
+    return out
 
 
 class Controller(ABC):
@@ -79,6 +85,13 @@ class ModelBasedController(Controller):
     """
 
     def __init__(self, model, *, loads: Sequence[Load] = (), compensate: bool = False):
+        from pipesim.dynamics.base import AnalyticModel
+
+        cls = type(self).__name__
+        check_instance(model, f"{cls}(model=...)", AnalyticModel,
+                       "an analytic model (e.g. make_model('corrected', params))")
+        loads = check_loads(loads, f"{cls}(loads=...)")
+        compensate = check_bool(compensate, f"{cls}(compensate=...)")
         self.model = model
         self.compensate = bool(compensate)
         self.loads = tuple(loads) if compensate else ()

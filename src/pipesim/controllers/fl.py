@@ -38,8 +38,8 @@ class FeedbackLinearization(ModelBasedController):
 
     def __init__(self, model, *, kp=400.0, kd=40.0, loads=(), compensate=False):
         super().__init__(model, loads=loads, compensate=compensate)
-        self.kp = as_pair(kp, name="kp")
-        self.kd = as_pair(kd, name="kd")
+        self.kp = as_pair(kp, name="FeedbackLinearization(kp=...)")
+        self.kd = as_pair(kd, name="FeedbackLinearization(kd=...)")
 
     def _law(self, ops, t, x, r):
         phi, phid, a, ad = x

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipesim.checks import check_array
 from pipesim.errors import ConfigError
 from pipesim.controllers.base import Controller
 
@@ -43,8 +44,13 @@ class OpenLoopReplay(Controller):
     def __init__(self, t, T_m, T_s, *, interpolation: str = "zoh", source: str = "arrays"):
         if interpolation not in INTERPOLATIONS:
             raise ConfigError(f"interpolation must be one of {', '.join(INTERPOLATIONS)}, got {interpolation!r}")
-        t = np.ascontiguousarray(t, dtype=float)
-        u = np.stack([np.asarray(T_m, dtype=float), np.asarray(T_s, dtype=float)], axis=-1)
+        t = check_array(t, "OpenLoopReplay(t=...)")
+        T_m = check_array(T_m, "OpenLoopReplay(T_m=...)")
+        T_s = check_array(T_s, "OpenLoopReplay(T_s=...)")
+        if not t.shape == T_m.shape == T_s.shape:
+            raise ConfigError(f"inputs t, T_m, T_s must be 1-D of equal length, got shapes {t.shape}, {T_m.shape}, "
+                              f"{T_s.shape}")
+        u = np.stack([T_m, T_s], axis=-1)
         if t.ndim != 1 or u.shape != (t.size, 2) or t.size < 1:
             raise ConfigError(f"inputs t, T_m, T_s must be 1-D of equal non-zero length, got {t.shape}, {u.shape}")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(u))):

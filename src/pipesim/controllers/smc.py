@@ -80,10 +80,10 @@ class SlidingModeController(ModelBasedController):
         super().__init__(model, loads=loads, compensate=compensate)
         if switching not in SWITCHING_FUNCTIONS:
             raise ConfigError(f"switching must be one of {', '.join(SWITCHING_FUNCTIONS)}, got {switching!r}")
-        self.c = as_pair(c, name="c")
-        self.eta = as_pair(eta, name="eta")
+        self.c = as_pair(c, name="SlidingModeController(c=...)")
+        self.eta = as_pair(eta, name="SlidingModeController(eta=...)")
         self.switching = switching
-        self.boundary_layer = as_pair(boundary_layer, name="boundary_layer")
+        self.boundary_layer = as_pair(boundary_layer, name="SlidingModeController(boundary_layer=...)")
         self._sw = _SWITCHING[switching]
 
     def sliding_variable(self, x, r) -> np.ndarray:

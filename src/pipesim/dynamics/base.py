@@ -18,6 +18,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from pipesim.checks import check_bool, check_instance
 from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
 
@@ -62,6 +63,9 @@ class AnalyticModel(ABC):
     name: str = "abstract"
 
     def __init__(self, params: RobotParams, *, pipe: Pipe | str | float = "vertical", gravity: bool = True):
+        cls = type(self).__name__
+        check_instance(params, f"{cls}(params=...)", RobotParams, "a RobotParams (e.g. load_params('table1'))")
+        gravity = check_bool(gravity, f"{cls}(gravity=...)")
         self.pipe = Pipe.parse(pipe)
         self.pipe.refuse_features("the analytic models", "a straight pipe of one radius")
         self.nominal_params = params

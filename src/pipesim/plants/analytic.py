@@ -36,7 +36,8 @@ from typing import Sequence
 
 import numpy as np
 
-from pipesim.loads.laws import Load
+from pipesim.checks import check_instance, check_number
+from pipesim.loads.laws import Load, check_loads
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.loads.evaluate import array_load_fn, scalar_load_fn
 from pipesim.plants.base import Plant
@@ -74,8 +75,14 @@ class AnalyticPlant(Plant):
     def __init__(self, model, *, loads: Sequence[Load] = (), control_dt: float = 1e-3,
                  integrator: str | None = None, substeps: int | None = None,
                  rtol: float = 1e-9, atol: float = 1e-11, alpha_limit: float = math.pi / 2 - 1e-3):
-        if not (isinstance(control_dt, (int, float)) and math.isfinite(control_dt) and control_dt > 0):
-            raise ConfigError(f"control_dt must be a finite time > 0 s, got {control_dt!r}")
+        from pipesim.dynamics.base import AnalyticModel
+
+        check_instance(model, "AnalyticPlant(model=...)", AnalyticModel,
+                       "an analytic model (e.g. make_model('corrected', params))")
+        control_dt = check_number(control_dt, "AnalyticPlant(control_dt=...)", positive=True)
+        if not isinstance(loads, (str, bytes, Load)) and isinstance(loads, (list, tuple)):
+            loads = [ld for ld in loads if ld is not None]      # "no load" entries
+        loads = check_loads(loads, "AnalyticPlant(loads=...)")
         if integrator is None:
             integrator = "rk4" if model.name == "corrected" else "LSODA"
         if integrator not in INTEGRATORS:

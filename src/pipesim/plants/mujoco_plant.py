@@ -60,7 +60,8 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-from pipesim.loads.laws import Load
+from pipesim.checks import check_bool, check_instance, check_number, check_vector
+from pipesim.loads.laws import Load, check_loads
 from pipesim.multibody.applied_loads import LoadApplier
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.errors import ConfigError, SimulationFailure
@@ -151,12 +152,14 @@ class MujocoPlant(Plant):
         settle_time: float = 0.03,
         axle_friction_law: str = "dry",
     ):
-        timestep = DEFAULT_TIMESTEP if timestep is None else float(timestep)
-        control_dt = float(control_dt)
-        if not timestep > 0:
-            raise ConfigError(f"timestep must be > 0 s, got {timestep}")
-        if not control_dt > 0:
-            raise ConfigError(f"control_dt must be > 0 s, got {control_dt}")
+        check_instance(params, "MujocoPlant(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+        timestep = check_number(DEFAULT_TIMESTEP if timestep is None else timestep, "MujocoPlant(timestep=...)",
+                                positive=True)
+        control_dt = check_number(control_dt, "MujocoPlant(control_dt=...)", positive=True)
+        gravity = check_bool(gravity, "MujocoPlant(gravity=...)")
+        loads = check_loads(loads, "MujocoPlant(loads=...)")
+        actuator_limits = check_vector(actuator_limits, "MujocoPlant(actuator_limits=...)", 2, allow_none=True,
+                                       positive=True)
         ratio = control_dt / timestep
         nstep = int(round(ratio))
         if nstep < 1 or abs(ratio - nstep) > 1e-9 * max(1.0, ratio):
