@@ -84,6 +84,13 @@ def test_report_has_a_row_per_claim(quick):
     assert "## The open question" in md and "share of the drag" in md
 
 
+def test_report_captions_each_figure_from_the_registry(quick):
+    out, info = quick
+    md = (out / "report.md").read_text()
+    assert "*states*: phi and alpha against the reference (paper Figs. 7-8)." in md
+    assert "*states*: phi and alpha against the reference (paper Fig. 19)." in md
+
+
 def test_html_report_embeds_every_figure(quick):
     out, info = quick
     html = (out / "report.html").read_text()

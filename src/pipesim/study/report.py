@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 from pipesim.study.claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
+from pipesim.study.figure_registry import FIGURES, paper_reference
 
 __all__ = ["write_report", "claims_markdown", "RunRecord"]
 
@@ -102,6 +103,7 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
             if png is None:
                 parts += [f"*{kind}: nothing to draw (runs missing).*", ""]
                 continue
+            parts += [_figure_caption(kind, sc), ""]
             if embed:
                 data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
                 parts += [f"![{scen} {kind}](data:image/png;base64,{data})", ""]
@@ -109,6 +111,15 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
                 parts += [f"![{scen} {kind}]({Path(png).relative_to(out_dir).as_posix()})", ""]
     parts += ["## Runs", "", _runs_md(records), ""]
     return "\n".join(parts), rows
+
+
+def _figure_caption(kind: str, scenario) -> str:
+    """``*kind*: description (paper Fig. N)`` from the figure registry."""
+    fk = FIGURES.get(kind)
+    if fk is None:
+        return f"*{kind}*"
+    ref = paper_reference(kind, getattr(scenario, "paper_figures", ()))
+    return f"*{kind}*: {fk.description}" + (f" ({ref})." if ref else ".")
 
 
 def _md_to_html(md: str) -> str:
