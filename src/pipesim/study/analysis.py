@@ -12,7 +12,7 @@ import numpy as np
 
 __all__ = [
     "reference_axial", "wheel_wall_path", "wheel_path_error", "inverse_dynamics_inputs", "error_stats",
-    "peak_input", "overshoot", "linear_fit_r2", "relative_rms",
+    "peak_input", "overshoot", "linear_fit_r2", "relative_rms", "mechanical_work", "screw_slip",
 ]
 
 
@@ -120,3 +120,19 @@ def relative_rms(a: np.ndarray, b: np.ndarray) -> float:
         return float("nan")
     den = float(np.sqrt(np.mean(b[sel] ** 2)))
     return float(np.sqrt(np.mean((a[sel] - b[sel]) ** 2))) / den if den > 0 else float("nan")
+
+
+def mechanical_work(result) -> float:
+    """``int |T_m phi'| + |T_s alpha'| dt`` [J] over the run (trapezoids on the control instants)."""
+    p = np.abs(result.u[:, 0] * result.x[:, 1]) + np.abs(result.u[:, 1] * result.x[:, 3])
+    return float(np.trapezoid(p, result.t)) if hasattr(np, "trapezoid") else float(np.trapz(p, result.t))
+
+
+def screw_slip(result, pipe_radius: float) -> float:
+    """Largest residual of Eq. 1, ``max |z' - R tan(alpha) phi'| / max |z'|`` (0 for exact screw kinematics).
+
+    ``pipe_radius`` R [m]: the radius at which the wheels touch the wall.
+    """
+    zd = np.asarray(result.channels["z_dot"], dtype=float)
+    slip = zd - pipe_radius * np.tan(result.x[:, 2]) * result.x[:, 1]
+    return float(np.max(np.abs(slip)) / max(float(np.max(np.abs(zd))), 1e-12))

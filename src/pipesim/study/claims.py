@@ -301,10 +301,7 @@ def _alpha_rel_err(r) -> float:
 
 
 def _screw_slip(r) -> float:
-    """max ``|z' - R tan(alpha) phi'|`` over max ``|z'|`` (Eq. 1's residual, relative)."""
-    zd = np.asarray(r.channels["z_dot"])
-    sl = zd - _contact_radius(r) * np.tan(r.x[:, 2]) * r.x[:, 1]
-    return float(np.max(np.abs(sl)) / max(float(np.max(np.abs(zd))), 1e-12))
+    return analysis.screw_slip(r, _contact_radius(r))
 
 
 def _rising_fraction(r) -> float:
@@ -317,10 +314,7 @@ def _rates_r2(r) -> float:
     return min(analysis.linear_fit_r2(r.t, r.x[:, 1]), analysis.linear_fit_r2(r.t, r.x[:, 3]))
 
 
-def _energy(r) -> float:
-    """Mechanical work ``int |T_m phi'| + |T_s alpha'| dt`` [J]."""
-    p = np.abs(r.u[:, 0] * r.x[:, 1]) + np.abs(r.u[:, 1] * r.x[:, 3])
-    return float(np.trapezoid(p, r.t)) if hasattr(np, "trapezoid") else float(np.trapz(p, r.t))
+_energy = analysis.mechanical_work
 
 
 def _tm_mean(r) -> float:

@@ -24,8 +24,8 @@ Steps (:data:`STEPS`):
     with no loads (Fig. 6), at 701 instants over ``[0, t_end]``. The result's ``x`` is the
     reference itself, ``u`` the inputs, ``z``, ``z_dot`` the reference's axial motion.
 
-This module imports nothing heavy at load (the scenarios validate step names against
-:data:`STEPS`); the plants and models are imported when a step runs.
+The plants are imported when a step runs (the scenarios validate step names against
+:data:`STEPS` when they load).
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from pipesim.controllers.base import Controller
 from pipesim.errors import ConfigError
 
 __all__ = ["StepKind", "STEPS", "STEP_NAMES", "run_step", "steered_comparison", "inverse_dynamics"]
@@ -83,12 +84,11 @@ def _guard(plant, wall_limit: float | None):
     return cls(plant, wall_limit, None)
 
 
-class ProfileSteering:
+class ProfileSteering(Controller):
     """Controller of the steered comparison: ``T_m`` the open-loop profile, ``T_s`` the steering law.
 
     ``torque_model`` (the corrected model) sets the profile's holding torque; ``steering_model``
-    supplies ``m_alpha``, ``h_alpha`` of the steering law. Implements the controller interface of
-    :func:`pipesim.simulate.simulate` (the reference is ignored).
+    supplies ``m_alpha``, ``h_alpha`` of the steering law. The reference sample is ignored.
     """
 
     name = "profile_steering"
