@@ -32,6 +32,16 @@ def smc():
     return make_controller("smc", model=M)
 
 
+class NoDescribe:
+    """Has what the loop calls, not what the manifest needs: refused before the run, not after it."""
+
+    def reset(self):
+        pass
+
+    def call_scalar(self, t, x, r):
+        return 0.0, 0.0
+
+
 def sim(**kw):
     kw.setdefault("t_end", 0.01)
     return simulate(plant(), smc(), kw.pop("reference", REF), **kw)
@@ -57,6 +67,8 @@ MISUSE = [
      ["simulate(plant=...)", "must be a plant", "'analytic' (str)"]),
     ("simulate controller as a name", lambda: simulate(plant(), "smc", REF, t_end=0.01), ConfigError,
      ["simulate(controller=...)", "must be a controller", "'smc' (str)"]),
+    ("simulate controller without describe", lambda: simulate(plant(), NoDescribe(), REF, t_end=0.01), ConfigError,
+     ["simulate(controller=...)", "must be a controller", "(NoDescribe)"]),
     ("simulate controller None", lambda: simulate(plant(), None, REF, t_end=0.01), ConfigError,
      ["simulate(controller=...)", "None (NoneType)"]),
     ("alpha_margin as text", lambda: sim(alpha_margin="1.4"), ConfigError,

@@ -168,3 +168,44 @@ def test_wall_callback_library_goes_through_the_cache(monkeypatch, tmp_path):
     assert ((tmp_path / "c").stat().st_mode & 0o777) == 0o700
     names = sorted(p.suffix for p in (tmp_path / "c").iterdir())
     assert names == [".sha256", ".so"]
+
+
+def test_replaced_callback_midway_keeps_the_rows_before_it():
+    """If mjcb_control is replaced during a run, the interval whose walls stood still ends the run
+    as a failure at its start; the rows before it are kept (not an error that drops them)."""
+    import mujoco
+
+    from pipesim.controllers import make_controller
+    from pipesim.dynamics import make_model
+    from pipesim.params import load_params
+    from pipesim.plants import make_plant
+    from pipesim.references import make_reference
+    from pipesim.multibody import native_walls
+    from pipesim.simulate import simulate
+
+    if not native_walls.available()[0]:
+        pytest.skip("native wall callback unavailable")
+    p = load_params("table3")
+    plant = make_plant("mujoco", p, control_dt=1e-3)
+    assert plant.wall_update == "native"
+    inner = make_controller("smc", model=make_model("corrected", p))
+
+    class Replacing:                      # a controller that, at t = 0.02 s, replaces the callback
+        def reset(self):
+            inner.reset()
+
+        def call_scalar(self, t, x, r):
+            if t >= 0.02 - 1e-12:
+                mujoco.set_mjcb_control(None)
+            return inner.call_scalar(t, x, r)
+
+        def describe(self):
+            return inner.describe()
+
+    try:
+        res = simulate(plant, Replacing(), make_reference("eq61"), t_end=0.05)
+    finally:
+        native_walls.install()            # put the callback back for the other tests
+    assert res.status == "failed" and "native wall callback" in res.failure_cause
+    assert res.failure_time == pytest.approx(0.02, abs=1e-9)
+    assert res.t[-1] == pytest.approx(0.02, abs=1e-9) and len(res.t) == 21   # rows at 0, 1, ..., 20 ms

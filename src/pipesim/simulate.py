@@ -69,9 +69,11 @@ def _checked_arguments(fn: str, plant, controller, reference, *, t_end, t0, z0, 
                        metadata=None) -> tuple[float, float, float, float]:
     """Types of :func:`simulate`'s and :func:`simulate_batch`'s arguments, checked before anything
     runs; returns ``(t_end, t0, z0, alpha_margin)`` as floats (numpy scalars accepted)."""
-    if not all(callable(getattr(plant, a, None)) for a in ("reset", "step")) or not hasattr(plant, "control_dt"):
+    # everything the run uses, so that nothing missing is found after the run (losing its rows)
+    if not all(callable(getattr(plant, a, None)) for a in ("reset", "step", "describe")) \
+            or not hasattr(plant, "control_dt"):
         raise ConfigError(f"{fn}(plant=...) must be a plant (see pipesim.plants.make_plant), got {found(plant)}")
-    if not all(callable(getattr(controller, a, None)) for a in ("reset", "call_scalar")):
+    if not all(callable(getattr(controller, a, None)) for a in ("reset", "call_scalar", "describe")):
         raise ConfigError(f"{fn}(controller=...) must be a controller (see pipesim.controllers.make_controller), "
                           f"got {found(controller)}")
     if reference is not None and not isinstance(reference, Reference):

@@ -448,13 +448,17 @@ class MujocoPlant(Plant):
         if self.wall_update == "native" and self.load_update == "interval":
             self._apply_loads()
             ud, nstep = self._ud, self.nstep
-            c0 = ud[self._counter]
+            c0, t_start = ud[self._counter], d.time
             mujoco.mj_step(m, d, nstep)
             if ud[self._counter] - c0 != nstep:
                 if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
                     self._check()
-                raise ConfigError("the native wall callback did not run (mjcb_control was replaced?); "
-                                  "use wall_update='step'")
+                # the walls stood still over this interval: a failure at its start (the rows before
+                # it are valid and kept by simulate), not an error that would drop them
+                self._failed = SimulationFailure(
+                    f"t = {t_start:.4f} s: the native wall callback did not run (mjcb_control was replaced?); "
+                    "rerun with wall_update='step'", time=float(t_start), cause="native wall callback not running")
+                raise self._failed
         elif self.wall_update == "interval" and self.load_update == "interval":
             dt = self.timestep
             self._apply_loads()
