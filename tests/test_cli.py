@@ -268,7 +268,7 @@ def test_wall_limit_stops_the_run_keeps_rows_and_exits_1(tmp_path, capsys):
 def test_progress_bar_on_request(tmp_path, capsys, monkeypatch):
     import importlib
 
-    ex = importlib.import_module("pipesim.runs.execute")
+    ex = importlib.import_module("pipesim.simulate")
     monkeypatch.setattr(ex, "PROGRESS_DELAY", 0)  # show at once (normally after 1 s of wall time)
     status, _, err = _run(capsys, "--t-end", "0.2", "--progress", "--out", str(tmp_path / "q"))
     assert status == 0 and "0.2/0.2 s simulated" in err

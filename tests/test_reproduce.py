@@ -45,8 +45,10 @@ def test_every_run_is_saved_as_csv(quick):
                 assert rec.message
                 continue
             csv = out / name / spec.id / "results.csv"
-            header = csv.read_text().splitlines()[0]
-            assert header == ",".join(CSV_COLUMNS)
+            header = csv.read_text().splitlines()[0].split(",")
+            # the standard columns first; the MuJoCo plant's channels after them
+            assert tuple(header[:len(CSV_COLUMNS)]) == CSV_COLUMNS
+            assert (len(header) > len(CSV_COLUMNS)) == (spec.plant == "mujoco")
             assert (out / name / spec.id / "manifest.json").is_file()
 
 

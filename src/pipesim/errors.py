@@ -2,7 +2,7 @@
 
 __all__ = [
     "PipesimError", "ParameterError", "ReferenceError_", "ConfigError", "SimulationFailure",
-    "MissingDependency",
+    "MissingDependency", "OutputError",
 ]
 
 
@@ -33,3 +33,8 @@ class SimulationFailure(PipesimError, RuntimeError):
 
 class MissingDependency(PipesimError, ImportError):
     """An optional package (an extra of the ``pipesim`` distribution) is needed but not installed."""
+
+
+class OutputError(PipesimError, OSError):
+    """Results could not be written (the target appeared meanwhile, disk full, ...); nothing
+    half-written is left behind."""

@@ -1,4 +1,4 @@
-"""The closed-loop runner and its result.
+"""The closed-loop runner.
 
 :func:`simulate` owns the loop: at each control instant ``t_k = t0 + k dt`` it reads the plant's
 state, samples the reference, evaluates the controller, applies optional actuator limits and
@@ -6,39 +6,28 @@ steps the plant over one interval with the input held (zero-order hold). The pla
 between samples. :func:`simulate_batch` does the same for a batch of initial states with every
 array carrying a batch axis (analytic plant, numpy controllers).
 
-The :class:`Result` is frozen and holds, at the ``n`` control instants (both ends included):
+The loop's hooks, each free when unused: ``wall_limit`` (stop after that much wall time; also
+checked at every integrator stage under ``hold="continuous"``), ``progress`` (a callable
+``(t, t_end)`` or a tqdm bar), ``observers`` (callables ``(t, plant)`` at every control instant,
+e.g. for video frames), and Ctrl-C: a ``KeyboardInterrupt`` inside the loop ends the run with
+status ``"interrupted"`` and the rows computed so far.
 
-* ``t`` (n,) [s]; ``x`` (n, 4) ``(phi, phi', alpha, alpha')``; ``ref`` (n, 6) (see
-  :mod:`pipesim.references`; NaN when there is no reference);
-* ``u`` (n, 2) ``(T_m, T_s)`` [N m]: row ``k`` is the input held over ``[t_k, t_k+1)``; the last
-  row is the controller's output at ``t_end``, recorded but not applied;
-* ``channels``: ``z``, ``z_dot``, ``drag_force`` (from the plant), and ``T_m_demand``,
-  ``T_s_demand``, ``T_m_saturated``, ``T_s_saturated`` (1.0 where the limit clipped the input).
+The run's :class:`~pipesim.results.Result` (shapes and units there) keeps every channel the plant
+reports: plants with further channels (the MuJoCo plant) copy their raw values once per control
+instant and derive the channels with numpy after the loop (:class:`~pipesim.plants.base.ChannelRecorder`).
 
-A run that fails midway (:class:`~pipesim.errors.SimulationFailure` from the plant, or a
-non-finite controller output) returns the rows computed so far with ``status = "failed"``,
-``failure_time`` and ``failure_cause``; it does not raise.
-
-:meth:`Result.save` writes ``results.csv`` (columns :data:`CSV_COLUMNS`), ``results.mat``
-(``scipy.io.savemat``: every CSV column as a vector plus ``x``, ``u``, ``ref`` and the channels)
-and ``manifest.json`` (parameters, options, package versions, git revision, wall time, status).
+A run that fails midway (:class:`~pipesim.errors.SimulationFailure` from the plant, a non-finite
+controller output, the wall-time limit) returns the rows computed so far with
+``status = "failed"``, ``failure_time`` and ``failure_cause``; it does not raise.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
-import json
 import math
 import numbers
-import platform
-import subprocess
-import sys
 import time
-from dataclasses import dataclass, field
-from importlib import metadata as importlib_metadata
-from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -46,11 +35,20 @@ from pipesim.checks import check_number, check_vector, found
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.plants.base import Plant
 from pipesim.references import DEFAULT_ALPHA_MARGIN, Reference
+from pipesim.results.provenance import git_revision, package_versions
+from pipesim.results.result import CSV_COLUMNS, BatchResult, Result
 
-__all__ = ["Result", "BatchResult", "simulate", "simulate_batch", "CSV_COLUMNS", "package_versions", "git_revision"]
+__all__ = ["Result", "BatchResult", "simulate", "simulate_batch", "CSV_COLUMNS", "package_versions", "git_revision",
+           "WALL_LIMIT_CAUSE", "INTERRUPTED_CAUSE"]
 
-CSV_COLUMNS = ("t", "phi", "phi_dot", "alpha", "alpha_dot", "z", "z_dot", "T_m", "T_s",
-               "phi_ref", "alpha_ref", "drag_force")
+#: ``failure_cause`` of a run stopped by ``wall_limit``.
+WALL_LIMIT_CAUSE = "wall-time limit"
+#: ``failure_cause`` of a run ended by Ctrl-C (``KeyboardInterrupt``); its status is ``"interrupted"``.
+INTERRUPTED_CAUSE = "interrupted (Ctrl-C / SIGINT)"
+#: Seconds of wall time between two progress reports, at most (and at the end of the run).
+PROGRESS_PERIOD = 0.1
+#: Wall time [s] a run takes before its progress bar (``progress=True``) appears: short runs print none.
+PROGRESS_DELAY = 1.0
 
 
 def _torque_limits(limits, where: str = "torque_limits") -> tuple[float, float] | None:
@@ -95,166 +93,96 @@ def _n_steps(t_end: float, dt: float) -> int:
     return n
 
 
-@dataclass(frozen=True)
-class Result:
-    """Time series of one closed-loop run (see module docstring for shapes and units)."""
+class _Hooks:
+    """The loop's per-instant hook built from ``wall_limit``, ``progress`` and ``observers``.
 
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    ref: np.ndarray
-    channels: Mapping[str, np.ndarray]
-    status: str = "ok"
-    failure_time: float | None = None
-    failure_cause: str = ""
-    failure_message: str = ""
-    wall_time: float = 0.0
-    manifest: Mapping[str, Any] = field(default_factory=dict)
+    :meth:`at` is called at every control instant ``k`` after its row is recorded (observers,
+    progress, wall clock); :meth:`guard_law` wraps a continuous-feedback law so the wall clock is
+    also checked at every integrator stage. Built only when at least one hook is set.
+    """
 
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
+    def __init__(self, plant, t_rows: list[float], t_stop: float, *, wall_limit, progress, observers):
+        self.plant = plant
+        self.t_rows = t_rows
+        self.t_stop = t_stop
+        self.wall_limit = wall_limit
+        self.observers = tuple(observers)
+        self.bar = None
+        self.progress = None
+        if progress is True:
+            from tqdm.auto import tqdm
 
-    def errors(self) -> np.ndarray:
-        """Tracking errors ``(phi - phi_d, alpha - alpha_d)`` [rad], shape (n, 2)."""
-        return np.stack([self.x[:, 0] - self.ref[:, 0], self.x[:, 2] - self.ref[:, 3]], axis=-1)
+            t0 = t_rows[0]
+            self.bar = tqdm(total=t_stop - t0, unit="s", desc="simulate", dynamic_ncols=True,
+                            delay=PROGRESS_DELAY,
+                            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} s simulated "
+                                       "[{elapsed}<{remaining}]")
+            done = [t0]
 
-    def summary(self) -> dict[str, float]:
-        """RMS and max tracking errors [rad], max ``|T_m|``, ``|T_s|`` [N m], saturation counts."""
-        e = self.errors()
-        out: dict[str, float] = {}
-        for k, nm in enumerate(("phi", "alpha")):
-            ek = e[:, k]
-            fin = np.isfinite(ek)
-            out[f"{nm}_err_rms"] = float(np.sqrt(np.mean(ek[fin] ** 2))) if fin.any() else float("nan")
-            out[f"{nm}_err_max"] = float(np.max(np.abs(ek[fin]))) if fin.any() else float("nan")
-        out["T_m_max"] = float(np.max(np.abs(self.u[:, 0]))) if len(self.u) else float("nan")
-        out["T_s_max"] = float(np.max(np.abs(self.u[:, 1]))) if len(self.u) else float("nan")
-        for nm in ("T_m", "T_s"):
-            sat = self.channels.get(f"{nm}_saturated")
-            out[f"{nm}_saturated_samples"] = int(np.sum(sat)) if sat is not None else 0
-        return out
+            def to_bar(t, _t_end):
+                self.bar.update(t - done[0])
+                done[0] = t
+            self.progress = to_bar
+        elif progress:
+            self.progress = progress
+        n = len(t_rows) - 1
+        self.stride = max(1, n // 1000)
+        self.wall0 = time.perf_counter()
+        self.last_report = -math.inf
 
-    def summary_line(self) -> str:
-        """One line: RMS/max errors of phi and alpha, max |T_m|, |T_s|, status."""
-        s = self.summary()
-        line = (f"phi err rms {s['phi_err_rms']:.3e} max {s['phi_err_max']:.3e} rad | "
-                f"alpha err rms {s['alpha_err_rms']:.3e} max {s['alpha_err_max']:.3e} rad | "
-                f"max|T_m| {s['T_m_max']:.4g} N m | max|T_s| {s['T_s_max']:.4g} N m")
-        nsat = s["T_m_saturated_samples"] + s["T_s_saturated_samples"]
-        if nsat:
-            line += f" | saturated samples T_m {s['T_m_saturated_samples']}, T_s {s['T_s_saturated_samples']}"
-        if self.ok:
-            line += f" | ok, {self.t[-1]:.4g} s simulated in {self.wall_time:.3g} s"
-        else:
-            line += f" | FAILED at t = {self.failure_time:.6g} s: {self.failure_cause}"
-        return line
+    def start(self) -> None:
+        self.wall0 = time.perf_counter()
 
-    def csv_table(self) -> np.ndarray:
-        """The :data:`CSV_COLUMNS` as an (n, 12) array."""
-        c = self.channels
-        return np.column_stack([self.t, self.x, c["z"], c["z_dot"], self.u, self.ref[:, 0], self.ref[:, 3],
-                                c["drag_force"]])
+    def _check_wall(self, t: float) -> None:
+        if time.perf_counter() - self.wall0 > self.wall_limit:
+            raise SimulationFailure(f"run stopped after {self.wall_limit:g} s of wall time at t = {t:.4g} s",
+                                    time=float(t), cause=WALL_LIMIT_CAUSE)
 
-    def full_manifest(self) -> dict[str, Any]:
-        """Manifest: run options and descriptions, versions, git revision, wall time, status, summary."""
-        m = dict(self.manifest)
-        m.update({
-            "status": self.status,
-            "failure": None if self.ok else {"time": self.failure_time, "cause": self.failure_cause,
-                                             "message": self.failure_message},
-            "wall_time_s": self.wall_time,
-            "n_samples": int(len(self.t)),
-            "t_end_reached": float(self.t[-1]) if len(self.t) else None,
-            "summary": self.summary(),
-            "versions": package_versions(),
-            "git_revision": git_revision(),
-            "csv_columns": list(CSV_COLUMNS),
-        })
-        return m
+    def at(self, k: int) -> None:
+        t = self.t_rows[k]
+        for obs in self.observers:
+            obs(t, self.plant)
+        if self.progress is not None and (k % self.stride == 0 or k == len(self.t_rows) - 1):
+            now = time.perf_counter()
+            if now - self.last_report >= PROGRESS_PERIOD or k == len(self.t_rows) - 1:
+                self.last_report = now
+                self.progress(t, self.t_stop)
+        if self.wall_limit is not None:
+            self._check_wall(t)
 
-    def save(self, directory: str | Path, *, overwrite: bool = False) -> Path:
-        """Write ``results.csv``, ``results.mat`` and ``manifest.json`` into ``directory``.
+    def guard_law(self, law):
+        if self.wall_limit is None:
+            return law
+        check = self._check_wall
 
-        An existing non-empty directory is refused unless ``overwrite`` is True.
-        """
-        import scipy.io
+        def guarded(t, x):
+            check(t)
+            return law(t, x)
+        return guarded
 
-        d = Path(directory)
-        if d.exists() and not d.is_dir():
-            raise ConfigError(f"output path {str(d)!r} exists and is not a directory")
-        if d.is_dir() and any(d.iterdir()) and not overwrite:
-            raise ConfigError(f"output directory {str(d)!r} exists and is not empty; use --force to overwrite")
-        d.mkdir(parents=True, exist_ok=True)
-        table = self.csv_table()
-        np.savetxt(d / "results.csv", table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
-        mat = {name: table[:, k] for k, name in enumerate(CSV_COLUMNS)}
-        mat.update({"x": self.x, "u": self.u, "ref": self.ref, "status": self.status})
-        for k, v in self.channels.items():
-            mat.setdefault(k, np.asarray(v))
-        scipy.io.savemat(d / "results.mat", mat, do_compression=True)
-        (d / "manifest.json").write_text(json.dumps(_jsonable(self.full_manifest()), indent=2), encoding="utf-8")
-        return d
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
-@dataclass(frozen=True)
-class BatchResult:
-    """Time series of a batch of runs: ``x`` (n, nb, 4), ``u`` (n, nb, 2), ``ref`` (n, 6), channels (n, nb)."""
-
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    ref: np.ndarray
-    channels: Mapping[str, np.ndarray]
-    status: str = "ok"
-    failure_time: float | None = None
-    failure_cause: str = ""
-    wall_time: float = 0.0
-
-    def errors(self) -> np.ndarray:
-        """``(phi - phi_d, alpha - alpha_d)`` [rad], shape (n, nb, 2)."""
-        return np.stack([self.x[..., 0] - self.ref[:, None, 0], self.x[..., 2] - self.ref[:, None, 3]], axis=-1)
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else str(v)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(dataclasses.asdict(obj))
-    return obj
-
-
-def package_versions() -> dict[str, str | None]:
-    """Versions of Python, pipesim and its main dependencies (None where not installed)."""
-    out: dict[str, str | None] = {"python": sys.version.split()[0], "platform": platform.platform()}
-    for pkg in ("pipesim", "numpy", "scipy", "mujoco", "sympy", "matplotlib"):
-        try:
-            out[pkg] = importlib_metadata.version(pkg)
-        except importlib_metadata.PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
-def git_revision() -> str | None:
-    """``git describe --always --dirty`` of the repository holding this package, or None."""
-    here = Path(__file__).resolve().parent
+def _make_hooks(plant, t_rows, t_stop, wall_limit, progress, observers) -> _Hooks | None:
+    if wall_limit is not None:
+        if isinstance(wall_limit, bool) or not isinstance(wall_limit, (int, float)) or not (
+                math.isfinite(wall_limit) and wall_limit >= 0):
+            raise ConfigError(f"wall_limit must be a finite number of seconds >= 0 or None, got {wall_limit!r}")
+    if not (progress is None or isinstance(progress, bool) or callable(progress)):
+        raise ConfigError(f"progress must be None, True/False or a callable (t, t_end), got {progress!r}")
     try:
-        out = subprocess.run(["git", "-C", str(here), "describe", "--always", "--dirty", "--abbrev=40"],
-                             capture_output=True, text=True, timeout=5, check=False)
-    except (OSError, subprocess.SubprocessError):
+        observers = tuple(observers or ())
+    except TypeError:
+        raise ConfigError(f"observers must be a sequence of callables (t, plant), got {observers!r}") from None
+    for obs in observers:
+        if not callable(obs):
+            raise ConfigError(f"observers must be callables (t, plant), got {obs!r}")
+    if wall_limit is None and not progress and not observers:
         return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
+    return _Hooks(plant, t_rows, t_stop, wall_limit=None if wall_limit is None else float(wall_limit),
+                  progress=progress, observers=observers)
 
 
 def _default_x0(reference: Reference | None, t0: float) -> np.ndarray:
@@ -290,7 +218,9 @@ def _continuous_law(ctrl, reference, lim):
 
 def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0=None, z0: float = 0.0,
              t0: float = 0.0, torque_limits=None, alpha_margin: float = DEFAULT_ALPHA_MARGIN,
-             hold: str = "zoh", metadata: Mapping[str, Any] | None = None) -> Result:
+             hold: str = "zoh", metadata: Mapping[str, Any] | None = None, wall_limit: float | None = None,
+             progress: bool | Callable[[float, float], Any] | None = None,
+             observers: Iterable[Callable[[float, Any], Any]] = ()) -> Result:
     """Run one closed loop from ``t0`` to ``t0 + t_end``.
 
     Parameters
@@ -318,6 +248,21 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         analytic plant). The recorded ``u`` is then the controller's output at each ``t_k``.
     metadata : mapping
         Extra entries for the manifest (parameters, command-line options).
+    wall_limit : float or None
+        Wall time [s] after which the run stops: status ``"failed"``, cause
+        :data:`WALL_LIMIT_CAUSE`, the rows so far kept. Checked at every control instant and,
+        under ``hold="continuous"``, at every integrator stage.
+    progress : None, bool or callable
+        ``True``: a tqdm bar of simulated time (stderr, shown once the run has taken 1 s); a
+        callable receives ``(t, t0 + t_end)``
+        [s] at most every :data:`PROGRESS_PERIOD` s of wall time and once at the end.
+    observers : sequence of callables
+        Each is called as ``obs(t, plant)`` at every control instant, after the instant's row is
+        recorded: at ``t0`` after the reset and after every control interval (e.g. to render a
+        video frame).
+
+    A ``KeyboardInterrupt`` (Ctrl-C) inside the loop returns the rows computed so far with
+    status ``"interrupted"`` (cause :data:`INTERRUPTED_CAUSE`) instead of propagating.
     """
     t_end, t0, z0, alpha_margin = _checked_arguments("simulate", plant, controller, reference, t_end=t_end, t0=t0,
                                                      z0=z0, alpha_margin=alpha_margin, metadata=metadata)
@@ -341,17 +286,26 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     refs = reference.sample(ts) if reference is not None else np.full((n + 1, 6), np.nan)
     ref_rows = refs.tolist()
     t_rows = ts.tolist()
+    hooks = _make_hooks(plant, t_rows, t0 + t_end, wall_limit, progress, observers)
 
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
+    recorder = plant.recorder()
     # the loop runs on Python floats and bound methods: per control interval it costs a few
-    # microseconds besides the plant and the controller (the MuJoCo plant's physics is ~30 us)
-    sample = plant.sample if hasattr(plant, "sample") else functools.partial(Plant.sample, plant)
+    # microseconds besides the plant and the controller (the MuJoCo plant's physics is ~30 us);
+    # hooks not asked for cost one `is None` test per interval
+    if recorder is not None:
+        sample = recorder.sample
+    else:
+        sample = plant.sample if hasattr(plant, "sample") else functools.partial(Plant.sample, plant)
     ctrl = controller.call_scalar
+    hook = None if hooks is None else hooks.at
     if hold == "zoh":
         advance = plant.step
     else:
         law = _continuous_law(ctrl, reference, lim)
+        if hooks is not None:
+            law = hooks.guard_law(law)
 
         def advance(_u):
             plant.step_feedback(law)
@@ -359,48 +313,65 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     x_extend, u_extend, ud_extend = X.extend, U.extend, UD.extend
     z_append, zd_append, fd_append = Z.append, ZD.append, FD.append
     status, f_time, f_cause, f_msg = "ok", None, "", ""
-    wall0 = time.perf_counter()
     isfinite = math.isfinite
-    for k in range(n + 1):
-        tk = t_rows[k]
-        x, z, zd, fd = sample()
-        x_extend(x)
-        z_append(z)
-        zd_append(zd)
-        fd_append(fd)
-        try:
-            ud = ctrl(tk, x, ref_rows[k])
-        except (ValueError, OverflowError, ZeroDivisionError) as exc:
-            ud = (math.nan, math.nan)
-            f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
-        ud_extend(ud)
-        if lim is not None:
-            ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
-        else:
-            ua = ud
-        u_extend(ua)
-        if k == n:
-            break
-        if not (isfinite(ua[0]) and isfinite(ua[1])):
-            status, f_time, f_cause = "failed", tk, "non-finite controller output"
-            f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
-            break
-        try:
+    tk = t0
+    wall0 = time.perf_counter()
+    if hooks is not None:
+        hooks.start()
+    try:
+        for k in range(n + 1):
+            tk = t_rows[k]
+            x, z, zd, fd = sample()
+            x_extend(x)
+            z_append(z)
+            zd_append(zd)
+            fd_append(fd)
+            try:
+                ud = ctrl(tk, x, ref_rows[k])
+            except (ValueError, OverflowError, ZeroDivisionError) as exc:
+                ud = (math.nan, math.nan)
+                f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
+            ud_extend(ud)
+            if lim is not None:
+                ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
+            else:
+                ua = ud
+            u_extend(ua)
+            if hook is not None:
+                hook(k)
+            if k == n:
+                break
+            if not (isfinite(ua[0]) and isfinite(ua[1])):
+                status, f_time, f_cause = "failed", tk, "non-finite controller output"
+                f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
+                break
             advance(ua)
-        except SimulationFailure as exc:
-            status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
-            break
+    except SimulationFailure as exc:
+        status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
+    except KeyboardInterrupt:
+        status, f_time, f_cause = "interrupted", tk, INTERRUPTED_CAUSE
+        f_msg = f"run interrupted at t = {tk:.6g} s; the rows computed so far are kept"
+    finally:
+        if hooks is not None:
+            hooks.close()
     wall = time.perf_counter() - wall0
-    m = len(Z)
-    ud = np.array(UD, dtype=float).reshape(m, 2)
-    ua = np.array(U, dtype=float).reshape(m, 2)
+    # an interruption may land between the appends of one row: keep the complete rows
+    m = min(len(Z), len(ZD), len(FD), len(X) // 4, len(UD) // 2, len(U) // 2)
+    xa = np.array(X[:4 * m], dtype=float).reshape(m, 4)
+    ud = np.array(UD[:2 * m], dtype=float).reshape(m, 2)
+    ua = np.array(U[:2 * m], dtype=float).reshape(m, 2)
     sat = (ua != ud) if lim is not None else np.zeros_like(ua, dtype=bool)
     channels = {
-        "z": np.asarray(Z, dtype=float), "z_dot": np.asarray(ZD, dtype=float),
-        "drag_force": np.asarray(FD, dtype=float),
+        "z": np.asarray(Z[:m], dtype=float), "z_dot": np.asarray(ZD[:m], dtype=float),
+        "drag_force": np.asarray(FD[:m], dtype=float),
         "T_m_demand": ud[:, 0], "T_s_demand": ud[:, 1],
         "T_m_saturated": sat[:, 0].astype(float), "T_s_saturated": sat[:, 1].astype(float),
     }
+    units: dict[str, str] = {}
+    if recorder is not None:
+        extra = recorder.channels(m, xa, channels["z_dot"], ua)
+        units = {k: recorder.units[k] for k in recorder.units if k not in channels}
+        channels.update({k: extra[k] for k in units})
     manifest = {
         "plant": plant.describe(), "controller": controller.describe(),
         "reference": reference.describe() if reference is not None else None,
@@ -408,25 +379,28 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "torque_limits": list(lim) if lim is not None else None, "alpha_margin": alpha_margin,
         "hold": ("zero-order hold at the control rate" if hold == "zoh"
                  else "continuous (controller evaluated at every integrator stage)"),
+        "wall_limit_s": None if wall_limit is None else float(wall_limit),
     }
     params = getattr(plant, "params", None) or getattr(getattr(plant, "model", None), "params", None)
     if params is not None and hasattr(params, "as_dict"):
         manifest["parameters"] = params.as_dict()
     if metadata:
         manifest.update(metadata)
-    return Result(t=ts[:m].copy(), x=np.array(X, dtype=float).reshape(m, 4), u=ua, ref=refs[:m].copy(),
+    return Result(t=ts[:m].copy(), x=xa, u=ua, ref=refs[:m].copy(),
                   channels=channels, status=status, failure_time=f_time, failure_cause=f_cause,
-                  failure_message=f_msg, wall_time=wall, manifest=manifest)
+                  failure_message=f_msg, wall_time=wall, manifest=manifest, channel_units=units)
 
 
 def simulate_batch(plant, controller, reference: Reference | None, *, t_end: float, x0, z0=0.0,
-                   t0: float = 0.0, torque_limits=None,
-                   alpha_margin: float = DEFAULT_ALPHA_MARGIN) -> BatchResult:
+                   t0: float = 0.0, torque_limits=None, alpha_margin: float = DEFAULT_ALPHA_MARGIN,
+                   wall_limit: float | None = None, progress: bool | Callable[[float, float], Any] | None = None,
+                   observers: Iterable[Callable[[float, Any], Any]] = ()) -> BatchResult:
     """Run a batch of closed loops, vectorised over the batch.
 
     ``x0`` (nb, 4); the plant must accept batches (``AnalyticPlant`` with ``rk4``) and the
-    controller is called with ``x`` (nb, 4) and the reference sample (6,). Same loop, limits
-    and recording as :func:`simulate`; a failure stops the whole batch.
+    controller is called with ``x`` (nb, 4) and the reference sample (6,). Same loop, limits,
+    recording and hooks (``wall_limit``, ``progress``, ``observers``, Ctrl-C) as
+    :func:`simulate`; a failure or an interruption stops the whole batch.
     """
     t_end, t0, _, alpha_margin = _checked_arguments("simulate_batch", plant, controller, reference, t_end=t_end,
                                                     t0=t0, z0=0.0, alpha_margin=alpha_margin)  # z0 may be (nb,)
@@ -440,6 +414,7 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
         raise ConfigError(f"x0 of a batch must have shape (nb, 4), got {x0.shape}")
     ts = t0 + dt * np.arange(n + 1)
     refs = reference.sample(ts) if reference is not None else np.full((n + 1, 6), np.nan)
+    hooks = _make_hooks(plant, ts.tolist(), t0 + t_end, wall_limit, progress, observers)
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
     nb = x0.shape[0]
@@ -448,25 +423,36 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     Z = np.empty((n + 1, nb))
     FD = np.empty((n + 1, nb))
     status, f_time, f_cause = "ok", None, ""
+    m = 0                                   # complete rows
+    tk = t0
     wall0 = time.perf_counter()
-    m = n + 1
-    for k in range(n + 1):
-        x = plant.state
-        X[k] = x
-        ch = plant.channels()
-        Z[k] = ch["z"]
-        FD[k] = ch["drag_force"]
-        u = controller(ts[k], x, refs[k])
-        if lim is not None:
-            u = np.clip(u, -np.asarray(lim), np.asarray(lim))
-        U[k] = u
-        if k == n:
-            break
-        try:
+    if hooks is not None:
+        hooks.start()
+    try:
+        for k in range(n + 1):
+            tk = ts[k]
+            x = plant.state
+            X[k] = x
+            ch = plant.channels()
+            Z[k] = ch["z"]
+            FD[k] = ch["drag_force"]
+            u = controller(ts[k], x, refs[k])
+            if lim is not None:
+                u = np.clip(u, -np.asarray(lim), np.asarray(lim))
+            U[k] = u
+            m = k + 1
+            if hooks is not None:
+                hooks.at(k)
+            if k == n:
+                break
             plant.step(u)
-        except SimulationFailure as exc:
-            status, f_time, f_cause, m = "failed", exc.time, exc.cause, k + 1
-            break
+    except SimulationFailure as exc:
+        status, f_time, f_cause = "failed", exc.time if exc.time is not None else float(tk), exc.cause
+    except KeyboardInterrupt:
+        status, f_time, f_cause = "interrupted", float(tk), INTERRUPTED_CAUSE
+    finally:
+        if hooks is not None:
+            hooks.close()
     wall = time.perf_counter() - wall0
     return BatchResult(t=ts[:m].copy(), x=X[:m], u=U[:m], ref=refs[:m].copy(),
                        channels={"z": Z[:m], "drag_force": FD[:m]}, status=status, failure_time=f_time,

@@ -9,21 +9,26 @@ from the registries (:mod:`pipesim.registry`); a flag that does not apply to the
 (``--switching`` with FL, ``--flow-speed`` without drag) is refused.
 
 Exit status: 0 ok; 1 the run failed midway (partial results saved, the manifest says why);
-2 a user error (bad option, parameter, reference or file), reported in one line without a
-traceback.
+2 a user error (bad option, parameter, reference or file, an output folder that cannot be
+written), reported in one line without a traceback, before the run starts; 4 the results could
+not be saved (another run saved into the same folder meanwhile, disk full; nothing half-written is
+left); 130 interrupted (Ctrl-C / SIGINT: the rows computed so far are saved, marked interrupted).
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import math
 import re
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pipesim.errors import ConfigError, PipesimError
+from pipesim.errors import ConfigError, OutputError, PipesimError
+
+#: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
+EXIT_NOT_SAVED = 4
+EXIT_INTERRUPTED = 130
 
 __all__ = ["main", "build_parser", "spec_from_args"]
 
@@ -146,8 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
         default = "" if o.default is None else f"; default {o.default}"
         a(flag, dest=_dest(flag), default=None,
           help=f"{reg.kind} {names}: {o.help}: {o.expected()}{default}")
-    a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS)")
-    a("--force", action="store_true", help="overwrite an existing output folder")
+    a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS, -2, -3, ... if taken)")
+    a("--force", action="store_true", help="replace an existing run folder (a folder holding only a run's files)")
     a("--max-steps", default=None, help="refuse runs of more control intervals than this (default 2000000, "
                                         "about 1.8 GB of recorded series at 0.9 kB per interval)")
     a("--wall-limit", default=None, metavar="SECONDS",
@@ -295,22 +300,33 @@ def _run(args, argv: Sequence[str]) -> int:
     max_steps = MAX_STEPS if args.max_steps is None else _positive_int(args.max_steps, "--max-steps")
     wall_limit = None if args.wall_limit is None else _positive(args.wall_limit, "--wall-limit")
     check_run_size(spec, max_steps)
-    out = Path(args.out) if args.out else Path("runs") / _dt.datetime.now().strftime("run-%Y%m%d-%H%M%S")
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not args.force:
-        raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --force to overwrite it")
+    from pipesim.results import prepare_output, reserve_default_dir
+
+    # checked before the run: a folder that cannot be written is a user error found now, not later
+    reserved = not args.out
+    out = reserve_default_dir() if reserved else prepare_output(args.out, force=args.force)
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     options = {_dest(f): v for f, v in typed.items()}
     options["out"] = str(out)
     meta = {"options": options, "command": "pipesim " + " ".join(argv),
             "scenario": args.scenario}
-    result = execute(spec, metadata=meta, max_steps=max_steps, wall_limit=wall_limit, progress=progress)
-    result.save(out, overwrite=True)
+    try:
+        result = execute(spec, metadata=meta, max_steps=max_steps, wall_limit=wall_limit, progress=progress)
+    except BaseException:
+        if reserved:
+            out.rmdir()          # the empty folder reserved for this run
+        raise
+    result.save(out, overwrite=args.force)
     ref = "open loop" if spec.reference == "none" else spec.reference
     label = (f"{spec.controller}[{spec.controller_model}] on {spec.plant}"
              f"{'/' + spec.model if spec.plant == 'analytic' else ''}, {result.manifest['parameters']['name']}, {ref}")
     if spec.controller == "none":
         label = f"replay of {spec.inputs} on {spec.plant}, {result.manifest['parameters']['name']}, {ref}"
     print(f"{label}: {result.summary_line()} -> {out}")
+    if result.interrupted:
+        print(f"pipesim: run interrupted at t = {result.failure_time:.6g} s; the rows computed up to then are "
+              f"saved in {out} (status interrupted)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if not result.ok:
         print(f"pipesim: run failed at t = {result.failure_time:.6g} s ({result.failure_cause}); "
               f"partial results up to t = {result.t[-1]:.6g} s saved in {out}", file=sys.stderr)
@@ -352,6 +368,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             return _run(args, argv)
         return int(args.func(args))
+    except OutputError as exc:
+        print(f"pipesim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_NOT_SAVED
     except (PipesimError, OSError) as exc:  # OSError: an unreadable input or unwritable output
         msg = " ".join(str(exc).split())
         print(f"pipesim: error: {msg}", file=sys.stderr)
@@ -362,6 +381,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"pipesim: error: {' '.join(str(exc).split())} (MuJoCo accepts egl, osmesa or glfw here; "
               "unset MUJOCO_GL for the default)", file=sys.stderr)
         return 3 if getattr(args, "command", None) == "video" else 2   # 3: no GL backend for a video
+    except KeyboardInterrupt:
+        print("pipesim: interrupted; nothing was saved", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,13 +8,32 @@ recording; plants own their integration between samples.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Callable, Mapping
 
 import numpy as np
 
-__all__ = ["Plant", "PLANT_CHANNELS"]
+__all__ = ["Plant", "PLANT_CHANNELS", "ChannelRecorder"]
 
 #: Channels every plant reports in :meth:`Plant.channels` besides the state.
 PLANT_CHANNELS = ("z", "z_dot", "drag_force")
+
+
+class ChannelRecorder(ABC):
+    """Records a plant's further channels during a run at almost no cost per control interval.
+
+    ``sample()`` replaces :meth:`Plant.sample` in the loop: it returns the same values and appends
+    the raw values the channels derive from (one copy of a few hundred bytes) to a buffer.
+    :meth:`channels` turns the buffer into the channels after the loop, with numpy. ``units``
+    names every channel (in column order) with its unit.
+    """
+
+    units: Mapping[str, str]
+    sample: Callable[[], tuple]
+
+    @abstractmethod
+    def channels(self, m: int, x: np.ndarray, z_dot: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+        """The channels (each (m,)) at the first ``m`` sampled instants, given the recorded state
+        ``x`` (m, 4), ``z_dot`` (m,) and inputs ``u`` (m, 2) of the same instants."""
 
 
 class Plant(ABC):
@@ -60,6 +79,11 @@ class Plant(ABC):
         """
         ch = self.channels()
         return tuple(self.state.tolist()), ch["z"], ch["z_dot"], ch["drag_force"]
+
+    def recorder(self) -> ChannelRecorder | None:
+        """A fresh :class:`ChannelRecorder` of the channels this plant reports beyond
+        :data:`PLANT_CHANNELS`, or None (the default: there are none)."""
+        return None
 
     def describe(self) -> dict:
         """Options of this plant, for manifests."""

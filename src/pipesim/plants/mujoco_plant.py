@@ -72,6 +72,7 @@ from pipesim.multibody.mjcf import (
 from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
 from pipesim.plants.base import Plant
+from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
 
 __all__ = ["MujocoPlant"]
 
@@ -565,23 +566,14 @@ class MujocoPlant(Plant):
         return self.data.qpos[self.idx.steer_qpos].copy()
 
     def channels(self) -> dict[str, float]:
-        d, ix = self.data, self.idx
+        """``z``, ``z_dot``, ``drag_force`` and every channel of :mod:`pipesim.plants.mujoco_channels`, now."""
         out = {"z": self.z, "z_dot": self.z_dot, "drag_force": float(self.plugin.force)}
-        fn = d.sensordata[ix.sensor_contact + 1]
-        for k in range(3):
-            out[f"normal_force_rotor_{k}"] = float(fn[k])
-            out[f"normal_force_stator_{k}"] = float(fn[3 + k])
-        for k in range(3):
-            a = ix.sensor_contact[k] + 5   # tangential components of the contact slip velocity
-            out[f"slip_speed_rotor_{k}"] = float(math.hypot(d.sensordata[a], d.sensordata[a + 1]))
-        st = d.qpos[ix.steer_qpos]
-        out["steer_spread"] = float(st.max() - st.min())
-        out["steer_input_error"] = float(np.abs(st - d.qpos[ix.input_qpos]).max())
-        screw = self._R * math.tan(d.qpos[ix.input_qpos]) * d.qvel[ix.rotor_dof]
-        out["screw_slip"] = self.z_dot - screw
-        out["motor_torque"] = float(d.actuator_force[0])
-        out["steer_torque"] = float(d.actuator_force[1])
+        out.update(current_channels(self))
         return out
+
+    def recorder(self):
+        """A :class:`~pipesim.plants.mujoco_channels.MujocoChannelRecorder` of this plant."""
+        return MujocoChannelRecorder(self)
 
     def describe(self) -> dict:
         c = self.contact

@@ -10,13 +10,12 @@ interval); ``max_steps`` raises the limit.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
-from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.errors import ConfigError
 from pipesim.runs.spec import RunSpec
 
 __all__ = ["BuiltRun", "build_run", "execute", "check_run_size", "MAX_STEPS", "BYTES_PER_STEP"]
@@ -122,90 +121,6 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None) -> BuiltR
                     simulate_kwargs=kwargs)
 
 
-class _LoopGuard:
-    """A plant proxy for a wall-time limit and progress reports, until ``simulate`` has its own hooks.
-
-    Every attribute is the wrapped plant's; :meth:`step` and :meth:`step_feedback` (also inside
-    the integrator, through the feedback law) check the clock and raise
-    :class:`~pipesim.errors.SimulationFailure` with cause ``"wall-time limit"``, which the runner
-    records as a failed run with the rows computed so far. ``progress(t)`` is called after every
-    control interval with the plant's time [s].
-    """
-
-    def __init__(self, plant, limit: float | None, progress: Callable[[float], None] | None):
-        self._plant = plant
-        self._limit = None if limit is None else float(limit)
-        self._progress = progress
-        self._t0: float | None = None
-
-    def __getattr__(self, name):
-        return getattr(self._plant, name)
-
-    def _check(self):
-        if self._limit is None:
-            return
-        now = time.perf_counter()
-        if self._t0 is None:
-            self._t0 = now
-        elif now - self._t0 > self._limit:
-            raise SimulationFailure(f"run stopped after {self._limit:g} s of wall time at t = {self._plant.t:.4g} s",
-                                    time=float(self._plant.t), cause="wall-time limit")
-
-    def reset(self, *args, **kwargs):
-        self._t0 = None
-        return self._plant.reset(*args, **kwargs)
-
-    def step(self, u):
-        self._check()
-        out = self._plant.step(u)
-        if self._progress is not None:
-            self._progress(self._plant.t)
-        return out
-
-
-class _FeedbackLoopGuard(_LoopGuard):
-    """:class:`_LoopGuard` for plants with continuous feedback (``step_feedback``)."""
-
-    def step_feedback(self, law):
-        self._check()
-
-        def guarded(t, x):
-            self._check()
-            return law(t, x)
-
-        out = self._plant.step_feedback(guarded)
-        if self._progress is not None:
-            self._progress(self._plant.t)
-        return out
-
-
-#: Wall time [s] a run takes before its progress bar appears (short runs print no bar).
-PROGRESS_DELAY = 1.0
-
-
-class _Bar:
-    """A tqdm bar over simulated time, updated at most every 0.2 s of wall time."""
-
-    def __init__(self, spec: RunSpec):
-        from tqdm.auto import tqdm
-
-        self._bar = tqdm(total=spec.t_end, unit="s sim", desc=spec.id, dynamic_ncols=True, delay=PROGRESS_DELAY,
-                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3g}/{total:.3g} s simulated "
-                                    "[{elapsed}<{remaining}]")
-        self._shown = 0.0
-        self._last = 0.0
-
-    def __call__(self, t: float) -> None:
-        now = time.monotonic()
-        if now - self._last > 0.2 or PROGRESS_DELAY == 0:
-            self._bar.update(t - self._shown)
-            self._shown, self._last = t, now
-
-    def close(self, t: float) -> None:
-        self._bar.update(max(0.0, t - self._shown))
-        self._bar.close()
-
-
 def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata: Mapping[str, Any] | None = None,
             max_steps: int = MAX_STEPS, wall_limit: float | None = None, progress: bool = False):
     """Build and run ``spec``; returns its :class:`~pipesim.simulate.Result`.
@@ -225,6 +140,8 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
         that many seconds of wall time.
     progress : bool
         Show a progress bar over simulated time (tqdm, on stderr, once the run has taken 1 s).
+
+    Ctrl-C during the run returns the rows computed so far with status ``"interrupted"``.
     """
     from pipesim.simulate import simulate
 
@@ -236,13 +153,5 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
     built = build_run(spec, results=results)
     meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key()}
     meta.update(metadata or {})
-    plant = built.plant
-    bar = _Bar(spec) if progress else None
-    if wall_limit is not None or bar is not None:
-        cls = _FeedbackLoopGuard if hasattr(plant, "step_feedback") else _LoopGuard
-        plant = cls(plant, wall_limit, bar)
-    try:
-        return simulate(plant, built.controller, built.reference, metadata=meta, **built.simulate_kwargs)
-    finally:
-        if bar is not None:
-            bar.close(float(built.plant.t))
+    return simulate(built.plant, built.controller, built.reference, metadata=meta, wall_limit=wall_limit,
+                    progress=bool(progress), **built.simulate_kwargs)

@@ -74,16 +74,6 @@ def _params(base):
     return build_params(base)
 
 
-def _guard(plant, wall_limit: float | None):
-    """``plant`` stopped (a failed result, cause "wall-time limit") after ``wall_limit`` s of wall time."""
-    if wall_limit is None:
-        return plant
-    from pipesim.runs.execute import _FeedbackLoopGuard, _LoopGuard
-
-    cls = _FeedbackLoopGuard if hasattr(plant, "step_feedback") else _LoopGuard
-    return cls(plant, wall_limit, None)
-
-
 class ProfileSteering(Controller):
     """Controller of the steered comparison: ``T_m`` the open-loop profile, ``T_s`` the steering law.
 
@@ -140,7 +130,7 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
                                control_dt=base.control_dt)
             steering_model = plant.model
         meta = dict(metadata or {}, part=part)
-        out[part] = simulate(_guard(plant, wall_limit), ProfileSteering(cm, steering_model), None, t_end=t_end,
+        out[part] = simulate(plant, ProfileSteering(cm, steering_model), None, t_end=t_end, wall_limit=wall_limit,
                              x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
     return out
 

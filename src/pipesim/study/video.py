@@ -1,13 +1,14 @@
 """Offscreen videos of MuJoCo runs: EGL rendering, H.264 MP4, a camera that follows the robot.
 
-How frames are taken. The run is executed by :func:`pipesim.simulate.simulate` as any other;
-the MuJoCo plant is wrapped in a proxy (:class:`_FilmingPlant`) whose ``reset`` and ``step``
-render the plant's own ``model``/``data`` (``MujocoPlant.model``, ``MujocoPlant.data``) whenever
-simulated time passes the next frame instant ``t0 + k / fps``: one frame every ``1/fps`` s of
+How frames are taken. The run is executed by :func:`pipesim.simulate.simulate` as any other,
+with an observer (:class:`_Filmer`, called at every control instant) that renders the plant's
+own ``model``/``data`` (``MujocoPlant.model``, ``MujocoPlant.data``) whenever simulated time
+passes the next frame instant ``t0 + k / fps``: one frame every ``1/fps`` s of
 *simulated* time, at control-interval resolution (the frame shows the state at the first control
 instant at or after ``k / fps``), never wall time. The default camera tracks the stator from the
 pipe's cut-away side (the model's own ``stator_tracking`` camera can be chosen instead). Under each
-image a strip shows ``t``, ``phi``, ``alpha`` and the tracking errors.
+image a strip shows ``t``, ``phi``, ``alpha`` and the tracking errors. The MP4 is written to a
+temporary file beside ``out`` and renamed once complete; a failure or an interruption removes it.
 
 GL backend. ``MUJOCO_GL`` is set to ``egl`` when unset, before ``mujoco`` is imported here. If
 mujoco was already imported without a backend choice (it then picks GLFW, which needs a display)
@@ -139,8 +140,8 @@ def _strip(width: int, height: int, lines: list[str]) -> np.ndarray:
     return np.asarray(img)
 
 
-class _FilmingPlant:
-    """Proxy of a MuJoCo plant that renders a frame at every ``1/fps`` s of simulated time."""
+class _Filmer:
+    """Observer of :func:`~pipesim.simulate.simulate` that renders a frame at every ``1/fps`` s of simulated time."""
 
     def __init__(self, plant, reference, *, fps: float, width: int, height: int, camera: str, sink, progress=None):
         self._plant = plant
@@ -153,12 +154,9 @@ class _FilmingPlant:
         self._strip_h = max(16, 2 * int(STRIP_FRACTION * height / 2))
         self._renderer = _make_renderer(plant.model, self._w, self._h - self._strip_h)
         self._k = 0
-        self._t0 = 0.0
+        self._t0: float | None = None
         self._camobj = None
         self.frames = 0
-
-    def __getattr__(self, name):
-        return getattr(self._plant, name)
 
     def _cam(self):
         import mujoco
@@ -194,22 +192,13 @@ class _FilmingPlant:
         if self._bar is not None:
             self._bar.update(1)
 
-    def _catch_up(self):
-        eps = 1e-9
-        while self._t0 + self._k / self._fps <= self._plant.t + eps:
+    def __call__(self, t: float, _plant) -> None:
+        """At control instant ``t`` [s]: the frames whose instants ``t0 + k / fps`` are reached."""
+        if self._t0 is None:
+            self._t0 = t
+        while self._t0 + self._k / self._fps <= t + 1e-9:
             self._frame()
             self._k += 1
-
-    def reset(self, *args, **kwargs):
-        out = self._plant.reset(*args, **kwargs)
-        self._k = 0
-        self._t0 = self._plant.t
-        self._catch_up()
-        return out
-
-    def step(self, u):
-        self._plant.step(u)
-        self._catch_up()
 
     def close(self):
         self._renderer.close()
@@ -263,18 +252,24 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     n_expected = expected_frames(spec.t_end, fps)
     images: list | None = [] if out is None else None
     writer = None                      # opened at the first frame: a run that renders nothing writes no file
+    tmp: Path | None = None
     if out is not None:
+        import tempfile
+
         imageio_ffmpeg = require("imageio_ffmpeg", "a video (the MP4 encoder)")
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
 
     def sink(frame):
-        nonlocal writer
+        nonlocal writer, tmp
         if out is None:
             images.append(frame)
             return
         if writer is None:
-            writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, codec="libx264",
+            fd, name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.stem}.tmp-", suffix=out.suffix)
+            os.close(fd)
+            tmp = Path(name)
+            writer = imageio_ffmpeg.write_frames(str(tmp), (width, height), fps=fps, codec="libx264",
                                                  pix_fmt_out="yuv420p", macro_block_size=2,
                                                  ffmpeg_log_level="error")
             writer.send(None)
@@ -283,22 +278,30 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     from tqdm.auto import tqdm
 
     bar = tqdm(total=n_expected, disable=not progress, unit="frame", desc=f"video {spec.id}", dynamic_ncols=True)
-    filming = None
-    finished = False
+    filmer = None
     try:
-        filming = _FilmingPlant(built.plant, built.reference, fps=fps, width=width, height=height, camera=camera,
-                                sink=sink, progress=bar)
-        res = simulate(filming, built.controller, built.reference, **built.simulate_kwargs)
-        finished = True
+        filmer = _Filmer(built.plant, built.reference, fps=fps, width=width, height=height, camera=camera,
+                         sink=sink, progress=bar)
+        res = simulate(built.plant, built.controller, built.reference, observers=(filmer,), **built.simulate_kwargs)
+        if res.interrupted:
+            raise KeyboardInterrupt
+        if writer is not None:
+            w, writer = writer, None
+            w.close()
+            os.replace(tmp, out)       # complete: renamed into place (a symbolic link is replaced, not followed)
+            tmp = None
     finally:
         bar.close()
-        if filming is not None:
-            filming.close()
+        if filmer is not None:
+            filmer.close()
         if writer is not None:
-            writer.close()
-            if not finished:
-                out.unlink(missing_ok=True)   # no MP4 that looks complete is left by a failed video
-    return VideoInfo(path=out, frames=filming.frames, fps=float(fps), width=width, height=height, result=res,
+            try:
+                writer.close()
+            except Exception:  # noqa: BLE001 - the file is removed below; the first error is the one to report
+                pass
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)   # no MP4 that looks complete is left by a failed video
+    return VideoInfo(path=out, frames=filmer.frames, fps=float(fps), width=width, height=height, result=res,
                      images=images)
 
 
