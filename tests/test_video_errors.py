@@ -70,7 +70,7 @@ def test_unknown_camera_from_python_is_a_config_error():
 def test_failure_midway_removes_the_partial_mp4(tmp_path, monkeypatch):
     from pipesim.study.scenarios import load_scenario
 
-    frame = video._FilmingPlant._frame
+    frame = video._Filmer._frame
     calls = {"n": 0}
 
     def failing_frame(self):
@@ -79,9 +79,10 @@ def test_failure_midway_removes_the_partial_mp4(tmp_path, monkeypatch):
             raise RuntimeError("GPU lost")
         frame(self)
 
-    monkeypatch.setattr(video._FilmingPlant, "_frame", failing_frame)
+    monkeypatch.setattr(video._Filmer, "_frame", failing_frame)
     sc = load_scenario("adams_study", quick=True)
     out = tmp_path / "v.mp4"
     with pytest.raises(RuntimeError, match="GPU lost"):
         video.render_run(sc.run(sc.video_run), out, fps=30, width=64, height=64, t_end=0.5, progress=False)
     assert calls["n"] == 4 and not out.exists()
+    assert list(tmp_path.iterdir()) == []      # the temporary MP4 beside it is gone too
