@@ -61,7 +61,8 @@ def test_validation_steps_are_recorded_like_runs(quick):
                 rec = next(r for r in info["records"] if r.scenario == name and r.run_id == rid)
                 assert rec.status == "ok", rec.message
                 d = out / name / "validation" / rid
-                assert (d / "results.csv").read_text().splitlines()[0] == ",".join(CSV_COLUMNS)
+                header = (d / "results.csv").read_text().splitlines()[0].split(",")
+                assert tuple(header[:len(CSV_COLUMNS)]) == CSV_COLUMNS   # the MuJoCo part adds its channels
                 assert (d / "manifest.json").is_file()
     rows = {r.key: r for r in info["claims"]}
     assert "steered comparison" in rows["model_vs_adams"].values[0]
