@@ -290,7 +290,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
 
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
-    recorder = plant.recorder()
+    recorder = plant.recorder() if hasattr(plant, "recorder") else None   # duck-typed plants may have none
     # the loop runs on Python floats and bound methods: per control interval it costs a few
     # microseconds besides the plant and the controller (the MuJoCo plant's physics is ~30 us);
     # hooks not asked for cost one `is None` test per interval
