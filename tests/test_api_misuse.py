@@ -100,6 +100,9 @@ MISUSE = [
     ("batch torque limits of 1",
      lambda: simulate_batch(plant(), smc(), REF, t_end=0.01, x0=np.zeros((2, 4)), torque_limits=(1,)),
      ConfigError, ["simulate_batch(torque_limits=...)", "(1,) (tuple)"]),
+    ("save to a number", lambda: sim().save(5), ConfigError, ["Result.save(directory=...)", "a path", "5 (int)"]),
+    ("save overwrite 'no'", lambda: sim().save("unused-folder", overwrite="no"), ConfigError,
+     ["Result.save(overwrite=...)", "true or false", "'no' (str)"]),
     # parameters
     ("load_params a number", lambda: load_params(5), ParameterError,
      ["load_params(name_or_path=...)", "table1, table3", "TOML file", "5 (int)"]),

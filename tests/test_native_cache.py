@@ -149,6 +149,26 @@ def test_planted_library_in_refused_folder_is_not_loaded(tmp_path):
     assert not marker.exists()
 
 
+def test_concurrent_first_builds_all_load_and_leave_one_valid_entry(tmp_path):
+    """Four processes build the same entry into an empty cache at once: each loads a working
+    library, the entry left verifies, and no build folder is left behind."""
+    import sys
+
+    folder = tmp_path / "cache"
+    code = ("import sys; from pipesim.multibody.native_cache import NativeBuild, load_library\n"
+            f"b = NativeBuild(name='probe', source={PROBE!r}, compiler={CC!r}, flags=('-O2', '-shared', '-fPIC'))\n"
+            f"print(load_library(b, {str(folder)!r}).pipesim_probe())\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env) for _ in range(4)]
+    outs = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0] * 4, [e for _, e in outs]
+    assert [o.strip() for o, _ in outs] == ["42"] * 4
+    so, record = _entry(folder)
+    assert record.read_text().strip() == hashlib.sha256(so.read_bytes()).hexdigest()
+    assert sorted(p.name for p in folder.iterdir()) == sorted([so.name, record.name])
+
+
 def test_cache_folder_choice(monkeypatch, tmp_path):
     monkeypatch.delenv("PIPESIM_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))

@@ -25,12 +25,15 @@ revision, wall time, status, columns with units).
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from pipesim.checks import check_bool, found
+from pipesim.errors import ConfigError
 from pipesim.results.provenance import git_revision, jsonable, package_versions
 from pipesim.results.store import prepare_output, write_run_folder
 
@@ -163,6 +166,9 @@ class Result:
         An existing non-empty folder is refused unless ``overwrite`` is True; it is then replaced
         as a whole (only a folder holding nothing but a run's files is replaced).
         """
+        if not isinstance(directory, (str, os.PathLike)):
+            raise ConfigError(f"Result.save(directory=...) must be a path, got {found(directory)}")
+        overwrite = check_bool(overwrite, "Result.save(overwrite=...)")   # "no" must not mean yes
         d = prepare_output(directory, force=overwrite)
         return write_run_folder(d, self.write_files, overwrite=overwrite)
 
