@@ -229,3 +229,31 @@ def test_replaced_callback_midway_keeps_the_rows_before_it():
     assert res.status == "failed" and "native wall callback" in res.failure_cause
     assert res.failure_time == pytest.approx(0.02, abs=1e-9)
     assert res.t[-1] == pytest.approx(0.02, abs=1e-9) and len(res.t) == 21   # rows at 0, 1, ..., 20 ms
+
+
+@pytest.mark.parametrize("case", ["refused folder", "no compiler"])
+def test_mujoco_run_goes_on_when_the_cache_or_the_compiler_fails(tmp_path, case):
+    """In a fresh process: a refused cache folder costs one warning line and the native update is
+    built privately; without a compiler the plant falls back to the Python wall update. Either way
+    the plant is built, nothing raises."""
+    import sys
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    cache.chmod(0o777 if case == "refused folder" else 0o700)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src"),
+           "PIPESIM_CACHE": str(cache), "MUJOCO_GL": "egl"}
+    if case == "no compiler":
+        env["CC"] = str(tmp_path / "no-such-cc")
+        env["PATH"] = str(tmp_path)             # no cc or gcc to be found either
+    code = ("from pipesim.plants import make_plant; from pipesim.params import load_params\n"
+            "pl = make_plant('mujoco', load_params('table3'))\n"
+            "print(pl.wall_update)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    if case == "refused folder":
+        assert proc.stdout.split() == ["native"]
+        assert proc.stderr.count("\n") == 1 and "has mode 0777" in proc.stderr
+        assert list(cache.iterdir()) == []
+    else:
+        assert proc.stdout.split() == ["step"] and proc.stderr == ""

@@ -83,7 +83,7 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
 }
 """
 
-_STATE: dict = {"tried": False, "lib": None, "error": ""}
+_STATE: dict = {"tried": False, "lib": None, "callback": None, "error": ""}
 
 
 def _build_description() -> NativeBuild:
@@ -111,13 +111,14 @@ def install() -> bool:
             _STATE["error"] = "PIPESIM_NO_NATIVE is set"
         else:
             try:
-                _STATE["lib"] = _compile()
-            except Exception as exc:  # no compiler, no headers, ...: fall back to Python
+                lib = _compile()
+                _STATE["callback"] = lib.pipesim_wall_callback
+                _STATE["lib"] = lib
+            except Exception as exc:  # no compiler, no headers, no symbol, ...: fall back to Python
                 _STATE["error"] = str(exc)
-    lib = _STATE["lib"]
-    if lib is None:
+    if _STATE["lib"] is None:
         return False
-    mujoco.set_mjcb_control(lib.pipesim_wall_callback)
+    mujoco.set_mjcb_control(_STATE["callback"])
     return True
 
 
