@@ -146,3 +146,22 @@ def test_pipe_toml_file_of_utf16_or_a_folder(tmp_path):
     u.write_bytes(codecs.BOM_UTF16_LE + "[pipe]\nradius = 0.1\n".encode("utf-16-le"))
     with pytest.raises(ConfigError, match="is UTF-16 text"):
         Pipe.from_toml(str(u))
+
+
+def test_oversized_file_is_refused_before_reading(tmp_path):
+    big = tmp_path / "r.csv"
+    with open(big, "wb") as fh:                 # sparse: no disk used, and never read
+        fh.truncate(300 * 2**20)
+    with pytest.raises(ConfigError, match=r"is 300 MiB, more than the 256 MiB an input file may have"):
+        read_text(big, what="reference file", expected="CSV")
+
+
+def test_windows_line_endings_and_utf8_mark_in_toml(tmp_path, capsys):
+    base = (resources.files("pipesim") / "data/params/table1.toml").read_text()
+    p = tmp_path / "p.toml"
+    p.write_bytes(codecs.BOM_UTF8 + base.replace("\n", "\r\n").encode())     # as Notepad saves it
+    r = tmp_path / "r.csv"
+    r.write_bytes(REF_OK.replace("\n", "\r\n").encode())
+    status, err = _run(capsys, "run", "--params", str(p), "--reference", str(r), "--t-end", "0.3",
+                       "--out", str(tmp_path / "o"))
+    assert status == 0, err

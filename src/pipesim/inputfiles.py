@@ -5,7 +5,9 @@ open-loop inputs as CSV) with one-line errors.
 folder, a device or pipe, unreadable, binary, UTF-16, not UTF-8) becomes one exception whose
 message names the argument, the file, what is wrong and what was expected, e.g.
 ``params file '/tmp/p.toml' is UTF-16 text; expected a UTF-8 TOML parameter set (save it as UTF-8)``.
-A UTF-8 byte-order mark (as spreadsheet programs write) is accepted and dropped.
+A UTF-8 byte-order mark (as spreadsheet programs write) is accepted and dropped. A file larger
+than :data:`MAX_INPUT_BYTES` is refused before it is read (a 256 MiB CSV holds some 8 million
+samples; anything larger is a mistaken path, not an input).
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ from pathlib import Path
 
 from pipesim.errors import ConfigError, PipesimError
 
-__all__ = ["read_text", "read_csv_columns"]
+__all__ = ["read_text", "read_csv_columns", "MAX_INPUT_BYTES"]
+
+MAX_INPUT_BYTES = 256 * 1024 * 1024
 
 _UTF16_32_BOMS = (
     (codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),
@@ -68,6 +72,9 @@ def read_text(path: str | os.PathLike, *, what: str, expected: str,
         raise error(f"{what} {shown} is a folder; expected {expected}")
     if not stat.S_ISREG(st.st_mode):
         raise error(f"{what} {shown} is not a regular file; expected {expected}")
+    if st.st_size > MAX_INPUT_BYTES:
+        raise error(f"{what} {shown} is {st.st_size / 2**20:.0f} MiB, more than the "
+                    f"{MAX_INPUT_BYTES // 2**20} MiB an input file may have; expected {expected}")
     try:
         data = p.read_bytes()
     except OSError as exc:
