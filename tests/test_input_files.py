@@ -111,7 +111,7 @@ def test_bad_file_content_is_one_line_exit_2(tmp_path, capsys, flag, text, words
     assert status == 2 and err.count("\n") == 1 and words in err, err
 
 
-@pytest.mark.parametrize("flag", ["--params", "--reference", "--inputs"])
+@pytest.mark.parametrize("flag", sorted(FILE_FLAGS))
 def test_missing_file_is_one_line_exit_2(tmp_path, capsys, flag):
     _, name, command = FILE_FLAGS[flag]
     status, err = _run(capsys, *command, flag, str(tmp_path / name), "--out", str(tmp_path / "out"))

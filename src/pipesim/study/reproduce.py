@@ -125,7 +125,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     known = builtin_scenarios()
     for s in scenarios:
         if s not in known and not Path(s).exists():    # a folder or unreadable file: load_scenario says so
-            raise ConfigError(f"scenario must be one of {', '.join(known)} or a TOML file, got {s!r}")
+            raise ConfigError(f"scenario must be one of {', '.join(known)} or a TOML file, got {s!r} (no such file)")
     if wall_limit is None:
         wall_limit = 20.0 if quick else 120.0
     wall0 = time.perf_counter()
