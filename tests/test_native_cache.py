@@ -257,3 +257,17 @@ def test_mujoco_run_goes_on_when_the_cache_or_the_compiler_fails(tmp_path, case)
         assert list(cache.iterdir()) == []
     else:
         assert proc.stdout.split() == ["step"] and proc.stderr == ""
+
+
+def test_full_disk_while_storing_keeps_the_built_library(tmp_path, capsys, monkeypatch):
+    import errno
+
+    def no_space(*args, **kwargs):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    folder = _private(tmp_path)
+    monkeypatch.setattr(native_cache.os, "replace", no_space)
+    assert load_library(_probe_build(), folder).pipesim_probe() == 42
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not stored" in err and "No space left on device" in err
+    assert list(folder.iterdir()) == []          # nothing half-stored; the build folder removed

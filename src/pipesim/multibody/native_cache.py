@@ -228,10 +228,14 @@ def _build(build: NativeBuild, folder: Path, publish: bool) -> ctypes.CDLL:
         finally:
             os.close(fd)
         if publish:
-            rec_tmp = Path(work) / f"{stem}.sha256"
-            rec_tmp.write_text(digest + "\n")
-            os.replace(rec_tmp, folder / f"{stem}.sha256")
-            os.replace(out, folder / f"{stem}.so")
+            try:
+                rec_tmp = Path(work) / f"{stem}.sha256"
+                rec_tmp.write_text(digest + "\n")
+                os.replace(rec_tmp, folder / f"{stem}.sha256")
+                os.replace(out, folder / f"{stem}.so")
+            except OSError as exc:        # full disk, ...: this process keeps the library it loaded
+                _warn(f"native library built but not stored in {folder} ({exc.strerror}); "
+                      "it will be built again next time")
     return lib
 
 
@@ -260,7 +264,10 @@ def load_library(build: NativeBuild, folder: Path | None = None) -> ctypes.CDLL:
             return _build_private(build, f"cache entry {library} rejected ({why}) and not removable "
                                          f"({exc.strerror})")
         _warn(f"native library cache entry rejected ({why}); rebuilding it")
-    return _build(build, folder, publish=True)
+    try:
+        return _build(build, folder, publish=True)
+    except OSError as exc:                # no room for the build folder, ...
+        return _build_private(build, f"cannot build in {folder} ({exc.strerror})")
 
 
 def _build_private(build: NativeBuild, problem: str) -> ctypes.CDLL:
