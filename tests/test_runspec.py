@@ -136,6 +136,14 @@ def test_a_run_beyond_the_step_limit_is_refused_before_it_is_built(keys, monkeyp
         execute(spec)
 
 
+def test_build_run_refuses_an_oversized_run_for_every_caller():
+    from pipesim.runs import build_run
+
+    with pytest.raises(ConfigError, match=r"has 1e\+12 control intervals"):
+        build_run(RunSpec(plant="mujoco", t_end=1e9))  # e.g. pipesim video --t-end 1e9
+    assert execute(RunSpec(t_end=0.5), max_steps=500).ok  # the raised limit reaches build_run
+
+
 def test_the_step_limit_can_be_raised():
     spec = RunSpec(t_end=0.5)
     with pytest.raises(ConfigError, match=r"500 control intervals .* beyond the limit of 100"):

@@ -46,7 +46,7 @@ def check_run_size(spec: RunSpec, max_steps: int = MAX_STEPS) -> int:
             f"run {spec.id!r} has {n:.3g} control intervals (t_end {spec.t_end:g} s / control_dt "
             f"{spec.control_dt:g} s; about {_size(n * BYTES_PER_STEP)} of memory at {BYTES_PER_STEP} B each), "
             f"beyond the limit of {max_steps} (about {_size(max_steps * BYTES_PER_STEP)}); raise it with "
-            f"--max-steps N (Python: execute(..., max_steps=N)) or shorten the run")
+            f"--max-steps N (pipesim run; Python: execute(..., max_steps=N)) or shorten the run")
     return int(round(n))
 
 
@@ -78,12 +78,13 @@ def build_loads(spec: RunSpec, params) -> list:
     return [ld for ld in loads if ld.name != "none"]
 
 
-def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None) -> BuiltRun:
+def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_steps: int = MAX_STEPS) -> BuiltRun:
     """Plant, controller and reference of ``spec`` from the registries' factories.
 
     ``results`` maps earlier run ids to their :class:`~pipesim.simulate.Result` (needed by
     ``inputs_from`` runs: the recorded ``u`` is replayed, by default with zero-order hold,
-    starting from the recorded initial state).
+    starting from the recorded initial state). A run longer than ``max_steps`` control
+    intervals is refused first (:func:`check_run_size`), so every caller is covered.
     """
     from pipesim.controllers import make_controller
     from pipesim.controllers.openloop import OpenLoopReplay
@@ -93,6 +94,7 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None) -> BuiltR
 
     if not isinstance(spec, RunSpec):
         raise ConfigError(f"build_run(spec=...) must be a RunSpec, got {type(spec).__name__}")
+    check_run_size(spec, max_steps)
     params = build_params(spec)
     loads = build_loads(spec, params)
     pipe = spec.pipe
@@ -150,7 +152,7 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
     check_run_size(spec, max_steps)
     if wall_limit is not None and not (isinstance(wall_limit, (int, float)) and wall_limit >= 0):
         raise ConfigError(f"wall_limit must be a number of seconds >= 0, got {wall_limit!r}")
-    built = build_run(spec, results=results)
+    built = build_run(spec, results=results, max_steps=max_steps)
     meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key()}
     meta.update(metadata or {})
     return simulate(built.plant, built.controller, built.reference, metadata=meta, wall_limit=wall_limit,
