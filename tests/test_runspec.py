@@ -104,6 +104,21 @@ def test_flow_speed_belongs_to_the_drag():
     assert RunSpec(drag="none", flow_speed=4).flow_speed is None  # no fluid speed without a drag law
 
 
+def test_load_options_reach_the_loads():
+    from pipesim.runs import build_run
+
+    built = build_run(RunSpec(drag="eq60", flow_speed=2.0, drag_options={"half": True},
+                              disturbance="sin", disturbance_options={"amplitude": 0.5, "omega": 2.0}))
+    drag, dist = built.plant.loads
+    assert drag.half and drag.spec.flow_speed == 2.0 and (dist.amplitude, dist.omega) == (0.5, 2.0)
+    with pytest.raises(ConfigError, match=r"key 'drag_options': option 'half' does not apply to 'eq14'"):
+        RunSpec(drag="eq14", drag_options={"half": True})
+    with pytest.raises(ConfigError, match=r"key 'drag_options': the fluid speed is the run's key 'flow_speed'"):
+        RunSpec(drag="eq60", drag_options={"flow_speed": 1.0})
+    with pytest.raises(ConfigError, match=r"key 'disturbance_options': amplitude must be a finite number"):
+        RunSpec(disturbance="sin", disturbance_options={"amplitude": "big"})
+
+
 def test_numpy_scalars_are_numbers():
     s = RunSpec(t_end=np.float32(0.5), control_dt=np.float64(1e-3), x0=np.zeros(4, dtype=np.float32),
                 gravity=np.bool_(True), controller_options={"boundary_layer": np.float32(0.2)})

@@ -271,7 +271,8 @@ def spec_from_args(args):
         names.update({"set": "--set", "compensate": "--compensate", "gravity": "--gravity"})
     mapping = dict(base)
     # a typed choice starts that choice's options afresh: the scenario's belong to its own choice
-    for key, opts in (("controller", "controller_options"), ("plant", "plant_options")):
+    for key, opts in (("controller", "controller_options"), ("plant", "plant_options"), ("drag", "drag_options"),
+                      ("disturbance", "disturbance_options")):
         if key in values and values[key] != base.get(key, RUN_DEFAULTS[key]):
             mapping[opts] = {}
     mapping.update(values)

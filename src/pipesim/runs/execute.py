@@ -74,7 +74,8 @@ def build_loads(spec: RunSpec, params) -> list:
     """Drag and disturbance loads of the run (``none`` dropped)."""
     from pipesim.loads import make_disturbance, make_drag
 
-    loads = [make_drag(spec.drag, params, flow_speed=spec.flow_speed), make_disturbance(spec.disturbance)]
+    loads = [make_drag(spec.drag, params, flow_speed=spec.flow_speed, **spec.drag_options),
+             make_disturbance(spec.disturbance, **spec.disturbance_options)]
     return [ld for ld in loads if ld.name != "none"]
 
 

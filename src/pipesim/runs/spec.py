@@ -16,7 +16,8 @@ overrides), ``plant`` (:data:`pipesim.plants.PLANTS`), ``model`` (the analytic p
 (id of an earlier run of a scenario whose recorded inputs are replayed), ``reference``
 (:data:`pipesim.references.REFERENCES`, a CSV file, or ``none`` in open loop), ``drag``
 (:data:`pipesim.loads.DRAGS`), ``flow_speed`` [m/s, downward; None: the parameter set's; kept
-only for a drag that takes it], ``disturbance`` (:data:`pipesim.loads.DISTURBANCES`), ``pipe``
+only for a drag that takes it], ``drag_options``, ``disturbance``
+(:data:`pipesim.loads.DISTURBANCES`), ``disturbance_options``, ``pipe``
 (:class:`pipesim.pipe.Pipe`, or any spelling :meth:`Pipe.parse` accepts), ``gravity``,
 ``t_end`` [s], ``control_dt`` [s], ``hold`` (``zoh`` | ``continuous``), ``torque_limits`` [N m],
 ``x0``, ``alpha_margin`` [rad], ``tags``.
@@ -102,7 +103,7 @@ def check_run_key(key: str, v: Any, label: str) -> Any:
         return v
     if key in ("plant", "model", "controller_model", "controller", "drag", "disturbance"):
         return _registries()[key].get(v, label).name
-    if key in ("set", "plant_options", "controller_options"):
+    if key in ("set", "plant_options", "controller_options", "drag_options", "disturbance_options"):
         return check_mapping(v, label)
     if key in ("compensate", "gravity"):
         return check_bool(v, label)
@@ -171,7 +172,9 @@ class RunSpec:
     reference: str = "eq50"
     drag: str = "none"
     flow_speed: float | None = None
+    drag_options: Mapping[str, Any] = field(default_factory=dict)
     disturbance: str = "none"
+    disturbance_options: Mapping[str, Any] = field(default_factory=dict)
     pipe: Pipe = field(default_factory=Pipe)
     gravity: bool = True
     t_end: float = 3.5
@@ -201,6 +204,12 @@ class RunSpec:
             self.plant_options, lab("plant_options"), data=True))
         if reg["drag"].get(self.drag).option("flow_speed") is None:
             put("flow_speed", None)  # a drag without a fluid speed: the key has no meaning for this run
+        if "flow_speed" in self.drag_options:
+            raise ConfigError(f"{lab('drag_options')}: the fluid speed is the run's key 'flow_speed', not a drag option")
+        put("drag_options", reg["drag"].get(self.drag).check_options(
+            self.drag_options, lab("drag_options"), data=True))
+        put("disturbance_options", reg["disturbance"].get(self.disturbance).check_options(
+            self.disturbance_options, lab("disturbance_options"), data=True))
         put("set", self._check_set(lab))
         if self.hold == "continuous" and self.plant != "analytic":
             raise ConfigError(f"{lab('hold')} = 'continuous' needs plant 'analytic', got plant {self.plant!r}")
