@@ -1,26 +1,29 @@
-"""Throughput of the MuJoCo plant, measured in one run on the same model (prints, asserts nothing).
+"""Throughput of the MuJoCo plant against bare ``mj_step`` on the same work (prints, asserts nothing).
 
-* bare ``mj_step``: ``mj_step(m, d, n)`` in C on the plant's own model and state (open loop,
-  rotor spinning up at alpha = 0 for 0.5 s), with the native wall callback moving the planes
-  (without it the planes would stay behind and cut into the robot, which changes the contact
-  solve); if no C compiler is available the planes stay put. This is the reference of the ratios;
-* plant, open loop: :meth:`MujocoPlant.step` with a constant input, for each wall update
-  (``native``: C callback inside ``mj_step``, the default where a C compiler exists; ``step``:
-  Python before every physics step; ``interval``: Python once per control interval, inaccurate);
-* closed loop: ``pipesim.simulate`` running SMC on Eq. 61, Table 3, vertical pipe, Eq. 60 drag at
-  4 m/s, 4 s (the issue's scenario; the whole ``simulate`` call is timed, reset and result
-  included), and the same with FL and LQR;
-* for context, bare ``mj_step`` on the closed-loop SMC trajectory: every interval of one SMC run
-  replayed from its recorded state and inputs (bit for bit the same trajectory), only the
-  ``mj_step(m, d, 2)`` calls timed. Its gap to the first line is the physics of that
-  trajectory, not Python.
+Every configuration is compared with bare ``mj_step`` replaying its own trajectory:
+
+* configurations (Table 3, vertical pipe, native wall callback where a C compiler exists):
+  ``open loop``: :meth:`MujocoPlant.step` with a constant input from a spinning rotor at
+  ``alpha = 0``, 0.5 s (the uncontrolled steering stays near 0 that long); ``smc``, ``fl``, ``lqr``:
+  ``pipesim.simulate`` on Eq. 61 with Eq. 60 drag at 4 m/s, 4 s (the whole call is timed: reset
+  with its leg settle, loop and result; the loop alone is printed beside it);
+* its replay: one untimed run records the MuJoCo state at the first control interval and, for
+  every interval, the inputs the plant applied (``ctrl``, ``qfrc_applied``, ``xfrc_applied``, the
+  axle friction ``dof_frictionloss``). The replay restores that state and, interval by interval,
+  writes those inputs and calls ``mj_step(m, d, nstep)`` with the same native wall callback; only
+  the ``mj_step`` calls are counted (the loop timed with and without them). The replay reproduces the run's trajectory bit for bit (checked
+  on the final ``qpos``/``qvel`` and printed), so the ratio compares like with like: what the
+  plant, the controller and the runner cost on top of the physics of that very trajectory.
 
 All configurations are built first (the LQR's Riccati design included), then timed in
-``--repeat`` interleaved rounds; each figure is the best round. Ratios are physics steps per
-second against bare ``mj_step``; the real-time factor is simulated time over wall time.
-OpenBLAS is held to one thread: the loop's numpy calls are on vectors of at most 24 entries,
-and a BLAS thread pool woken by the LQR design spins for a while and, on a shared 2-core
-machine, takes the CPU from the timed runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N]``.
+``--repeat`` interleaved rounds (each round: every configuration, then every replay); each figure
+is the best round, by default in this process's CPU time (``--clock wall`` for the wall clock:
+on a shared machine it also counts other users' turns). Ratio = physics steps per second of the
+configuration over its replay's; the real-time factor is simulated time over that time. For context, bare ``mj_step`` on the robot
+spinning at ``alpha = 0`` (the former reference) is printed first. OpenBLAS is held to one
+thread: the loop's numpy calls are on vectors of at most 24 entries, and a BLAS thread pool woken
+by the LQR design spins for a while and, on a shared 2-core machine, takes the CPU from the timed
+runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N]``.
 """
 
 from __future__ import annotations
@@ -39,63 +42,23 @@ from pipesim.params import load_params  # noqa: E402
 from pipesim.plants.mujoco_plant import MujocoPlant  # noqa: E402
 
 T_END = 4.0
-BARE_STEPS = 1000  # 0.5 s: the uncontrolled steering stays near alpha = 0 that long
+T_OPEN = 0.5    # the uncontrolled steering stays near alpha = 0 that long (it diverges by 0.7 s)
 OPEN_LOOP_X0 = np.array([0.0, 2.0, 0.0, 0.0])
 OPEN_LOOP_U = (0.05, 0.0)
-
-
-def bare(plant: MujocoPlant, nstep: int = BARE_STEPS) -> float:
-    plant.reset(OPEN_LOOP_X0)
-    plant.data.ctrl[:] = OPEN_LOOP_U
-    t0 = time.perf_counter()
-    mujoco.mj_step(plant.model, plant.data, nstep)
-    return time.perf_counter() - t0
-
-
-def open_loop(plant: MujocoPlant, n_intervals: int) -> float:
-    # alpha = 0, rotor spinning up in place: an open-loop run that stays physical for seconds
-    # (at alpha > 0 the uncontrolled steering diverges, see pipesim.study.validation)
-    plant.reset(OPEN_LOOP_X0)
-    t0 = time.perf_counter()
-    for _ in range(n_intervals):
-        plant.step(OPEN_LOOP_U)
-    return time.perf_counter() - t0
-
-
-def closed_loop_setup(params, controller: str, **plant_opts):
-    """``(plant, controller, reference)`` of the issue's closed-loop scenario."""
-    from pipesim.controllers import make_controller
-    from pipesim.loads.laws import make_drag
-    from pipesim.dynamics import make_model
-    from pipesim.references import make_reference
-
-    drag = make_drag("eq60", params, flow_speed=4.0)
-    plant = MujocoPlant(params, pipe="vertical", loads=[drag], **plant_opts)
-    ctrl = make_controller(controller, model=make_model("corrected", params, pipe="vertical"))
-    return plant, ctrl, make_reference("eq61")
-
-
-def closed_loop(params, controller: str, t_end: float = T_END, *, setup=None, **plant_opts):
-    """One ``simulate`` run of the issue's closed-loop scenario; ``(wall time, result, plant)``."""
-    from pipesim.simulate import simulate
-
-    plant, ctrl, ref = setup if setup is not None else closed_loop_setup(params, controller, **plant_opts)
-    t0 = time.perf_counter()
-    res = simulate(plant, ctrl, ref, t_end=t_end)
-    return time.perf_counter() - t0, res, plant
+CONFIGS = ("open loop", "smc", "fl", "lqr")
 
 
 class _Recorder:
-    """Delegates to a plant and records, for each interval, MuJoCo's state before the step (with
-    ``qacc``, which the native wall callback reads), and the inputs the step applied (controls,
-    applied forces, axle friction)."""
+    """Delegates to a plant and records MuJoCo's state before its first step (with ``qacc``, which
+    the native wall callback reads) and, after every step, the inputs that step applied."""
 
     PRE = mujoco.mjtState.mjSTATE_INTEGRATION
     INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 
     def __init__(self, plant: MujocoPlant):
         self._plant = plant
-        self.intervals: list[tuple[np.ndarray, np.ndarray, np.ndarray, float]] = []
+        self.start: tuple[np.ndarray, np.ndarray] | None = None
+        self.inputs: list[tuple[np.ndarray, float]] = []
 
     def __getattr__(self, name):
         return getattr(self._plant, name)
@@ -107,88 +70,149 @@ class _Recorder:
         return out
 
     def step(self, u) -> None:
-        pre, qacc = self._get(self.PRE), self._plant.data.qacc.copy()
+        if self.start is None:
+            self.start = (self._get(self.PRE), self._plant.data.qacc.copy())
         self._plant.step(u)
         fl = float(self._plant.model.dof_frictionloss[self._plant.idx.rotor_dof])
-        self.intervals.append((pre, qacc, self._get(self.INPUTS), fl))
+        self.inputs.append((self._get(self.INPUTS), fl))
 
 
-def replay(plant: MujocoPlant, intervals) -> float:
-    """Seconds spent in ``mj_step(m, d, nstep)`` replaying ``intervals`` (recorded by :class:`_Recorder`)."""
+def _no_step(m, d, n) -> None:
+    """Stands in for ``mj_step`` when timing the replay loop's own cost."""
+
+
+def replay(plant: MujocoPlant, rec: _Recorder, clock) -> tuple[float, np.ndarray]:
+    """Seconds of ``mj_step(m, d, nstep)`` replaying ``rec``, and the final ``(qpos, qvel)``.
+
+    The loop is timed as a whole (``clock`` around it, not around each call: a clock read costs
+    as much on a loaded machine as it measures), then once more with the physics left out; the
+    difference is the ``mj_step`` calls alone.
+    """
     m, d, r, n = plant.model, plant.data, plant.idx.rotor_dof, plant.nstep
-    pc = time.perf_counter
-    total = 0.0
-    for pre, qacc, inputs, fl in intervals:
+    pre, qacc = rec.start
+    spec, fl_view = _Recorder.INPUTS, m.dof_frictionloss
+    totals = []
+    for step in (mujoco.mj_step, _no_step):
         mujoco.mj_setState(m, d, pre, _Recorder.PRE)
         d.qacc[:] = qacc
-        mujoco.mj_setState(m, d, inputs, _Recorder.INPUTS)
-        m.dof_frictionloss[r] = fl
-        t0 = pc()
-        mujoco.mj_step(m, d, n)
-        total += pc() - t0
-    return total
+        t0 = clock()
+        for inputs, fl in rec.inputs:
+            mujoco.mj_setState(m, d, inputs, spec)
+            fl_view[r] = fl
+            step(m, d, n)
+        totals.append(clock() - t0)
+        if step is mujoco.mj_step:
+            final = np.concatenate([d.qpos, d.qvel])
+    return totals[0] - totals[1], final
+
+
+def bare_at_rest(plant: MujocoPlant, clock, nstep: int = 1000) -> float:
+    """Seconds of ``mj_step(m, d, nstep)`` from the open-loop start (the former reference)."""
+    plant.reset(OPEN_LOOP_X0)
+    plant.data.ctrl[:] = OPEN_LOOP_U
+    t0 = clock()
+    mujoco.mj_step(plant.model, plant.data, nstep)
+    return clock() - t0
+
+
+def closed_loop_setup(params, controller: str, **plant_opts):
+    """``(plant, controller, reference)`` of the closed-loop scenario."""
+    from pipesim.controllers import make_controller
+    from pipesim.dynamics import make_model
+    from pipesim.loads.laws import make_drag
+    from pipesim.references import make_reference
+
+    drag = make_drag("eq60", params, flow_speed=4.0)
+    plant = MujocoPlant(params, pipe="vertical", loads=[drag], **plant_opts)
+    ctrl = make_controller(controller, model=make_model("corrected", params, pipe="vertical"))
+    return plant, ctrl, make_reference("eq61")
+
+
+def run_config(name: str, setup, clock=time.perf_counter, t_end: float = T_END):
+    """One timed run: ``(seconds of the whole run, of its loop, result or None, final (qpos, qvel))``.
+
+    The loop of a closed-loop run is its ``Result.wall_time`` (wall clock, whatever ``clock``).
+    """
+    from pipesim.simulate import simulate
+
+    plant, ctrl, ref = setup
+    if name == "open loop":
+        t0 = clock()
+        plant.reset(OPEN_LOOP_X0)
+        t1 = clock()
+        for _ in range(round(min(t_end, T_OPEN) / plant.control_dt)):
+            plant.step(OPEN_LOOP_U)
+        t2 = clock()
+        res = None
+        wall, loop = t2 - t0, t2 - t1
+    else:
+        t0 = clock()
+        res = simulate(plant, ctrl, ref, t_end=t_end)
+        wall, loop = clock() - t0, res.wall_time
+    d = plant.data
+    return wall, loop, res, np.concatenate([d.qpos, d.qvel])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="interleaved rounds, best of N (default 5)")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="cpu: this process's CPU time (default; on a shared machine the wall clock also "
+                         "counts the other users' turns); wall: perf_counter")
     args = ap.parse_args()
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     p = load_params("table3")
-    plant = MujocoPlant(p, pipe="vertical", check_failures=False)  # wall_update auto: native if possible
-    dt = plant.timestep
-    n_int = BARE_STEPS // plant.nstep
+    setups = {"open loop": (MujocoPlant(p, pipe="vertical"), None, None)}
+    setups.update({c: closed_loop_setup(p, c) for c in CONFIGS[1:]})
+    rest = MujocoPlant(p, pipe="vertical", check_failures=False)
 
-    open_plants = {}
-    for wu in ("native", "step", "interval"):
-        try:
-            open_plants[wu] = MujocoPlant(p, pipe="vertical", wall_update=wu, check_failures=True)
-        except Exception as exc:  # native: no compiler
-            open_plants[wu] = exc
-    configs = {(c, wu): closed_loop_setup(p, c, wall_update=wu)
-               for c, wu in (("smc", "auto"), ("smc", "step"), ("fl", "auto"), ("lqr", "auto"))}
-
-    # the SMC trajectory, recorded once (untimed) for the replay
-    smc_plant, smc_ctrl, smc_ref = configs[("smc", "auto")]
-    rec = _Recorder(smc_plant)
-    closed_loop(p, "smc", setup=(rec, smc_ctrl, smc_ref))
+    # each configuration's trajectory, recorded once (untimed)
+    recs = {}
+    for name, (plant, ctrl, ref) in setups.items():
+        recs[name] = _Recorder(plant)
+        run_config(name, (recs[name], ctrl, ref))
 
     best: dict = {}
-    results: dict = {}
+    results, same = {}, {}
 
     def keep(key, seconds):
         best[key] = min(best.get(key, np.inf), seconds)
 
     for _ in range(args.repeat):
-        keep("bare", bare(plant))
-        for wu, pl in open_plants.items():
-            if isinstance(pl, MujocoPlant):
-                keep(("open", wu), open_loop(pl, n_int))
-        for key, setup in configs.items():
-            wall, res, _ = closed_loop(p, key[0], setup=setup)
-            keep(key, wall)
-            results[key] = res
-        keep("replay", replay(smc_plant, rec.intervals))
+        keep("rest", bare_at_rest(rest, clock))
+        for name, setup in setups.items():
+            wall, loop, res, final = run_config(name, setup, clock)
+            keep((name, "wall"), wall)
+            keep((name, "loop"), loop)
+            results[name] = (res, final)
+        for name, setup in setups.items():
+            seconds, final = replay(setup[0], recs[name], clock)
+            keep((name, "replay"), seconds)
+            same[name] = bool(np.array_equal(final, results[name][1]))
 
-    sps_bare = BARE_STEPS / best["bare"]
-    print(f"model: table3 vertical, nq={plant.model.nq} nv={plant.model.nv}, timestep {dt:g} s, "
-          f"control_dt {plant.control_dt:g} s ({plant.nstep} substeps); best of {args.repeat} interleaved rounds")
-    print(f"bare mj_step:                    {sps_bare:10.0f} steps/s   ratio  1.00   real-time factor {sps_bare * dt:6.1f}")
-    for wu, pl in open_plants.items():
-        if not isinstance(pl, MujocoPlant):
-            print(f"plant open loop ({wu:8s}):       unavailable: {pl}")
-            continue
-        sps = n_int * pl.nstep / best[("open", wu)]
-        print(f"plant open loop ({wu:8s}):       {sps:10.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
-              f"real-time factor {sps * dt:6.1f}")
-    for key in configs:
-        res, pl = results[key], configs[key][0]
-        n_steps = round((res.t[-1] - res.t[0]) / pl.timestep)
-        sps = n_steps / best[key]
-        print(f"closed loop {key[0]:3s} ({pl.wall_update:6s}):        {sps:10.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
-              f"real-time factor {sps * dt:6.1f}   [{res.summary_line()}]")
-    sps = len(rec.intervals) * smc_plant.nstep / best["replay"]
-    print(f"bare mj_step on the SMC trajectory: {sps:7.0f} steps/s   ratio {sps / sps_bare:5.2f}   "
-          f"real-time factor {sps * dt:6.1f}   (replayed interval by interval, only mj_step timed)")
+    plant0 = setups["open loop"][0]
+    dt, nstep = plant0.timestep, plant0.nstep
+    sps_rest = 1000 / best["rest"]
+    print(f"model: table3 vertical, nq={plant0.model.nq} nv={plant0.model.nv}, timestep {dt:g} s, control_dt "
+          f"{plant0.control_dt:g} s ({nstep} substeps), wall update {plant0.wall_update}; best of {args.repeat} "
+          f"interleaved rounds, {args.clock} clock")
+    print(f"context: bare mj_step on the robot spinning at alpha = 0: {sps_rest:7.0f} steps/s "
+          f"(real-time factor {sps_rest * dt:5.1f})")
+    print(f"{'configuration':12s} {'replay steps/s':>14s} {'run steps/s':>12s} {'ratio':>6s} {'loop*':>10s} "
+          f"{'real-time':>10s} {'Python/interval':>16s}  same trajectory")
+    for name in setups:
+        n_int = len(recs[name].inputs)
+        steps = n_int * nstep
+        sps_rep = steps / best[(name, "replay")]
+        sps_run = steps / best[(name, "wall")]
+        sps_loop = steps / best[(name, "loop")]
+        extra_us = (best[(name, "wall")] - best[(name, "replay")]) / n_int * 1e6
+        print(f"{name:12s} {sps_rep:14.0f} {sps_run:12.0f} {sps_run / sps_rep:6.2f} {sps_loop / sps_rep:10.2f} "
+              f"{sps_run * dt:10.1f} {extra_us:13.1f} us  {'yes' if same[name] else 'NO'}")
+    print("  ratio: run over replay (the whole run: reset, loop, result); loop*: the loop alone (wall clock); "
+          "Python/interval: (run - replay) per control interval")
+    for name in CONFIGS[1:]:
+        print(f"  {name}: {results[name][0].summary_line()}")
 
 
 if __name__ == "__main__":

@@ -51,6 +51,7 @@ class LoadApplier:
                        if type(ld).axial_force is not Load.axial_force]
         self._generalized = [ld.generalized_force_scalar for ld in self.loads
                              if type(ld).generalized_force is not Load.generalized_force]
+        self._axial_only = self._axial[0] if len(self._axial) == 1 and not self._generalized else None
         self._data = self._xfrc = self._qfrc = None   # flat views into the last MjData written
         self._xfrc_adr = 6 * self.stator_body + 2
 
@@ -78,9 +79,13 @@ class LoadApplier:
 
     def apply(self, data, t: float, x, z_dot: float) -> float:
         """Compute the loads at ``(t, x (4,), z_dot [m/s])`` and write them into ``data``; returns ``F``."""
-        f, q_phi, q_alpha = self.compute(t, x, z_dot)
-        if data is not self._data:
-            self._data, self._xfrc, self._qfrc = data, data.xfrc_applied.reshape(-1), data.qfrc_applied
+        if self._axial_only is not None:   # one axial load (the drag): its force alone
+            f, q_phi, q_alpha = self._axial_only(t, x, z_dot), 0.0, 0.0
+        else:
+            f, q_phi, q_alpha = self.compute(t, x, z_dot)
+        if data is not self._data:   # scalar writes through memoryviews (~20 ns against ~45 ns)
+            self._data = data
+            self._xfrc, self._qfrc = memoryview(data.xfrc_applied.reshape(-1)), memoryview(data.qfrc_applied)
         self._xfrc[self._xfrc_adr] = f
         qfrc = self._qfrc
         qfrc[self.rotor_dof] = q_phi

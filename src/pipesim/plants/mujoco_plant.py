@@ -41,8 +41,9 @@ physics step earlier. ``z``, ``z_dot`` are the stator origin's axial position an
 Failure detection (after every control interval; each raises
 :class:`~pipesim.errors.SimulationFailure` with ``time`` and ``cause``):
 
-* ``"diverged"``: a non-finite ``qpos``/``qvel``, or any MuJoCo warning raised during the interval
-  (``data.warning``: bad ``qacc``, constraint buffer full, ...);
+* ``"diverged"``: any MuJoCo warning raised during the interval (``data.warning``: a non-finite or
+  huge ``qpos``, ``qvel`` or ``qacc``, which MuJoCo checks at every physics step, constraint
+  buffer full, ...);
 * ``"lost_wall"``: a wheel's normal force below ``lost_wall_fraction * F_N`` (default 5 %);
 * ``"slip"``: the axial screw slip ``|z_dot - R tan(alpha) phi_dot|`` above
   ``slip_abs + slip_rel * |R tan(alpha) phi_dot|`` (default 5 mm/s + 10 %) for longer than
@@ -192,6 +193,7 @@ class MujocoPlant(Plant):
             self.native_unavailable_reason = "" if ok else why
         self.wall_update = wall_update
         self.load_update = load_update
+        self._native_interval = wall_update == "native" and load_update == "interval"
         self.contact = contact or ContactSettings()
         self.check_failures = bool(check_failures)
         self.lost_wall_fraction = float(lost_wall_fraction)
@@ -202,6 +204,7 @@ class MujocoPlant(Plant):
         if axle_friction_law not in ("dry", "regularized"):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
         self.axle_friction_law = axle_friction_law
+        self._regularized = axle_friction_law == "regularized"
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
                                  contact=self.contact, actuator_limits=actuator_limits)
@@ -216,6 +219,7 @@ class MujocoPlant(Plant):
         self._R = model_pipe_radius(m)
         self._leg_q0 = leg_slide_offset(m, params)
         self._tf_max = self.seated.axle_friction_torque_max
+        self._lost_wall_force = self.lost_wall_fraction * self.seated.normal_force   # [N]
         self._key_home = int(m.key("home").id)
         self._stale = True        # data.xpos etc. older than qpos (true after mj_step)
         self._slip_since = None
@@ -365,7 +369,7 @@ class MujocoPlant(Plant):
         r = self._rotor_dof
         tf = self._tf_max * abs(math.sin(alpha))
         self._frictionloss[r] = tf
-        if self.axle_friction_law == "regularized" and tf > 0.0:
+        if self._regularized and tf > 0.0:
             m = self.model
             self._unit[0, r] = 1.0
             mujoco.mj_solveM(m, self.data, self._minv_col, self._unit)
@@ -446,12 +450,15 @@ class MujocoPlant(Plant):
         ctrl[0] = u[0]
         ctrl[1] = u[1]
         self._set_friction(self._q_mv[self._adr_x[2]])
-        if self.wall_update == "native" and self.load_update == "interval":
-            self._apply_loads()
-            ud, nstep = self._ud, self.nstep
-            c0, t_start = ud[self._counter], d.time
+        if self._native_interval:   # the default: one mj_step call, the callback moves the walls
+            t_start = d.time
+            if self._has_loads:       # _apply_loads, inline (a call costs ~0.1 us here)
+                q, v, a = self._q_mv, self._v_mv, self._adr_x
+                self.plugin.apply(d, t_start, (q[a[0]], v[a[1]], q[a[2]], v[a[3]]), v[self._adr_zd])
+            ud, nstep, counter = self._ud, self.nstep, self._counter
+            c0 = ud[counter]
             mujoco.mj_step(m, d, nstep)
-            if ud[self._counter] - c0 != nstep:
+            if ud[counter] - c0 != nstep:
                 if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
                     self._check()
                 # the walls stood still over this interval: a failure at its start (the rows before
@@ -492,20 +499,18 @@ class MujocoPlant(Plant):
 
     def _check(self) -> None:
         """The failure checks of the module docstring (every control interval: scalar reads and
-        comparisons first; a numpy reduction on these small arrays costs ~0.6 us)."""
+        comparisons first; a numpy reduction on these small arrays costs ~0.3 us)."""
         d = self.data
         if any(self._warn):
             names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
             self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
-        q, v = self._qpos, self._qvel
-        # v.v + q.q is finite iff every entry is, short of an overflow (|entry| > ~1e153): numpy's
-        # sums then decide, as they always did
-        if not math.isfinite(v.dot(v) + q.dot(q)) and not (
-                math.isfinite(v.sum()) and math.isfinite(q.sum())):
-            self._fail("non-finite state (NaN or inf)", "diverged")
+        # No separate finiteness check of qpos, qvel: MuJoCo checks both at the start of every
+        # physics step and qacc after its forward pass (NaN, or beyond 1e10), resets the data on a
+        # bad value and counts a warning, so a step without a warning ends on a finite state (the
+        # implicit update solves with M - h D, positive definite). The warnings above decide.
         _, rotor_dof, input_qpos, _ = self._adr_x
-        qm, vm = self._q_mv, self._v_mv
-        screw = self._R * math.tan(qm[input_qpos]) * vm[rotor_dof]
+        vm = self._v_mv
+        screw = self._R * math.tan(self._q_mv[input_qpos]) * vm[rotor_dof]
         slip = vm[self._adr_zd] - screw
         limit = self.slip_abs + self.slip_rel * abs(screw)
         if abs(slip) > limit:
@@ -521,7 +526,7 @@ class MujocoPlant(Plant):
         else:
             self._slip_since = None
         fn = self._fn
-        fmin = self.lost_wall_fraction * self.seated.normal_force
+        fmin = self._lost_wall_force
         # the float min first (cheap); numpy's min decides (it propagates a NaN)
         if min(fn.tolist()) < fmin and fn.min() < fmin:
             k = int(np.argmin(fn))
