@@ -8,10 +8,11 @@ Every configuration is compared with bare ``mj_step`` replaying its own trajecto
   ``pipesim.simulate`` on Eq. 61 with Eq. 60 drag at 4 m/s, 4 s (the whole call is timed: reset
   with its leg settle, loop and result; the loop alone is printed beside it);
 * its replay: one untimed run records the MuJoCo state at the first control interval and, for
-  every interval, the inputs the plant applied (``ctrl``, ``qfrc_applied``, ``xfrc_applied``, the
-  axle friction ``dof_frictionloss``). The replay restores that state and, interval by interval,
-  writes those inputs and calls ``mj_step(m, d, nstep)`` with the same native wall callback; only
-  the ``mj_step`` calls are counted (the loop timed with and without them). The replay reproduces the run's trajectory bit for bit (checked
+  every interval, the inputs the plant applied (the two ``ctrl``, the loads' ``xfrc_applied`` on
+  the stator and ``qfrc_applied`` on the rotor and steering input, the axle friction
+  ``dof_frictionloss``). The replay restores that state and, interval by interval, writes those
+  six numbers and calls ``mj_step(m, d, nstep)`` with the same native wall callback; only the
+  ``mj_step`` calls are counted (the loop timed with and without them). The replay reproduces the run's trajectory bit for bit (checked
   on the final ``qpos``/``qvel`` and printed), so the ratio compares like with like: what the
   plant, the controller and the runner cost on top of the physics of that very trajectory.
 
@@ -50,31 +51,33 @@ CONFIGS = ("open loop", "smc", "fl", "lqr")
 
 class _Recorder:
     """Delegates to a plant and records MuJoCo's state before its first step (with ``qacc``, which
-    the native wall callback reads) and, after every step, the inputs that step applied."""
+    the native wall callback reads) and, after every step, the inputs that step applied: the two
+    controls, the axial force on the stator, the generalized forces on the rotor and steering
+    input, and the axle friction."""
 
     PRE = mujoco.mjtState.mjSTATE_INTEGRATION
-    INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 
     def __init__(self, plant: MujocoPlant):
         self._plant = plant
         self.start: tuple[np.ndarray, np.ndarray] | None = None
-        self.inputs: list[tuple[np.ndarray, float]] = []
+        self.inputs: list[tuple[float, ...]] = []
+        ix = plant.idx
+        self.where = (plant.plugin.stator_body, ix.rotor_dof, ix.input_dof)
 
     def __getattr__(self, name):
         return getattr(self._plant, name)
 
-    def _get(self, spec) -> np.ndarray:
-        m, d = self._plant.model, self._plant.data
-        out = np.empty(mujoco.mj_stateSize(m, spec))
-        mujoco.mj_getState(m, d, out, spec)
-        return out
-
     def step(self, u) -> None:
+        m, d = self._plant.model, self._plant.data
         if self.start is None:
-            self.start = (self._get(self.PRE), self._plant.data.qacc.copy())
+            pre = np.empty(mujoco.mj_stateSize(m, self.PRE))
+            mujoco.mj_getState(m, d, pre, self.PRE)
+            self.start = (pre, d.qacc.copy())
         self._plant.step(u)
-        fl = float(self._plant.model.dof_frictionloss[self._plant.idx.rotor_dof])
-        self.inputs.append((self._get(self.INPUTS), fl))
+        body, rotor, inp = self.where
+        self.inputs.append((float(d.ctrl[0]), float(d.ctrl[1]), float(d.xfrc_applied[body, 2]),
+                            float(d.qfrc_applied[rotor]), float(d.qfrc_applied[inp]),
+                            float(m.dof_frictionloss[rotor])))
 
 
 def _no_step(m, d, n) -> None:
@@ -84,21 +87,28 @@ def _no_step(m, d, n) -> None:
 def replay(plant: MujocoPlant, rec: _Recorder, clock) -> tuple[float, np.ndarray]:
     """Seconds of ``mj_step(m, d, nstep)`` replaying ``rec``, and the final ``(qpos, qvel)``.
 
-    The loop is timed as a whole (``clock`` around it, not around each call: a clock read costs
-    as much on a loaded machine as it measures), then once more with the physics left out; the
-    difference is the ``mj_step`` calls alone.
+    The loop (write the interval's six inputs, step) is timed as a whole, not call by call (a
+    clock read costs as much on a loaded machine as it measures), then once more with the
+    physics left out; the difference is the ``mj_step`` calls alone.
     """
-    m, d, r, n = plant.model, plant.data, plant.idx.rotor_dof, plant.nstep
+    m, d, n = plant.model, plant.data, plant.nstep
+    body, rotor, inp = rec.where
     pre, qacc = rec.start
-    spec, fl_view = _Recorder.INPUTS, m.dof_frictionloss
+    ctrl, xfrc, qfrc, fl = (memoryview(a) for a in (d.ctrl, d.xfrc_applied.reshape(-1), d.qfrc_applied,
+                                                   m.dof_frictionloss))
+    xa = 6 * body + 2
     totals = []
     for step in (mujoco.mj_step, _no_step):
         mujoco.mj_setState(m, d, pre, _Recorder.PRE)
         d.qacc[:] = qacc
         t0 = clock()
-        for inputs, fl in rec.inputs:
-            mujoco.mj_setState(m, d, inputs, spec)
-            fl_view[r] = fl
+        for c0, c1, fz, q_phi, q_alpha, f in rec.inputs:
+            ctrl[0] = c0
+            ctrl[1] = c1
+            xfrc[xa] = fz
+            qfrc[rotor] = q_phi
+            qfrc[inp] = q_alpha
+            fl[rotor] = f
             step(m, d, n)
         totals.append(clock() - t0)
         if step is mujoco.mj_step:
@@ -133,9 +143,9 @@ def run_config(name: str, setup, clock=time.perf_counter, t_end: float = T_END):
 
     The loop of a closed-loop run is its ``Result.wall_time`` (wall clock, whatever ``clock``).
     """
+    plant, ctrl, ref = setup
     from pipesim.simulate import simulate
 
-    plant, ctrl, ref = setup
     if name == "open loop":
         t0 = clock()
         plant.reset(OPEN_LOOP_X0)
@@ -181,10 +191,12 @@ def main() -> None:
     for _ in range(args.repeat):
         keep("rest", bare_at_rest(rest, clock))
         for name, setup in setups.items():
-            wall, loop, res, final = run_config(name, setup, clock)
+            wall, _, res, final = run_config(name, setup, clock)
             keep((name, "wall"), wall)
-            keep((name, "loop"), loop)
             results[name] = (res, final)
+            # the run's fixed costs (reset with its leg settle, checks, result assembly): a run of
+            # two control intervals, less its two intervals at the replay's pace
+            keep((name, "fixed"), run_config(name, setup, clock, t_end=2 * setup[0].control_dt)[0])
         for name, setup in setups.items():
             seconds, final = replay(setup[0], recs[name], clock)
             keep((name, "replay"), seconds)
@@ -198,19 +210,20 @@ def main() -> None:
           f"interleaved rounds, {args.clock} clock")
     print(f"context: bare mj_step on the robot spinning at alpha = 0: {sps_rest:7.0f} steps/s "
           f"(real-time factor {sps_rest * dt:5.1f})")
-    print(f"{'configuration':12s} {'replay steps/s':>14s} {'run steps/s':>12s} {'ratio':>6s} {'loop*':>10s} "
-          f"{'real-time':>10s} {'Python/interval':>16s}  same trajectory")
+    print(f"{'configuration':12s} {'replay steps/s':>14s} {'run steps/s':>12s} {'ratio':>6s} {'loop ratio':>10s} "
+          f"{'real-time':>10s} {'extra/interval':>15s} {'fixed':>8s}  same trajectory")
     for name in setups:
         n_int = len(recs[name].inputs)
         steps = n_int * nstep
-        sps_rep = steps / best[(name, "replay")]
-        sps_run = steps / best[(name, "wall")]
-        sps_loop = steps / best[(name, "loop")]
-        extra_us = (best[(name, "wall")] - best[(name, "replay")]) / n_int * 1e6
-        print(f"{name:12s} {sps_rep:14.0f} {sps_run:12.0f} {sps_run / sps_rep:6.2f} {sps_loop / sps_rep:10.2f} "
-              f"{sps_run * dt:10.1f} {extra_us:13.1f} us  {'yes' if same[name] else 'NO'}")
-    print("  ratio: run over replay (the whole run: reset, loop, result); loop*: the loop alone (wall clock); "
-          "Python/interval: (run - replay) per control interval")
+        rep, run = best[(name, "replay")], best[(name, "wall")]
+        fixed = best[(name, "fixed")] - 2 * rep / n_int
+        sps_rep, sps_run = steps / rep, steps / run
+        extra_us = (run - rep) / n_int * 1e6
+        print(f"{name:12s} {sps_rep:14.0f} {sps_run:12.0f} {rep / run:6.2f} {rep / (run - fixed):10.2f} "
+              f"{sps_run * dt:10.1f} {extra_us:12.1f} us {fixed * 1e3:5.1f} ms  {'yes' if same[name] else 'NO'}")
+    print("  ratio: replay time over run time (the whole run: reset with its leg settle, loop, result); loop ratio: "
+          "the same without the run's fixed costs (fixed: a run of two intervals less their physics); "
+          "extra/interval: (run - replay) per control interval, fixed costs included")
     for name in CONFIGS[1:]:
         print(f"  {name}: {results[name][0].summary_line()}")
 

@@ -247,13 +247,22 @@ def test_slip_is_detected():
     assert 0 < exc.value.time < 0.1 and "screw slip" in str(exc.value)  # measured: 8 ms
 
 
-def test_divergence_is_detected():
+@pytest.mark.parametrize("where", ["qvel rotor", "qpos steering joint", "qvel stator"])
+def test_divergence_is_detected(where):
+    """A non-finite entry anywhere in the state, even one the runner never reads, ends the run as
+    diverged: MuJoCo's own checks at the next physics step raise the warning the plant reports."""
     plant = MujocoPlant(T1, pipe="vertical")
     plant.reset(np.zeros(4))
-    plant.data.qvel[plant.idx.rotor_dof] = np.nan
+    d, ix = plant.data, plant.idx
+    if where == "qvel rotor":
+        d.qvel[ix.rotor_dof] = np.nan
+    elif where == "qpos steering joint":
+        d.qpos[ix.steer_qpos[1]] = np.inf
+    else:
+        d.qvel[ix.stator_dof + 4] = np.nan
     with pytest.raises(SimulationFailure) as exc:
         plant.step((0.0, 0.0))
-    assert exc.value.cause == "diverged"
+    assert exc.value.cause == "diverged" and "MuJoCo warning" in str(exc.value)
 
 
 def test_nominal_climb_raises_no_failure():

@@ -241,6 +241,7 @@ class MujocoPlant(Plant):
         self._adr_z, self._adr_zd = int(ix.stator_qpos) + 2, int(ix.stator_dof) + 2
         self._q_mv, self._v_mv = memoryview(d.qpos), memoryview(d.qvel)
         self._ctrl = d.ctrl
+        self._ctrl_mv = memoryview(d.ctrl)
         self._frictionloss = memoryview(self.model.dof_frictionloss)
         self._warn = memoryview(d.warning.number)   # live view of MuJoCo's warning counters
         self._wheel_bodies = np.ascontiguousarray(ix.wheel_bodies, dtype=np.intp)
@@ -446,7 +447,7 @@ class MujocoPlant(Plant):
         if self._failed is not None:
             raise self._failed
         m, d = self.model, self.data
-        ctrl = self._ctrl
+        ctrl = self._ctrl_mv
         ctrl[0] = u[0]
         ctrl[1] = u[1]
         self._set_friction(self._q_mv[self._adr_x[2]])
