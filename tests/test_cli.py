@@ -292,3 +292,28 @@ def test_registries_drive_the_choices_and_help(capsys):
         assert flag in helps
     # every run flag defaults to "not typed"
     assert all(a.default is None for a in run._actions if a.option_strings and a.dest not in ("help", "force", "quick"))
+
+
+def test_generic_option_flags_reach_every_registry_option(tmp_path, capsys):
+    status, _, stderr = _run(capsys, "--controller", "fl", "--controller-option", "kp=300", "--controller-option",
+                             "kd=30,35", "--drag", "eq60", "--drag-option", "half=true", "--disturbance", "sin",
+                             "--disturbance-option", "amplitude=0.5", "--t-end", "0.05", "--out", str(tmp_path / "o"))
+    assert status == 0, stderr
+    run = _manifest(tmp_path / "o")["run"]
+    assert run["controller_options"] == {"kp": 300.0, "kd": [30.0, 35.0]}
+    assert run["drag_options"] == {"half": True} and run["disturbance_options"] == {"amplitude": 0.5}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--controller", "fl", "--controller-option", "switching=sat"],
+     r"--controller-option 'switching' does not apply to controller fl; its options: kp, kd"),
+    (["--plant", "mujoco", "--plant-option", "contact=x"], r"--plant-option 'contact' of plant mujoco can be set from Python only"),
+    (["--drag-option", "half=true"], r"--drag-option 'half' does not apply to drag none; its options: none"),
+    (["--drag", "eq60", "--drag-option", "half=maybe"], r"--drag-option half expects true or false, got 'maybe'"),
+    (["--plant-option", "substeps"], r"--plant-option expects KEY=VALUE, got 'substeps'"),
+])
+def test_generic_option_flags_refuse_what_does_not_apply(tmp_path, capsys, args, message):
+    import re
+
+    status, _, stderr = _run(capsys, *args, "--out", str(tmp_path / "o"))
+    assert status == 2 and stderr.count("\n") == 1 and re.search(message, stderr), stderr

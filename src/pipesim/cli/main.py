@@ -151,6 +151,10 @@ def build_parser() -> argparse.ArgumentParser:
         default = "" if o.default is None else f"; default {o.default}"
         a(flag, dest=_dest(flag), default=None,
           help=f"{reg.kind} {names}: {o.help}: {o.expected()}{default}")
+    for kind in _GENERIC_OPTION_KINDS:
+        a(f"--{kind}-option", dest=f"{kind}_option", action="append", default=None, metavar="KEY=VALUE",
+          help=f"any option of the chosen {kind} (repeatable; its registry entry lists them, e.g. "
+               f"{_generic_example(kind)})")
     a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS, -2, -3, ... if taken)")
     a("--force", action="store_true", help="replace an existing run folder (a folder holding only a run's files)")
     a("--max-steps", default=None, help="refuse runs of more control intervals than this (default 2000000, "
@@ -249,6 +253,43 @@ def _option_flag_values(args, typed, mapping, controller: str, plant: str) -> No
         mapping[key] = {**mapping.get(key, {}), match[0].name: match[0].parse(text, flag)}
 
 
+#: Kinds with a generic ``--KIND-option KEY=VALUE`` flag, and the run key of their options table.
+_GENERIC_OPTION_KINDS = {"controller": "controller_options", "plant": "plant_options", "drag": "drag_options",
+                         "disturbance": "disturbance_options"}
+
+
+def _generic_example(kind: str) -> str:
+    return {"controller": "kp=300 for fl", "plant": "timestep=2.5e-4 for mujoco", "drag": "half=true for eq60",
+            "disturbance": "amplitude=0.5 for sin"}[kind]
+
+
+def _generic_option_values(args, typed, mapping, chosen: dict[str, str]) -> None:
+    """Put ``--KIND-option KEY=VALUE`` items into the options tables, parsed by the chosen entry's options."""
+    from pipesim.runs.spec import registries
+
+    for kind, key in _GENERIC_OPTION_KINDS.items():
+        items = getattr(args, f"{kind}_option")
+        if items is None:
+            continue
+        flag = f"--{kind}-option"
+        typed[flag] = list(items)
+        entry = registries()[kind].get(chosen[kind])
+        opts = dict(mapping.get(key, {}))
+        for item in items:
+            name, sep, text = item.partition("=")
+            name = name.strip()
+            if not sep or not name:
+                raise ConfigError(f"{flag} expects KEY=VALUE, got {item!r}")
+            o = entry.option(name)
+            if o is None:
+                known = ", ".join(x.name for x in entry.options if x.data_valued) or "none"
+                raise ConfigError(f"{flag} {name!r} does not apply to {kind} {entry.name}; its options: {known}")
+            if not o.data_valued:
+                raise ConfigError(f"{flag} {name!r} of {kind} {entry.name} can be set from Python only")
+            opts[name] = o.parse(text.strip(), f"{flag} {name}")
+        mapping[key] = opts
+
+
 def spec_from_args(args):
     """The :class:`~pipesim.runs.RunSpec` of a parsed ``pipesim run`` command line.
 
@@ -290,6 +331,8 @@ def spec_from_args(args):
         mapping["reference"] = "none"   # open loop: no reference unless one is asked for
     _check_flags_apply(typed, controller, plant, resolved["drag"])
     _option_flag_values(args, typed, mapping, controller, plant)
+    _generic_option_values(args, typed, mapping, {"controller": controller, "plant": plant,
+                                                  "drag": resolved["drag"], "disturbance": resolved["disturbance"]})
     return RunSpec.from_mapping(mapping, where=where, names=names), typed
 
 

@@ -46,7 +46,8 @@ ID_RE = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
 _HOLDS = ("zoh", "continuous")
 
 
-def _registries():
+def registries():
+    """``{run key: Registry}`` of the keys whose value is a registry name."""
     from pipesim.controllers import CONTROLLERS
     from pipesim.dynamics import MODELS
     from pipesim.loads import DISTURBANCES, DRAGS
@@ -94,7 +95,7 @@ def check_run_key(key: str, v: Any, label: str) -> Any:
         return check_str(v, label, non_empty=True)
     if key == "reference":
         check_str(v, label, non_empty=True)
-        reg = _registries()["reference"]
+        reg = registries()["reference"]
         if v in reg or v == "none":
             return v
         if not os.path.lexists(v):  # what else can go wrong with the file, its reader says
@@ -102,7 +103,7 @@ def check_run_key(key: str, v: Any, label: str) -> Any:
                               f"got {v!r}" + (" (no such file)" if v.lower().endswith(".csv") else ""))
         return v
     if key in ("plant", "model", "controller_model", "controller", "drag", "disturbance"):
-        return _registries()[key].get(v, label).name
+        return registries()[key].get(v, label).name
     if key in ("set", "plant_options", "controller_options", "drag_options", "disturbance_options"):
         return check_mapping(v, label)
     if key in ("compensate", "gravity"):
@@ -196,7 +197,7 @@ class RunSpec:
 
     def _check_together(self, lab: _Where, put) -> None:
         """The checks that need several keys (options, parameter overrides, horizon, replay)."""
-        reg = _registries()
+        reg = registries()
         put("label", self.label or self.id)
         put("controller_options", reg["controller"].get(self.controller).check_options(
             self.controller_options, lab("controller_options"), data=True))
