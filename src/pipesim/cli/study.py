@@ -6,8 +6,10 @@ into ``pipesim``, and ``python -m pipesim.cli.study`` runs them alone (:func:`ma
 
 Exit status: 0 ok (``reproduce``: runs that stop midway, e.g. a diverging controller, are results
 of the study, kept and reported, not errors); 1 ``reproduce``: a run could not run at all (it is
-listed in the report), ``video``: the filmed run stopped midway; 2 bad input (one line, no traceback); 3 no OpenGL backend (``video``, or ``reproduce
---videos`` when every video failed).
+listed in the report), ``video``: the filmed run stopped midway; 2 bad input (one line, no
+traceback); 3 no OpenGL backend (``video``, or ``reproduce --videos`` when every video failed);
+130 interrupted (Ctrl-C; ``reproduce`` keeps the runs finished so far, ``--resume`` continues;
+``video`` leaves no partial MP4).
 """
 
 from __future__ import annotations
@@ -70,8 +72,16 @@ def _cmd_reproduce(args) -> int:
     scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
     vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
              "height": _positive_int(args.height, "--height")}
-    out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
-                    scenarios=scen, force=args.force, video_options=vopts)
+    if args.force and args.resume:
+        raise ConfigError("--force runs everything again, --resume keeps finished runs: give one of them")
+    try:
+        out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
+                        scenarios=scen, force=args.force, video_options=vopts, resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
+              f"them); 'pipesim reproduce --resume --out {args.out}' with the same options runs the rest",
+              file=sys.stderr)
+        return 130
     failed = [r for r in out["records"] if r.status != "ok"]
     counts: dict[str, int] = {}
     for row in out["claims"]:
@@ -134,7 +144,10 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="short horizons (the CI form of each scenario)")
     p.add_argument("--videos", action="store_true", help="also render one MP4 per scenario (MuJoCo runs, EGL)")
-    p.add_argument("--force", action="store_true", help="write into an existing non-empty folder")
+    p.add_argument("--force", action="store_true", help="write into an existing non-empty folder, running every run again")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs of an earlier reproduce into --out that finished with the same description; "
+                        "run the rest")
     p.add_argument("--scenario", action="append", default=None,
                    help="only this scenario (NAME or FILE; repeatable; default the paper's three)")
     p.add_argument("--fps", default="30", help="video frames per second of simulated time (default 30)")
@@ -178,6 +191,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PipesimError as exc:
         print(f"pipesim: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("pipesim: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,7 +12,15 @@ Layout of ``out_dir``::
 
 A run that fails (the plant stops it, the controller diverges, or it hits the wall-time limit)
 keeps the rows it computed, is saved, and is listed as failed in the report; a run that cannot
-even be built is listed with its error. Nothing stops the other runs.
+even be built is listed with its error. Nothing stops the other runs but Ctrl-C: the run it
+interrupts is saved marked interrupted, ``runs.json`` lists what ran, and ``KeyboardInterrupt`` is
+raised. Every output path is built from slugs and stays under ``out_dir``
+(:func:`pipesim.results.child_path`).
+
+``resume=True`` keeps every run folder whose manifest says the run finished (status ``ok``, or
+failed by the simulation itself: not interrupted, not stopped by the wall-time limit) with the same
+resolved description (``run_key``, :meth:`pipesim.runs.RunSpec.key`; a replay also needs its
+source kept), loads it instead of running it, and runs the rest.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from typing import Sequence
 
 from pipesim.study.claims import Study
 from pipesim.errors import ConfigError, PipesimError
+from pipesim.results import child_path, load_result, run_completed
 from pipesim.study.report import RunRecord, write_report
 from pipesim.runs import execute
 from pipesim.study.scenarios import builtin_scenarios, load_scenario
@@ -50,7 +59,29 @@ def _record(scen: str, spec, res, wall: float, err: str = "", *, run_id: str = "
                      res.summary_line())
 
 
-def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None):
+class _Interrupted(Exception):
+    """Ctrl-C ended a run (saved, marked interrupted): the study stops after recording it."""
+
+
+def _kept(out_dir: Path, key_name: str, key: str):
+    """The saved :class:`~pipesim.results.Result` in ``out_dir`` if its run finished with ``key``, else None."""
+    m = run_completed(out_dir)
+    if m is None or m.get(key_name) != key:
+        return None
+    try:
+        return load_result(out_dir)
+    except PipesimError:
+        return None
+
+
+def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resume: bool = False,
+             rerun: set | None = None):
+    if resume and not (spec.inputs_from and spec.inputs_from in (rerun or set())):
+        res = _kept(out_dir, "run_key", spec.key())
+        if res is not None:
+            return res, _record(scen, spec, res, res.wall_time, "kept from the previous run (--resume)")
+    if rerun is not None:
+        rerun.add(spec.id)
     t0 = time.perf_counter()
     try:
         res = execute(spec, results=results, metadata={"scenario": scen}, wall_limit=wall_limit)
@@ -63,13 +94,24 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None):
         res.save(out_dir, overwrite=True)
     except (OSError, PipesimError) as exc:
         return res, _record(scen, spec, res, wall, f"could not save: {exc}")
-    return res, _record(scen, spec, res, wall)
+    rec = _record(scen, spec, res, wall)
+    if res.interrupted:
+        raise _Interrupted(rec)
+    return res, rec
 
 
-def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None) -> tuple[dict, list[RunRecord]]:
+def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
+              resume: bool = False) -> tuple[dict, list[RunRecord]]:
     """Execute validation step ``vspec`` of scenario ``sc``; save each result like a run under ``out_dir``."""
     from pipesim.study.steps import run_step
 
+    if resume:
+        key = sc.run(vspec.base).key()
+        kept = {rid: _kept(child_path(out_dir, rid, what="validation result id"), "base_run_key", key)
+                for rid in vspec.result_ids}
+        if all(r is not None for r in kept.values()):
+            return kept, [_record(scen, vspec, r, r.wall_time, "kept from the previous run (--resume)", run_id=rid,
+                                  short=vspec.short(rid)) for rid, r in kept.items()]
     t0 = time.perf_counter()
     try:
         results = run_step(vspec, sc, wall_limit=wall_limit)
@@ -79,25 +121,31 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None) -> tuple
         return {}, [_record(scen, vspec, None, wall, msg, run_id=rid, short=vspec.short(rid))
                     for rid in vspec.result_ids]
     records = []
+    interrupted = None
     for rid, res in results.items():
         err = ""
         try:
-            res.save(out_dir / rid, overwrite=True)
+            res.save(child_path(out_dir, rid, what="validation result id"), overwrite=True)
         except (OSError, PipesimError) as exc:
             err = f"could not save: {exc}"
         records.append(_record(scen, vspec, res, res.wall_time, err, run_id=rid, short=vspec.short(rid)))
+        if getattr(res, "interrupted", False):
+            interrupted = records[-1]
+    if interrupted is not None:
+        raise _Interrupted(records)
     return results, records
 
 
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
               scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
-              video_options: dict | None = None) -> dict:
+              video_options: dict | None = None, resume: bool = False) -> dict:
     """Run ``scenarios`` (default: the paper's three), write everything into ``out_dir``.
 
     Parameters
     ----------
     out_dir : path
-        Output folder; an existing non-empty folder is refused unless ``force``.
+        Output folder; an existing non-empty folder is refused unless ``force`` (write into it,
+        replacing run folders) or ``resume``.
     quick : bool
         Use each scenario's ``[quick]`` form (short horizons; for CI).
     videos : bool
@@ -108,6 +156,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         Wall-time limit of one run [s]; default 120 s (20 s quick), sweep runs half of it.
     video_options : dict, optional
         Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
+    resume : bool
+        Keep the finished runs of a previous call into ``out_dir`` (module docstring), run the rest.
 
     Returns
     -------
@@ -115,8 +165,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     ``videos``, ``wall_time`` [s].
     """
     out = Path(out_dir)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
-        raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --force to overwrite it")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not (force or resume):
+        raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --resume to keep its finished "
+                          "runs, or --force to run everything again into it")
     if videos:
         from pipesim.study.video import check_packages
 
@@ -136,6 +187,17 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             raise ConfigError(f"scenarios {loaded[sc.name].source} and {sc.source} have the same name {sc.name!r}; "
                               "their outputs would be merged: rename one")
         loaded[sc.name] = sc
+    # every output folder from slugs, under out (a symbolic link inside out cannot lead elsewhere)
+    paths: dict[tuple, Path] = {}
+    for name, sc in loaded.items():
+        child_path(out, name, what="scenario name")
+        for spec in sc.runs:
+            paths[name, spec.id] = child_path(out, name, spec.id, what="run id")
+        for sw in sc.sweeps:
+            for _, _, spec in sw.runs(sc):
+                paths[name, "sweeps", spec.id] = child_path(out, name, "sweeps", spec.id, what="sweep run id")
+        for vspec in sc.validation:
+            child_path(out, name, "validation", vspec.id, what="validation step id")
     total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) + len(sc.validation)
                 for sc in loaded.values())
     results: dict[str, dict] = {}
@@ -145,9 +207,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     try:
         for name, sc in loaded.items():
             res_s: dict = {}
+            rerun: set = set()
             for spec in sc.runs:
                 bar.set_postfix_str(f"{name}/{spec.id}")
-                res, rec = _run_one(name, spec, res_s, out / name / spec.id, wall_limit)
+                res, rec = _run_one(name, spec, res_s, paths[name, spec.id], wall_limit, resume, rerun)
                 if res is not None:
                     res_s[spec.id] = res
                 records.append(rec)
@@ -158,7 +221,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
                 items = []
                 for base, off, spec in sw.runs(sc):
                     bar.set_postfix_str(f"{name}/{spec.id}")
-                    res, rec = _run_one(name, spec, res_s, out / name / "sweeps" / spec.id, wall_limit / 2.0)
+                    res, rec = _run_one(name, spec, res_s, paths[name, "sweeps", spec.id], wall_limit / 2.0, resume,
+                                        rerun)
                     items.append((base, off, res))
                     records.append(rec)
                     bar.update(1)
@@ -166,10 +230,16 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             sweeps[name] = sw_out
             for vspec in sc.validation:
                 bar.set_postfix_str(f"{name}/validation/{vspec.id}")
-                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit)
+                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit, resume)
                 res_s.update(step_res)
                 records.extend(recs)
                 bar.update(1)
+    except (_Interrupted, KeyboardInterrupt) as exc:
+        if isinstance(exc, _Interrupted):
+            got = exc.args[0]
+            records.extend(got if isinstance(got, list) else [got])
+        (out / "runs.json").write_text(json.dumps([r.__dict__ for r in records], indent=2), encoding="utf-8")
+        raise KeyboardInterrupt from None
     finally:
         bar.close()
 
