@@ -138,7 +138,7 @@ def test_a_failing_run_keeps_what_it_computed(tmp_path):
 
 def test_existing_folder_is_not_overwritten(tmp_path):
     (tmp_path / "x").write_text("keep")
-    with pytest.raises(ConfigError, match="exists and is not empty; use --force"):
+    with pytest.raises(ConfigError, match="exists and is not empty; use --resume to keep its finished runs, or --force"):
         reproduce(tmp_path, quick=True, progress=False)
     from pipesim.cli.study import main
 
