@@ -4,9 +4,12 @@ Writes into ``docs/`` (or ``--out``):
 
 * ``stability_sweep.csv``: per table, alpha and rotor speed, MuJoCo's Floquet exponents (the
   two leading non-neutral ones), the growth measured in a MuJoCo run from a 1 um stator offset,
-  and the rolling model's exponents;
+  the rolling model's exponents, and the creep model's (rolling model plus MuJoCo's own lateral
+  creep coefficients ``B / R``, read at the operating point);
 * ``stability_sensitivity.csv``: Table 3, alpha 0.3, 2 and 10 rad/s: MuJoCo's leading exponent
-  with leg stiffness, preload, leg damping, masses and contact settings changed one at a time;
+  with leg stiffness, preload, leg damping, masses and contact settings changed one at a time,
+  beside the creep model's (with MuJoCo's creep coefficients read at each setting) and its
+  onset speed;
 * ``figures/stability_growth.png``: growth rate against rotor speed, both plants.
 
 Zero gravity, horizontal pipe, speed and steering held (see pipesim.stability.held).
@@ -27,10 +30,10 @@ import numpy as np
 
 from pipesim.multibody.mjcf import ContactSettings
 from pipesim.params import load_params, with_overrides
-from pipesim.stability.held import OperatingPoint
+from pipesim.stability.held import HeldScrew, OperatingPoint
 from pipesim.stability.measured import measure_growth
 from pipesim.stability.mujoco_linear import floquet
-from pipesim.stability.rolling import RollingGeometry, floquet_exponents
+from pipesim.stability.rolling import RollingGeometry, creep_exponents, floquet_exponents, onset_speed
 
 
 def _leg_damping(factor):
@@ -61,11 +64,18 @@ def sweep(speeds, out_csv):
                     meas, window = float("nan"), str(exc)
                 k1 = kin[0] * fl.omega
                 k2 = kin[3] * fl.omega
+                held = HeldScrew(p, OperatingPoint(fl.omega, alpha))
+                held.start()
+                creep = held.creep_coefficients()
+                cr = creep_exponents(geo, alpha, fl.omega, p.spring_stiffness, p.normal_force, creep)[0]
                 row = {"table": table, "alpha": alpha, "speed": fl.omega,
                        "mujoco_growth": s1.real, "mujoco_frequency": abs(s1.imag), "mujoco_kind": fl.kinds[idx[0]],
                        "mujoco_second": s2.real, "measured_growth": meas, "measured_window_s": window,
                        "model_growth": k1.real, "model_frequency": abs(k1.imag), "model_second": k2.real,
-                       "ratio_mujoco_model": s1.real / k1.real, "floquet_seconds": sec}
+                       "creep_model_growth": cr.real, "creep_model_frequency": abs(cr.imag),
+                       "creep_rotor_wheel": creep[0], "creep_stator_wheel": creep[3],
+                       "ratio_mujoco_model": s1.real / k1.real, "ratio_mujoco_creep_model": s1.real / cr.real,
+                       "floquet_seconds": sec}
                 rows.append(row)
                 print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
     with open(out_csv, "w", newline="") as fh:
@@ -98,13 +108,19 @@ def sensitivity(speeds, out_csv):
     ]
     rows = []
     for name, p, opts in variants:
-        kin = floquet_exponents(RollingGeometry.from_params(p), 0.3).kappa[0]
+        geo = RollingGeometry.from_params(p)
+        kin = floquet_exponents(geo, 0.3).kappa[0]
         for w in speeds:
             fl = floquet(p, OperatingPoint(w, 0.3), **opts)
             i = fl.physical()[0]
+            held = HeldScrew(p, OperatingPoint(fl.omega, 0.3), **opts)
+            held.start()
+            creep = held.creep_coefficients()
+            cr = creep_exponents(geo, 0.3, fl.omega, p.spring_stiffness, p.normal_force, creep)[0]
             row = {"variant": name, "speed": fl.omega, "mujoco_growth": fl.rates[i].real,
                    "mujoco_frequency": abs(fl.rates[i].imag), "model_growth": kin.real * fl.omega,
-                   "deficit": kin.real * fl.omega - fl.rates[i].real}
+                   "creep_model_growth": cr.real, "creep_rotor_wheel": creep[0], "creep_stator_wheel": creep[3],
+                   "onset_speed_creep_model": onset_speed(geo, 0.3, p.spring_stiffness, p.normal_force, creep)}
             rows.append(row)
             print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
     with open(out_csv, "w", newline="") as fh:
@@ -129,6 +145,8 @@ def figure(rows, path):
             ax.plot(sp, [r["mujoco_growth"] for r in sel], "o", color=colour, mfc="none",
                     label=f"MuJoCo Floquet, alpha {alpha:g}")
             ax.plot(sp, [r["measured_growth"] for r in sel], "x", color=colour, label=f"MuJoCo run, alpha {alpha:g}")
+            ax.plot(sp, [r["creep_model_growth"] for r in sel], ":", color=colour,
+                    label=f"model + MuJoCo's creep, alpha {alpha:g}")
         ax.set_xscale("log")
         ax.set_xlabel("rotor speed [rad/s]")
         ax.set_title(f"{table}: zero gravity, speed and alpha held", fontsize=9)

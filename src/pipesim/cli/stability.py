@@ -6,13 +6,15 @@ prints the exponents, the largest growth rate [1/s] and, last, the verdict (``st
 ``stability.csv`` and ``stability.png`` (growth rate against rotor speed) into ``--out``.
 
 :func:`register` adds the command to the ``pipesim`` subparsers (it sets ``func``).
-Exit status: 0 ok; 1 a sweep point failed (the others are written); 2 bad input.
+Exit status: 0 ok; 1 the MuJoCo plant did not reach steady motion (a sweep writes the other
+points); 2 bad input.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import sys
 from pathlib import Path
 
 from pipesim.errors import ConfigError
@@ -86,7 +88,12 @@ def _cmd_stability(args) -> int:
     common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
     if args.sweep_speed is None:
         speed = _number(args.speed, "--speed", positive=True)
-        r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant == "model" else None, **common)
+        try:
+            r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant == "model" else None,
+                          **common)
+        except ValueError as exc:        # the MuJoCo run did not reach steady motion
+            print(f"pipesim: stability: {exc}", file=sys.stderr)
+            return 1
         label = r.plant if r.plant == "mujoco" else (
             "model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
         print(f"plant {label}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "

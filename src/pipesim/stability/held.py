@@ -102,13 +102,35 @@ class HeldScrew:
             self.model_edit(m)
 
     # ------------------------------------------------------------------------------------------
-    def start(self, settle: float = 0.3) -> None:
-        """Reset to rolling at the operating point and run ``settle`` seconds [s] to steady motion."""
+    def start(self, settle: float | None = None, *, max_offset: float = 1e-6) -> None:
+        """Reset to rolling at the operating point and run ``settle`` seconds [s] to steady motion.
+
+        Default ``settle = min(0.3, max(0.05, 2 / omega))``: the leg (about 460 rad/s) and speed
+        servo (50 1/s) transients are gone after 0.05 s, while the whirl, growing at about
+        ``0.5 omega`` (alpha 0.3) to ``omega`` (alpha 0.8) 1/s, must not grow out of the linear
+        range meanwhile. Raises ``ValueError`` if the stator's offset and tilt moved by more than
+        ``max_offset`` [m] (:meth:`amplitude` of the change; under gravity the robot starts from
+        its settled sag) during the settle: the motion is then not the steady one.
+        """
         w, a = self.point.omega, self.point.alpha
+        if settle is None:
+            settle = min(0.3, max(0.05, 2.0 / w))
         self.plant.reset(np.array([0.0, w, a, 0.0]))
         self.plant._set_friction(a)          # Eq. 13 axle friction for the held alpha (constant)
         self.data.ctrl[:] = self._ctrl
+        start = self.transverse()
         self.advance(int(round(settle / self.dt)))
+        amp = self.amplitude(start)
+        if not amp <= max_offset:
+            raise ValueError(f"steady screw motion not reached at {w:.4g} rad/s, alpha {a:g}: transverse "
+                             f"amplitude {amp:.3g} m > {max_offset:g} m after {settle:g} s")
+
+    def amplitude(self, ref: np.ndarray | None = None) -> float:
+        """``sqrt(x^2 + y^2 + (L theta_x)^2 + (L theta_y)^2)`` [m]: stator offset and tilt (minus
+        ``ref``, a :meth:`transverse` vector), ``L`` the ring spacing."""
+        x, y, rx, ry = self.transverse() - (0.0 if ref is None else ref)
+        L = self.params.ring_spacing
+        return float(math.sqrt(x * x + y * y + (L * rx) ** 2 + (L * ry) ** 2))
 
     def advance(self, n: int) -> None:
         """``n`` physics steps (the plant's wall update moves the planes)."""

@@ -157,7 +157,7 @@ def _scales(labels: list[str], period: float) -> np.ndarray:
     return np.array(s)
 
 
-def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, settle: float = 0.3,
+def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, settle: float | None = None,
             tolerance: float = 1e-10, **held_options) -> FloquetResult:
     """Floquet exponents of steady screw motion of the MuJoCo plant (module docstring).
 
@@ -239,7 +239,7 @@ def _is_cyclic(label: str) -> bool:
 
 
 def one_step_jacobians(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-6,
-                       settle: float = 0.3, **held_options) -> dict:
+                       settle: float | None = None, **held_options) -> dict:
     """One physics step linearised two ways at the steady state: MuJoCo's ``mjd_transitionFD``
     (centred) and centred differences of our own with the planes placed on each perturbed state.
 
