@@ -56,7 +56,11 @@ def sweep(speeds, out_csv):
                 fl = floquet(p, OperatingPoint(w, alpha))
                 sec = time.perf_counter() - t0
                 idx = fl.physical()
-                s1, s2 = fl.rates[idx[0]], fl.rates[idx[2] if len(idx) > 2 else idx[-1]]
+                s1 = fl.rates[idx[0]]
+                # the next mode: not the leading one's conjugate, not the stator's (neutral) roll
+                rest = [fl.rates[i] for i in idx[1:] if abs(fl.rates[i] - np.conj(s1)) > 1e-6 * abs(s1)
+                        and abs(fl.rates[i]) > 1e-3]
+                s2 = rest[0] if rest else complex("nan")
                 try:
                     g = measure_growth(p, OperatingPoint(fl.omega, alpha))
                     meas, window = g.rate, f"{g.window[0]:.2f}-{g.window[1]:.2f}"
