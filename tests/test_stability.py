@@ -135,3 +135,20 @@ def test_cli_stability_bad_input_is_one_line_exit_2(argv, fragment, capsys):
     assert main(["stability", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert fragment in err and len(err.splitlines()) == 1
+
+
+def test_leg_spring_stiffness_has_the_true_cylinders_geometric_term():
+    """Centring stiffness of the stator offset: per ring 3/2 k from the springs plus 3/2 F_N / rho
+    from the preload (the wall's normal forces point at the pipe axis, not along the legs,
+    once the robot is off it; rho the wheel centre's radius). 1e-6: second differences with a
+    10 um step on a smooth energy."""
+    from pipesim.stability.rolling import spring_stiffness_matrix
+
+    p = load_params("table1")
+    geo = RollingGeometry.from_params(p)
+    k, fn = 3000.0, 15.0
+    K = spring_stiffness_matrix(geo, k, fn, 0.3)
+    expect = 3.0 * k + 1.5 * fn / (geo.R - geo.r_rotor) + 1.5 * fn / (geo.R - geo.r_stator)
+    assert abs(K[0, 0] / expect - 1.0) < 1e-6
+    assert abs(K[0, 0] - K[1, 1]) < 1e-6 * expect
+    np.testing.assert_allclose(K[4], 0.0, atol=1e-6 * expect)   # the roll stretches no spring

@@ -117,16 +117,17 @@ def _cmd_stability(args) -> int:
         w.writeheader()
         for row in rows:
             w.writerow(row)
-    _figure(rows, out / "stability.png", "rolling model (no slip)" if creep is None else f"rolling model + creep {args.creep}",
-            f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, "
-                                         f"gravity {'on' if args.gravity else 'off'}")
+    model_label = "rolling model (no slip)" if creep is None else f"rolling model + creep {args.creep}"
+    _figure(rows, out / "stability.png", model_label,
+            f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}")
     failed = [r for r in rows if "mujoco_error" in r]
     for row in rows:
         mg = row.get("mujoco_growth", float("nan"))
         print(f"speed {row['speed']:8.4g} rad/s: growth mujoco {mg:+9.4f}, model {row['model_growth']:+9.4f} 1/s")
     print(f"wrote {out / 'stability.csv'} and {out / 'stability.png'}")
     if failed:
-        print(f"{len(failed)} MuJoCo point(s) failed: " + "; ".join(f"{r['speed']:g}: {r['mujoco_error']}" for r in failed))
+        why = "; ".join(f"{r['speed']:g}: {r['mujoco_error']}" for r in failed)
+        print(f"{len(failed)} MuJoCo point(s) failed: {why}")
         return 1
     return 0
 

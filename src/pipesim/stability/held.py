@@ -178,7 +178,8 @@ class HeldScrew:
         out = np.full(6, np.nan)
         for i in range(d.ncon):
             con = d.contact[i]
-            body = m.geom_bodyid[con.geom[0]] if m.geom_bodyid[con.geom[0]] in ix.wheel_bodies else m.geom_bodyid[con.geom[1]]
+            b0, b1 = m.geom_bodyid[con.geom[0]], m.geom_bodyid[con.geom[1]]
+            body = b0 if b0 in ix.wheel_bodies else b1
             k = int(np.flatnonzero(ix.wheel_bodies == body)[0])
             row = con.efc_address + 1
             out[k] = d.efc_KBIP[row, 1] / d.efc_R[row]

@@ -37,9 +37,9 @@ class GrowthMeasurement:
     residual: float
 
 
-def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float | None = None, t_end: float | None = None,
-                   skip: float | None = None, a_max: float = 2e-4, settle: float | None = None, sample_dt: float = 1e-3,
-                   **held_options) -> GrowthMeasurement:
+def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float | None = None,
+                   t_end: float | None = None, skip: float | None = None, a_max: float = 2e-4,
+                   settle: float | None = None, sample_dt: float = 1e-3, **held_options) -> GrowthMeasurement:
     """Run the held plant from steady motion with a stator offset ``offset`` [m]; fit the growth
     rate of the transverse amplitude (module docstring). Returns a :class:`GrowthMeasurement`.
 
@@ -99,7 +99,6 @@ def plant_hold(params: RobotParams, omega: float, alpha: float, *, pipe="horizon
     growth rate fitted to the transverse amplitude as in :func:`measure_growth` (``nan`` if the
     window is too short) and the series ``t``, ``amplitude``.
     """
-    import math
 
     from pipesim.controllers.steering import SteeringHold
     from pipesim.errors import SimulationFailure

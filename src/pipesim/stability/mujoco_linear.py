@@ -20,8 +20,9 @@ one physics step alone (``mjd_transitionFD``) are not the growth rates of a peri
 not follow the state; :func:`one_step_jacobians` shows the difference.
 
 Neutral directions (by symmetry or because nothing acts on them): ``phi``, ``z``, the six wheel
-spin angles and the free differential input gear (angle and rate); they are removed by their
-eigenvectors (:func:`classify`).
+spin angles and the free differential input gear (angle and rate); they are removed as
+coordinates before the eigenvalues are taken (see :func:`floquet`). :func:`classify` names the
+remaining modes by the coordinates that carry them.
 """
 
 from __future__ import annotations
@@ -47,13 +48,18 @@ def steps_per_third(omega: float, dt: float) -> int:
 class FloquetResult:
     """Floquet exponents of the held plant at an operating point.
 
-    ``rates`` (2 nv,) complex continuous-time exponents [1/s] (real part: growth rate; the
-    imaginary part is defined modulo ``2 pi / period``); ``vectors`` (2 nv, 2 nv) eigenvectors
-    (columns) in tangent coordinates ``(dq, dv)``; ``kinds`` a label per exponent from
+    ``rates`` (n,) complex continuous-time exponents [1/s] of the ``n`` kept tangent
+    coordinates (real part: growth rate; the imaginary part is defined modulo
+    ``2 pi / period``); ``vectors`` (n, n) eigenvectors (columns) over ``labels``; ``kinds`` a label per exponent from
     :func:`classify`; ``omega`` the speed actually used [rad/s]; ``period`` ``T`` [s];
     ``steps`` ``N``; ``labels`` the names of the kept tangent coordinates; ``seconds`` wall
-    time; ``monodromy`` the full ``P dx_N/dx_0`` (2 nv, 2 nv) in SI tangent coordinates.
-    Eigenvectors are in scaled coordinates (1 mm, 10 mrad, 1 cm/s, 0.1 rad/s).
+    time; ``monodromy`` the full ``P dx_N/dx_0`` (2 nv, 2 nv) in SI tangent coordinates;
+    ``residual`` the largest ``|P x_N - x_0|`` over the kept coordinates but the stator's roll
+    (scaled units: how periodic the linearised motion is); ``roll_drift`` the roll's creep
+    [rad/s]; ``offset`` the stator's offset and tilt on the orbit
+    (:meth:`~pipesim.stability.held.HeldScrew.transverse`).
+    Eigenvectors are in scaled coordinates (1 mm, 10 mrad, 1 cm/s, 0.1 rad/s; wheel spin
+    rates 1 rad/s).
     """
 
     point: OperatingPoint
@@ -66,6 +72,9 @@ class FloquetResult:
     labels: list
     seconds: float
     monodromy: np.ndarray | None = None
+    residual: float = float("nan")
+    offset: np.ndarray | None = None
+    roll_drift: float = float("nan")
 
     def physical(self) -> np.ndarray:
         """Indices of the exponents that are not neutral, fastest growth first."""
@@ -110,7 +119,9 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
     ``vec`` is in scaled coordinates (see :func:`floquet`). Groups: ``offset/tilt`` (stator x,
     y, rotations about x, y), ``leg`` (the six leg slides), ``steer`` (steering joints),
     ``speed`` (rotor and axial rates), ``spin`` (wheel spin rates), ``roll`` (stator rotation
-    about the axis), chosen by the largest share of ``|vec|^2`` without the spin rates; ``neutral`` if the rate's magnitude is below 1e-6 1/s.
+    about the axis), chosen by the largest share of ``|vec|^2`` without the spin rates, except
+    that a mode with more than a tenth of it in offset/tilt is ``offset/tilt``; ``neutral`` if
+    the rate's magnitude is below 1e-6 1/s.
     """
     w = np.abs(vec) ** 2
     groups: dict[str, float] = {}
@@ -139,6 +150,11 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
     if groups.get("spin", 0.0) > 0.9 * total:
         return "spin"
     groups.pop("spin", None)
+    rest = sum(groups.values())
+    # the leg slides follow any offset or tilt (the wheels stay on the wall), and carry most of
+    # a whirl in these units: a mode with a tenth of its weight in offset/tilt is named by it
+    if groups.get("offset/tilt", 0.0) > 0.1 * rest:
+        return "offset/tilt"
     return max(groups, key=groups.get)
 
 
@@ -157,8 +173,27 @@ def _scales(labels: list[str], period: float) -> np.ndarray:
     return np.array(s)
 
 
+def _fd_step(label: str, scale: float, eps: float) -> float:
+    # wheel spin rates: the rolling contacts remove a spin-rate perturbation within a few steps;
+    # a 10x larger step keeps it above the solver's noise (1e-3 rad/s left spurious exponents of
+    # +4.5 to +91 1/s made of stator-wheel spin rates; 1e-2 removes them)
+    return eps * scale * (10.0 if label.startswith("v:") and label.endswith("_spin") else 1.0)
+
+
+def _permuted(m: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``qpos``, ``qvel`` with rotor leg k's joints (slide, steer, wheel spin) moved to leg k+1."""
+    q, v = qpos.copy(), qvel.copy()
+    for kind in ("rotor_leg_{}_slide", "rotor_leg_{}_steer", "rotor_wheel_{}_spin"):
+        qa = [int(m.joint(kind.format(k)).qposadr[0]) for k in range(3)]
+        va = [int(m.joint(kind.format(k)).dofadr[0]) for k in range(3)]
+        for k in range(3):
+            q[qa[(k + 1) % 3]] = qpos[qa[k]]
+            v[va[(k + 1) % 3]] = qvel[va[k]]
+    return q, v
+
+
 def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, settle: float | None = None,
-            tolerance: float = 1e-10, **held_options) -> FloquetResult:
+            tolerance: float = 1e-10, shoot: int | None = None, **held_options) -> FloquetResult:
     """Floquet exponents of steady screw motion of the MuJoCo plant (module docstring).
 
     ``eps`` is the finite-difference step in every tangent coordinate, in units of the
@@ -173,6 +208,14 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     (angle and rate) are removed before the eigenvalues are taken: nothing depends on them (the
     wall is a true cylinder for the dynamics, the wheels are spheres), so their columns of the
     monodromy are zero up to noise, and they would only add eigenvalues 1.
+
+    ``shoot``: Newton iterations on the orbit, ``(M - I) dx = -(P x_N - x_0)`` over the kept
+    coordinates, each with a fresh monodromy. Needed where gravity acts across the pipe: the
+    steady motion is then off the axis and unstable, so settling cannot reach it. Default: 0
+    without transverse gravity (the orbit is on the axis by symmetry), at most 4 with it (stops
+    below a residual of 1e-4 scaled units; two steps reach 3.5e-5 on Table 3 at 10 rad/s, where
+    the zero-gravity orbit has 1.9e-5); the residual reached is ``FloquetResult.residual`` (the
+    result is refused above 1e-3).
     """
     import time
 
@@ -184,42 +227,82 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     held = HeldScrew(params, pt, **held_options)
     m, d = held.model, held.data
     m.opt.tolerance = tolerance
-    held.start(settle)
+    across = bool(pt.gravity) and abs(float(m.opt.gravity[0])) > 1e-9
+    if shoot is None:
+        shoot = 4 if across else 0
+    held.start(settle, max_offset=math.inf if shoot else 1e-6)
     q0, v0, w0, t0 = held.get_state()
     nv = m.nv
     labels = _tangent_labels(m)
     scale = _scales(labels, n * dt)
-
-    def run(dx: np.ndarray) -> np.ndarray:
-        q = q0.copy()
-        mujoco.mj_integratePos(m, q, dx[:nv], 1.0)
-        held.set_state(q, v0 + dx[nv:], w0, t0)
-        held.advance(n)
-        out = np.empty(2 * nv)
-        mujoco.mj_differentiatePos(m, out[:nv], 1.0, qref, d.qpos)
-        out[nv:] = d.qvel - vref
-        return out
-
-    qref, vref = q0, v0
-    held.set_state(q0, v0, w0, t0)
-    held.advance(n)
-    qref, vref = d.qpos.copy(), d.qvel.copy()
-    jac = np.empty((2 * nv, 2 * nv))
-    for i in range(2 * nv):
-        dx = np.zeros(2 * nv)
-        # wheel spin rates: the rolling contacts remove a spin-rate perturbation within a few
-        # steps; a 10x larger step keeps it above the solver's noise (1e-3 rad/s left spurious
-        # exponents of +4.5 to +91 1/s made of stator-wheel spin rates; 1e-2 removes them)
-        h = eps * scale[i] * (10.0 if labels[i].startswith("v:") and labels[i].endswith("_spin") else 1.0)
-        dx[i] = h
-        plus = run(dx)
-        dx[i] = -h
-        minus = run(dx)
-        jac[:, i] = (plus - minus) / (2.0 * h)
     perm = _leg_permutation(m)
-    mono = np.empty_like(jac)
-    mono[perm, :] = jac
     keep = np.array([i for i, lab in enumerate(labels) if not _is_cyclic(lab)])
+    # the stator's roll creeps where gravity acts along the pipe (the stator wheels hold the
+    # screw's reaction torque through soft friction: 0.44 mrad/s on Table 3 at 0.5 rad incline):
+    # the orbit is periodic up to that slow drift, which the residual leaves out
+    roll = labels.index("q:stator_free:rz")
+    judged = np.array([i for i in keep if i != roll])
+
+    def period(q, v):
+        held.set_state(q, v, w0, t0)
+        held.advance(n)
+        return d.qpos.copy(), d.qvel.copy()
+
+    def monodromy(q0, v0):
+        qref, vref = period(q0, v0)
+
+        def run(dx):
+            q = q0.copy()
+            mujoco.mj_integratePos(m, q, dx[:nv], 1.0)
+            qn, vn = period(q, v0 + dx[nv:])
+            out = np.empty(2 * nv)
+            mujoco.mj_differentiatePos(m, out[:nv], 1.0, qref, qn)
+            out[nv:] = vn - vref
+            return out
+
+        jac = np.empty((2 * nv, 2 * nv))
+        for i in range(2 * nv):
+            dx = np.zeros(2 * nv)
+            h = _fd_step(labels[i], scale[i], eps)
+            dx[i] = h
+            plus = run(dx)
+            dx[i] = -h
+            jac[:, i] = (plus - run(dx)) / (2.0 * h)
+        mono = np.empty_like(jac)
+        mono[perm, :] = jac
+        return mono, qref, vref
+
+    def residual(q0, v0, qn, vn):
+        qp, vp = _permuted(m, qn, vn)
+        r = np.empty(2 * nv)
+        mujoco.mj_differentiatePos(m, r[:nv], 1.0, q0, qp)
+        r[nv:] = vp - v0
+        return r
+
+    mono, qn, vn = monodromy(q0, v0)
+    res = float(np.abs(residual(q0, v0, qn, vn)[judged] / scale[judged]).max())
+    for _ in range(shoot):
+        if res < 1e-4:      # periodic to 1e-7 m: the zero-gravity orbit's own level (2e-5)
+            break
+        sk = scale[keep]
+        r = residual(q0, v0, qn, vn)[keep] / sk
+        Mk = (mono[np.ix_(keep, keep)] * sk[None, :]) / sk[:, None]
+        # (M - I) is singular along neutral directions (the stator's roll): least squares,
+        # singular values below 1e-3 dropped (a mode that changes by < 0.1 % a period)
+        step = np.linalg.lstsq(Mk - np.eye(len(keep)), -r, rcond=1e-3)[0]
+        dx = np.zeros(2 * nv)
+        dx[keep] = step * sk
+        q0 = q0.copy()
+        mujoco.mj_integratePos(m, q0, dx[:nv], 1.0)
+        v0 = v0 + dx[nv:]
+        mono, qn, vn = monodromy(q0, v0)
+        res = float(np.abs(residual(q0, v0, qn, vn)[judged] / scale[judged]).max())
+    roll_drift = float(residual(q0, v0, qn, vn)[roll]) / (n * dt)
+    if shoot and not res < 1e-3:
+        rr = np.abs(residual(q0, v0, qn, vn)[judged] / scale[judged])
+        worst = ", ".join(f"{labels[judged[i]]} {rr[i]:.3g}" for i in np.argsort(-rr)[:3])
+        raise ValueError(f"steady screw motion not found at {omega:.4g} rad/s, alpha {pt.alpha:g}: "
+                         f"shooting residual {res:.3g} (scaled units; largest: {worst}) after {shoot} Newton steps")
     # in scaled coordinates (1 mm, 10 mrad, ...): eigenvectors comparable across coordinates
     red = (mono[np.ix_(keep, keep)] * scale[keep][None, :]) / scale[keep][:, None]
     mu, vec = np.linalg.eig(red)
@@ -227,8 +310,10 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     rates = np.log(mu.astype(complex)) / T
     kept = [labels[i] for i in keep]
     kinds = [classify(kept, vec[:, i], rates[i]) for i in range(len(keep))]
+    held.set_state(q0, v0, w0, t0)
     return FloquetResult(point=pt, omega=omega, period=T, steps=n, rates=rates, vectors=vec, kinds=kinds,
-                         labels=kept, seconds=time.perf_counter() - t_start, monodromy=mono)
+                         labels=kept, seconds=time.perf_counter() - t_start, monodromy=mono,
+                         residual=res, offset=held.transverse(), roll_drift=roll_drift)
 
 
 def _is_cyclic(label: str) -> bool:

@@ -222,12 +222,11 @@ def floquet_exponents(geo: RollingGeometry, alpha: float, *, n_phi: int = 12) ->
 
 def leg_extensions(geo: RollingGeometry, q: np.ndarray, phi: float, alpha: float) -> np.ndarray:
     """Leg lengths (6,) [m] at ``q`` minus those on the axis (positive: the leg extends)."""
-    on_axis = [w[3] for w in geo.wheels(np.zeros(5), phi, alpha)]
-    now = [w[3] for w in geo.wheels(np.asarray(q, dtype=float), phi, alpha)]
-    # lever p - X = rho n + h e: rho is the lever's component along the leg unit n
-    return np.array([a @ w[1] - b @ w0[1] for a, b, w, w0 in
-                     zip(now, on_axis, geo.wheels(np.asarray(q, dtype=float), phi, alpha),
-                         geo.wheels(np.zeros(5), phi, alpha))])
+    def lengths(qq):
+        # lever p - X = rho n + h e with n a unit vector normal to e: rho = lever . n
+        return np.array([lever @ n for _, n, _, lever, *_ in geo.wheels(qq, phi, alpha)])
+
+    return lengths(np.asarray(q, dtype=float)) - lengths(np.zeros(5))
 
 
 def spring_stiffness_matrix(geo: RollingGeometry, k: float, preload: float, alpha: float,
