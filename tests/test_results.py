@@ -18,7 +18,6 @@ from pipesim.references import eq50_reference
 from pipesim.results import (
     CSV_COLUMNS, Result, child_path, load_result, prepare_output, reserve_default_dir, run_completed, save_result,
 )
-from pipesim.results import store
 from pipesim.simulate import simulate
 
 
@@ -186,12 +185,3 @@ def test_interrupted_and_wall_limited_runs_are_not_complete(result, tmp_path):
         d = r.save(tmp_path / f"r{k}")
         assert (run_completed(d) is not None) == (cause == "alpha reached the singular limit")
         assert load_result(d).status == status
-
-
-def test_atomic_file_removes_its_partial_file(tmp_path):
-    def fails(p):
-        p.write_bytes(b"261 bytes of nothing")
-        raise RuntimeError("encoder died")
-    with pytest.raises(RuntimeError):
-        store.atomic_file(tmp_path / "v.mp4", fails)
-    assert os.listdir(tmp_path) == []

@@ -25,6 +25,8 @@ Channels (``R``: the model's pipe radius; wheels ``rotor_0..2`` and ``stator_0..
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from pipesim.multibody.mjcf import model_pipe_radius
@@ -55,37 +57,63 @@ def _views(plant):
     return memoryview(plant.data.qpos), memoryview(plant.data.sensordata[a0: a0 + 6 * _CONTACT_BLOCK])
 
 
+class _Layout:
+    """Addresses and constants of one plant's model that the channels need (computed once)."""
+
+    def __init__(self, plant):
+        ix, model = plant.idx, plant.model
+        self.nq = model.nq
+        self.steer = np.asarray(ix.steer_qpos, dtype=np.intp)
+        self.input = int(ix.input_qpos)
+        self.slides = np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]).astype(np.intp)
+        self.spring = model.qpos_spring[self.slides].copy()
+        self.stator = int(ix.stator_qpos)
+        self.radius = model_pipe_radius(model)
+        limited = model.actuator_forcelimited[:2].astype(bool)
+        self.lo = np.where(limited, model.actuator_forcerange[:2, 0], -np.inf)
+        self.hi = np.where(limited, model.actuator_forcerange[:2, 1], np.inf)
+        self.gear = model.actuator_gear[:2, 0].copy()
+
+
+_LAYOUTS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _layout(plant) -> _Layout:
+    lay = _LAYOUTS.get(plant)
+    if lay is None:
+        lay = _LAYOUTS[plant] = _Layout(plant)
+    return lay
+
+
 def derive_channels(plant, raw: np.ndarray, x: np.ndarray, z_dot: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
     """Channels of :func:`channel_units` from ``raw`` (m, nq + 42): rows of ``qpos`` then the
     contact-sensor blocks, with the state ``x`` (m, 4), ``z_dot`` (m,) and inputs ``u`` (m, 2)."""
-    ix, model = plant.idx, plant.model
-    nq = model.nq
-    q, s = raw[:, :nq], raw[:, nq:]
-    out: dict[str, np.ndarray] = {}
-    for j, w in enumerate(WHEELS):
-        out[f"normal_force_{w}"] = s[:, _CONTACT_BLOCK * j + 1].copy()
-    for j, w in enumerate(WHEELS):
-        b = _CONTACT_BLOCK * j
-        out[f"slip_speed_{w}"] = np.hypot(s[:, b + 5], s[:, b + 6])
-    steer = q[:, ix.steer_qpos]
-    out["steer_spread"] = steer.max(axis=1) - steer.min(axis=1)
-    out["steer_input_error"] = np.abs(steer - q[:, [ix.input_qpos]]).max(axis=1)
-    slides = np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos])
-    comp = model.qpos_spring[slides][None, :] - q[:, slides]
-    for j, w in enumerate(WHEELS):
-        out[f"leg_compression_{w}"] = comp[:, j].copy()
-    a = ix.stator_qpos
+    lay = _layout(plant)
+    m = raw.shape[0]
+    q = raw[:, :lay.nq]
+    s = raw[:, lay.nq:].reshape(m, len(WHEELS), _CONTACT_BLOCK)
+    normal = s[:, :, 1].copy()
+    slip = np.hypot(s[:, :, 5], s[:, :, 6])
+    steer = q[:, lay.steer]
+    comp = lay.spring - q[:, lay.slides]
+    a = lay.stator
     quat = q[:, a + 3: a + 7]
     # body z axis against world z: cos(tilt) = 1 - 2 (qx^2 + qy^2), i.e. sin(tilt / 2) = |(qx, qy)| / |q|
-    half = np.hypot(quat[:, 1], quat[:, 2]) / np.linalg.norm(quat, axis=1)
+    half = np.hypot(quat[:, 1], quat[:, 2]) / np.sqrt(np.einsum("ij,ij->i", quat, quat))
+    torque = np.clip(u * lay.gear, lay.lo, lay.hi)
+    out: dict[str, np.ndarray] = {}
+    for j, w in enumerate(WHEELS):
+        out[f"normal_force_{w}"] = normal[:, j]
+    for j, w in enumerate(WHEELS):
+        out[f"slip_speed_{w}"] = slip[:, j]
+    out["steer_spread"] = steer.max(axis=1) - steer.min(axis=1)
+    out["steer_input_error"] = np.abs(steer - q[:, lay.input, None]).max(axis=1)
+    for j, w in enumerate(WHEELS):
+        out[f"leg_compression_{w}"] = comp[:, j]
     out["stator_tilt"] = 2.0 * np.arcsin(np.minimum(half, 1.0))
     out["stator_offset"] = np.hypot(q[:, a], q[:, a + 1])
-    out["screw_slip"] = z_dot - model_pipe_radius(model) * np.tan(x[:, 2]) * x[:, 1]
-    lo = np.where(model.actuator_forcelimited.astype(bool), model.actuator_forcerange[:, 0], -np.inf)
-    hi = np.where(model.actuator_forcelimited.astype(bool), model.actuator_forcerange[:, 1], np.inf)
-    g = model.actuator_gear[:, 0]
-    torque = np.clip(u * g[None, :2], lo[None, :2], hi[None, :2])
-    out["motor_torque"], out["steer_torque"] = torque[:, 0].copy(), torque[:, 1].copy()
+    out["screw_slip"] = z_dot - lay.radius * np.tan(x[:, 2]) * x[:, 1]
+    out["motor_torque"], out["steer_torque"] = torque[:, 0], torque[:, 1]
     return out
 
 
@@ -95,8 +123,8 @@ def current_channels(plant) -> dict[str, float]:
     raw = np.frombuffer(qv.tobytes() + sv.tobytes(), dtype=np.float64)[None, :]
     x = np.array([plant.state_tuple()])
     zd = np.array([plant.data.qvel[plant.idx.stator_dof + 2]])
-    u = np.array([[plant.data.ctrl[0], plant.data.ctrl[1]]])
-    return {k: float(v[0]) for k, v in derive_channels(plant, raw, x, zd, u).items()}
+    u = plant.data.ctrl[None, :2]
+    return {k: v.item() for k, v in derive_channels(plant, raw, x, zd, u).items()}
 
 
 class MujocoChannelRecorder(ChannelRecorder):

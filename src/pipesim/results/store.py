@@ -27,8 +27,7 @@ from typing import Callable
 
 from pipesim.errors import ConfigError, OutputError
 
-__all__ = ["RUN_FILES", "SLUG_RE", "prepare_output", "write_run_folder", "reserve_default_dir", "child_path",
-           "atomic_file"]
+__all__ = ["RUN_FILES", "SLUG_RE", "prepare_output", "write_run_folder", "reserve_default_dir", "child_path"]
 
 #: The files of a run folder; a folder holding anything else is not replaced by ``--force``.
 RUN_FILES = ("results.csv", "results.mat", "manifest.json")
@@ -196,27 +195,5 @@ def write_run_folder(target: str | Path, write: Callable[[Path], None], *, overw
                 raise OutputError(f"results not saved in {str(target)!r}: {_reason(exc)}") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return target
-
-
-def atomic_file(target: str | Path, write: Callable[[Path], None], *, overwrite: bool = False) -> Path:
-    """``write(tmp_path)`` into a temporary file beside ``target`` (same suffix), then rename it over
-    ``target``; any error or interruption removes the temporary file. An existing ``target`` is
-    refused unless ``overwrite`` (a symbolic link is then replaced, not followed)."""
-    target = Path(target)
-    if _exists(target) and not overwrite:
-        raise ConfigError(f"output file {str(target)!r} exists; use --force to overwrite it")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.stem}.tmp-", suffix=target.suffix)
-    os.close(fd)
-    tmp = Path(name)
-    try:
-        write(tmp)
-        if not overwrite and _exists(target):
-            raise OutputError(f"{str(target)!r} appeared while it was being written; not replaced")
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
         raise
     return target
