@@ -238,27 +238,38 @@ class SweepSpec:
         return out
 
 
-def _parse_sweeps(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> tuple[SweepSpec, ...]:
+def _id_tables(name: str, raw, array: str, label: str, keys: tuple[str, ...], quick_keys: tuple[str, ...],
+               quick: bool):
+    """``(id, table)`` of each table of the array of tables ``array`` (``[[sweeps]]``, ``[[validation]]``).
+
+    The id must be a slug, every key one of ``keys``; the table's own ``quick`` table (keys
+    ``quick_keys``) is applied when ``quick``. ``label`` names one table in messages (``sweep``).
+    """
     if not isinstance(raw, list):
-        raise ConfigError(f"scenario {name!r}: key 'sweeps' must be an array of tables ([[sweeps]]), got {raw!r}")
-    out = []
-    for k, sw in enumerate(raw):
-        if not isinstance(sw, dict):
-            raise ConfigError(f"scenario {name!r}: sweeps[{k}] must be a table, got {sw!r}")
-        sid = sw.get("id")
-        if not isinstance(sid, str) or not _ID_RE.match(sid):
-            raise ConfigError(f"scenario {name!r}: sweeps[{k}] key 'id' must be a lower-case slug, got {sid!r}")
-        for key in sw:
-            if key not in _SWEEP_KEYS:
-                raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key {key!r} is unknown; expected one of "
-                                  f"{', '.join(_SWEEP_KEYS)}")
-        sw = dict(sw)
-        q = sw.pop("quick", {})
-        if not isinstance(q, dict) or any(key not in ("offsets", "t_end", "tolerance") for key in q):
-            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'quick' must be a table of offsets, t_end, "
-                              f"tolerance, got {q!r}")
+        raise ConfigError(f"scenario {name!r}: key {array!r} must be an array of tables ([[{array}]]), got {raw!r}")
+    for k, t in enumerate(raw):
+        if not isinstance(t, dict):
+            raise ConfigError(f"scenario {name!r}: {array}[{k}] must be a table, got {t!r}")
+        tid = t.get("id")
+        if not isinstance(tid, str) or not _ID_RE.match(tid):
+            raise ConfigError(f"scenario {name!r}: {array}[{k}] key 'id' must be a lower-case slug, got {tid!r}")
+        for key in t:
+            if key not in keys:
+                raise ConfigError(f"scenario {name!r}, {label} {tid!r}: key {key!r} is unknown; expected one of "
+                                  f"{', '.join(keys)}")
+        t = dict(t)
+        q = t.pop("quick", {})
+        if not isinstance(q, dict) or any(key not in quick_keys for key in q):
+            raise ConfigError(f"scenario {name!r}, {label} {tid!r}: key 'quick' must be a table of "
+                              f"{', '.join(quick_keys)}, got {q!r}")
         if quick:
-            sw.update(q)
+            t.update(q)
+        yield tid, t
+
+
+def _parse_sweeps(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> tuple[SweepSpec, ...]:
+    out = []
+    for sid, sw in _id_tables(name, raw, "sweeps", "sweep", _SWEEP_KEYS, ("offsets", "t_end", "tolerance"), quick):
         bases = sw.get("bases")
         if not isinstance(bases, list) or not bases or not all(isinstance(b, str) for b in bases):
             raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'bases' must be a non-empty list of run ids, "
@@ -311,27 +322,9 @@ class ValidationSpec:
 def _parse_validation(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> tuple[ValidationSpec, ...]:
     from pipesim.study.steps import STEP_NAMES
 
-    if not isinstance(raw, list):
-        raise ConfigError(f"scenario {name!r}: key 'validation' must be an array of tables ([[validation]]), "
-                          f"got {raw!r}")
     out: list[ValidationSpec] = []
     taken = set(runs)
-    for k, v in enumerate(raw):
-        if not isinstance(v, dict):
-            raise ConfigError(f"scenario {name!r}: validation[{k}] must be a table, got {v!r}")
-        vid = v.get("id")
-        if not isinstance(vid, str) or not _ID_RE.match(vid):
-            raise ConfigError(f"scenario {name!r}: validation[{k}] key 'id' must be a lower-case slug, got {vid!r}")
-        for key in v:
-            if key not in _VALIDATION_KEYS:
-                raise ConfigError(f"scenario {name!r}, validation {vid!r}: key {key!r} is unknown; expected one of "
-                                  f"{', '.join(_VALIDATION_KEYS)}")
-        v = dict(v)
-        q = v.pop("quick", {})
-        if not isinstance(q, dict) or any(key != "t_end" for key in q):
-            raise ConfigError(f"scenario {name!r}, validation {vid!r}: key 'quick' must be a table of t_end, got {q!r}")
-        if quick:
-            v.update(q)
+    for vid, v in _id_tables(name, raw, "validation", "validation", _VALIDATION_KEYS, ("t_end",), quick):
         step = v.get("step")
         if not isinstance(step, str) or step not in STEP_NAMES:
             raise ConfigError(f"scenario {name!r}, validation {vid!r}: key 'step' must be one of "
