@@ -164,9 +164,12 @@ def test_the_step_limit_can_be_raised():
     with pytest.raises(ConfigError, match=r"500 control intervals .* beyond the limit of 100"):
         check_run_size(spec, 100)
     assert check_run_size(spec, 500) == 500
-    # the message states the memory estimate: 0.5 s at 1 ms, BYTES_PER_STEP each
-    with pytest.raises(ConfigError, match=rf"about {500 * BYTES_PER_STEP / 1e3:.3g} kB of memory"):
-        check_run_size(spec, 100)
+    # the message states the memory estimate of the run's plant: 500 intervals at BYTES_PER_STEP each
+    for plant in ("analytic", "mujoco"):
+        per = BYTES_PER_STEP[plant]
+        with pytest.raises(ConfigError, match=rf"about {500 * per / 1e3:.3g} kB of memory at {per} B each on "
+                                              rf"plant {plant}"):
+            check_run_size(spec.replace(plant=plant), 100)
 
 
 def test_wall_limit_stops_a_run_and_keeps_its_rows():

@@ -158,7 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS, -2, -3, ... if taken)")
     a("--force", action="store_true", help="replace an existing run folder (a folder holding only a run's files)")
     a("--max-steps", default=None, help="refuse runs of more control intervals than this (default 2000000, "
-                                        "about 1.8 GB of recorded series at 0.9 kB per interval)")
+                                        "about 1.6 GB of recorded series on the analytic plant, 3.2 GB on MuJoCo)")
     a("--wall-limit", default=None, metavar="SECONDS",
       help="stop the run after this much wall time (kept and saved as failed, exit 1)")
     a("--progress", action=argparse.BooleanOptionalAction, default=None,

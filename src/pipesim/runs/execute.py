@@ -4,7 +4,7 @@ and reference with the registries' factories, :func:`execute` runs them through
 
 Before anything is built, :func:`check_run_size` refuses a run longer than :data:`MAX_STEPS`
 control intervals (the recorded time series costs about :data:`BYTES_PER_STEP` of memory per
-interval); ``max_steps`` raises the limit.
+interval, by plant); ``max_steps`` raises the limit.
 """
 
 from __future__ import annotations
@@ -21,11 +21,14 @@ from pipesim.runs.spec import RunSpec
 __all__ = ["BuiltRun", "build_run", "execute", "check_run_size", "MAX_STEPS", "BYTES_PER_STEP"]
 
 #: Default limit on the control intervals of one run (``t_end / control_dt``): 2e6 intervals are
-#: 2000 s at the usual 1 ms, about 1.8 GB of recorded series (:data:`BYTES_PER_STEP`).
+#: 2000 s at the usual 1 ms, about 1.6 GB of recorded series on the analytic plant, 3.2 GB on
+#: MuJoCo (:data:`BYTES_PER_STEP`).
 MAX_STEPS = 2_000_000
-#: Peak memory per recorded control interval [bytes]: tracemalloc measured 795 B (analytic SMC,
-#: 20 001 steps) and 806 B (MuJoCo SMC, 8 001 steps) at the peak of the run; rounded up.
-BYTES_PER_STEP = 900
+#: Peak memory per recorded control interval [bytes] by plant: tracemalloc measured 795 B
+#: (analytic SMC, 20 001 intervals) and 1584 B (MuJoCo SMC with its wheel, leg and stator
+#: channels, 8 001 intervals) at the peak of the run; rounded up. A plant not listed counts as
+#: the largest.
+BYTES_PER_STEP = {"analytic": 800, "mujoco": 1600}
 
 
 def _size(nbytes: float) -> str:
@@ -41,11 +44,12 @@ def check_run_size(spec: RunSpec, max_steps: int = MAX_STEPS) -> int:
     ``max_steps``: the limit (``pipesim run --max-steps``).
     """
     n = spec.n_steps
+    per = BYTES_PER_STEP.get(spec.plant, max(BYTES_PER_STEP.values()))
     if not (math.isfinite(n) and n <= max_steps):
         raise ConfigError(
             f"run {spec.id!r} has {n:.3g} control intervals (t_end {spec.t_end:g} s / control_dt "
-            f"{spec.control_dt:g} s; about {_size(n * BYTES_PER_STEP)} of memory at {BYTES_PER_STEP} B each), "
-            f"beyond the limit of {max_steps} (about {_size(max_steps * BYTES_PER_STEP)}); raise it with "
+            f"{spec.control_dt:g} s; about {_size(n * per)} of memory at {per} B each on plant {spec.plant}), "
+            f"beyond the limit of {max_steps} (about {_size(max_steps * per)}); raise it with "
             f"--max-steps N (pipesim run; Python: execute(..., max_steps=N)) or shorten the run")
     return int(round(n))
 
