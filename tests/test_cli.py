@@ -290,6 +290,12 @@ def test_registries_drive_the_choices_and_help(capsys):
     assert " | ".join(INTEGRATORS) in helps["--integrator"]
     for flag in ("--switching", "--boundary-layer", "--lqr-gains", "--feedforward", "--interpolation"):
         assert flag in helps
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = capsys.readouterr().out
+    for reg in (CONTROLLERS, PLANTS, DRAGS):
+        for e in reg:
+            assert f"{e.name:10s} {e.help}" in text  # the help lists every entry with its line
     # every run flag defaults to "not typed"
     assert all(a.default is None for a in run._actions if a.option_strings and a.dest not in ("help", "force", "quick"))
 

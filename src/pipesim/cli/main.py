@@ -130,12 +130,28 @@ def _dest(flag: str) -> str:
     return flag.lstrip("-").replace("-", "_")
 
 
+def _registry_epilog() -> str:
+    """The names of every registry with their one line of help, for ``pipesim run --help``."""
+    from pipesim.runs.spec import registries
+
+    lines = []
+    seen = set()
+    for reg in registries().values():
+        if reg.kind in seen:
+            continue
+        seen.add(reg.kind)
+        lines.append(f"{reg.kind}s:")
+        lines += [f"  {e.name:10s} {e.help}" for e in reg]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json",
                          description="One closed-loop run. Every flag typed replaces the default (or, with "
-                                     "--scenario, the scenario's value), even when equal to it.")
+                                     "--scenario, the scenario's value), even when equal to it.",
+                         epilog=_registry_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     a = run.add_argument
     for flag, _key, _parse, help_ in _run_flags():
         a(flag, dest=_dest(flag), default=None, help=help_)
