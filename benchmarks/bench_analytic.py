@@ -10,10 +10,13 @@ RK4 with 4 substeps.
    against the same runs one by one (``--separate`` of them timed; fewer than the batch size
    extrapolates per run and says so). Target: the batch at least 20x faster per run.
 
+``--clock cpu`` times this process's CPU time instead of the wall clock (on a shared machine the
+wall clock also counts other users' turns).
+
 Usage::
 
     python benchmarks/bench_analytic.py            # full: 1024 separate runs (~2 min)
-    python benchmarks/bench_analytic.py --separate 64
+    python benchmarks/bench_analytic.py --separate 64 --clock cpu
 """
 
 from __future__ import annotations
@@ -56,36 +59,39 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--batch", type=int, default=1024)
     ap.add_argument("--separate", type=int, default=None, help="separate runs to time (default: the batch size)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall: perf_counter (default); cpu: this process's CPU time")
     args = ap.parse_args()
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
     n_sep = args.batch if args.separate is None else min(args.separate, args.batch)
 
     plant, ctrl, ref = build()
     simulate(plant, ctrl, ref, t_end=0.1)  # warm-up (imports, caches)
     walls = []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         r = simulate(plant, ctrl, ref, t_end=T_END)
-        walls.append(time.perf_counter() - t0)
+        walls.append(clock() - t0)
     print(f"single run: 4 s closed-loop SMC at 1 kHz (4000 control steps, RK4 x4 substeps): "
           f"best {min(walls):.3f} s, median {statistics.median(walls):.3f} s over {args.repeat} runs "
-          f"(target < 0.3 s); status {r.status}")
+          f"(target < 0.3 s; {args.clock} clock); status {r.status}")
     print(f"  {r.summary_line()}")
 
     x0 = initial_states(args.batch)
-    t0 = time.perf_counter()
+    t0 = clock()
     b = simulate_batch(plant, ctrl, ref, t_end=T_END, x0=x0)
-    t_batch = time.perf_counter() - t0
+    t_batch = clock() - t0
     e = np.abs(b.errors()[-1])
     print(f"batch of {args.batch}: {t_batch:.2f} s, {t_batch / args.batch * 1e3:.2f} ms per run; status {b.status}; "
           f"final |error| max phi {e[:, 0].max():.2e} alpha {e[:, 1].max():.2e} rad")
 
-    t0 = time.perf_counter()
+    t0 = clock()
     worst = 0.0
     for i in range(n_sep):
         ri = simulate(plant, ctrl, ref, t_end=T_END, x0=x0[i])
         if i < 8:
             worst = max(worst, float(np.max(np.abs(ri.x - b.x[:, i]))))
-    t_sep = time.perf_counter() - t0
+    t_sep = clock() - t0
     per_sep = t_sep / n_sep
     note = "" if n_sep == args.batch else f" (timed {n_sep}, extrapolated to {args.batch})"
     print(f"separate runs: {per_sep * args.batch:.1f} s for {args.batch}, {per_sep * 1e3:.1f} ms per run{note}")
