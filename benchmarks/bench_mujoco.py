@@ -20,11 +20,13 @@ All configurations are built first (the LQR's Riccati design included), then tim
 ``--repeat`` interleaved rounds (each round: every configuration, then every replay); each figure
 is the best round, by default in this process's CPU time (``--clock wall`` for the wall clock:
 on a shared machine it also counts other users' turns). Ratio = physics steps per second of the
-configuration over its replay's; the real-time factor is simulated time over that time. For context, bare ``mj_step`` on the robot
+configuration over its replay's; the real-time factor is simulated time over that time.
+``--breakdown`` also times the SMC run with each piece of its per-interval Python stubbed
+(controller, failure checks, axle friction, loads, channel recording) and prints what each costs. For context, bare ``mj_step`` on the robot
 spinning at ``alpha = 0`` (the former reference) is printed first. OpenBLAS is held to one
 thread: the loop's numpy calls are on vectors of at most 24 entries, and a BLAS thread pool woken
 by the LQR design spins for a while and, on a shared 2-core machine, takes the CPU from the timed
-runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N]``.
+runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N] [--clock cpu|wall] [--breakdown]``.
 """
 
 from __future__ import annotations
@@ -163,12 +165,57 @@ def run_config(name: str, setup, clock=time.perf_counter, t_end: float = T_END):
     return wall, loop, res, np.concatenate([d.qpos, d.qvel])
 
 
+class _Stubbed:
+    """Context manager: the SMC configuration with one piece of its per-interval Python replaced by
+    the cheapest stand-in, so that the run's time less the stubbed run's is that piece's cost
+    (with the caches as cold as the loop leaves them). The stand-ins change the trajectory a
+    little (held friction, no drag) or not at all (inputs replayed, checks or channels off)."""
+
+    PIECES = ("controller", "failure checks", "axle friction", "loads", "channel recording")
+
+    def __init__(self, piece: str, setup, inputs):
+        self.piece, (self.plant, self.ctrl, _) = piece, setup
+        self.inputs = inputs
+
+    def __enter__(self):
+        plant, piece = self.plant, self.piece
+        if piece == "controller":           # the run's own inputs, in order
+            nxt = iter(self.inputs).__next__
+            self.ctrl.call_scalar = lambda t, x, r: nxt()
+        elif piece == "failure checks":
+            plant.check_failures = False
+        elif piece == "axle friction":
+            plant._set_friction = lambda alpha: None
+        elif piece == "loads":
+            plant.plugin.apply = lambda data, t, x, z_dot: 0.0
+        elif piece == "channel recording":
+            class Bare:      # the runner's recorder interface without the raw copies
+                units: dict = {}
+                sample = plant.sample
+
+                def channels(self, *args):
+                    return {}
+            plant.recorder = Bare
+        return self
+
+    def __exit__(self, *exc):
+        import functools
+        import math
+
+        self.ctrl.call_scalar = functools.partial(self.ctrl._law, math)
+        self.plant.check_failures = True
+        for obj, attr in ((self.plant, "_set_friction"), (self.plant.plugin, "apply"), (self.plant, "recorder")):
+            obj.__dict__.pop(attr, None)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="interleaved rounds, best of N (default 5)")
     ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                     help="cpu: this process's CPU time (default; on a shared machine the wall clock also "
                          "counts the other users' turns); wall: perf_counter")
+    ap.add_argument("--breakdown", action="store_true",
+                    help="also time the SMC run with each piece of its per-interval Python stubbed")
     args = ap.parse_args()
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     p = load_params("table3")
@@ -197,6 +244,11 @@ def main() -> None:
             # the run's fixed costs (reset with its leg settle, checks, result assembly): a run of
             # two control intervals, less its two intervals at the replay's pace
             keep((name, "fixed"), run_config(name, setup, clock, t_end=2 * setup[0].control_dt)[0])
+        if args.breakdown:
+            inputs = [tuple(u) for u in results["smc"][0].u.tolist()]
+            for piece in _Stubbed.PIECES:
+                with _Stubbed(piece, setups["smc"], inputs):
+                    keep(("smc", piece), run_config("smc", setups["smc"], clock)[0])
         for name, setup in setups.items():
             seconds, final = replay(setup[0], recs[name], clock)
             keep((name, "replay"), seconds)
@@ -226,6 +278,19 @@ def main() -> None:
           "extra/interval: (run - replay) per control interval, fixed costs included")
     for name in CONFIGS[1:]:
         print(f"  {name}: {results[name][0].summary_line()}")
+    if args.breakdown:
+        n_int = len(recs["smc"].inputs)
+        run = best[("smc", "wall")]
+        parts = {piece: (run - best[("smc", piece)]) / n_int * 1e6 for piece in _Stubbed.PIECES}
+        fixed = (best[("smc", "fixed")] - 2 * best[("smc", "replay")] / n_int) / n_int * 1e6
+        total = (run - best[("smc", "replay")]) / n_int * 1e6
+        print(f"smc, where the {total:.1f} us per interval beyond its replay go (run less the run with the piece "
+              "stubbed):")
+        for piece, us in parts.items():
+            print(f"  {piece:18s} {us:5.2f} us")
+        print(f"  {'fixed costs':18s} {fixed:5.2f} us (reset with its 30 ms leg settle, checks, result assembly)")
+        print(f"  {'the rest':18s} {total - fixed - sum(parts.values()):5.2f} us (runner loop and its recording, "
+              "reading the state, the plant's step around mj_step)")
 
 
 if __name__ == "__main__":

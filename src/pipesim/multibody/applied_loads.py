@@ -79,13 +79,16 @@ class LoadApplier:
 
     def apply(self, data, t: float, x, z_dot: float) -> float:
         """Compute the loads at ``(t, x (4,), z_dot [m/s])`` and write them into ``data``; returns ``F``."""
-        if self._axial_only is not None:   # one axial load (the drag): its force alone
-            f, q_phi, q_alpha = self._axial_only(t, x, z_dot), 0.0, 0.0
-        else:
-            f, q_phi, q_alpha = self.compute(t, x, z_dot)
         if data is not self._data:   # scalar writes through memoryviews (~20 ns against ~45 ns)
             self._data = data
             self._xfrc, self._qfrc = memoryview(data.xfrc_applied.reshape(-1)), memoryview(data.qfrc_applied)
+        if self._axial_only is not None:
+            # one axial load (the drag): its generalized forces stay the zeros clear() wrote
+            f = self._axial_only(t, x, z_dot)
+            self._xfrc[self._xfrc_adr] = f
+            self.force = f
+            return f
+        f, q_phi, q_alpha = self.compute(t, x, z_dot)
         self._xfrc[self._xfrc_adr] = f
         qfrc = self._qfrc
         qfrc[self.rotor_dof] = q_phi
