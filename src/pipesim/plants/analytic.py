@@ -101,10 +101,12 @@ class AnalyticPlant(Plant):
         self.rtol, self.atol = float(rtol), float(atol)
         self.alpha_limit = float(alpha_limit)
         self._R = model.params.pipe_radius
-        self._terms = model.terms_scalar
+        # the model's equations once for floats and arrays: (m_phi, h_phi, h_alpha); m_alpha constant
+        self._model_terms = model._terms
+        self._m_alpha = float(model.mass(np.zeros(4))[1])
         self._sload = scalar_load_fn(self.loads, model)
         self._aload = array_load_fn(self.loads, model)
-        self._terms_array = model.terms_array
+        self._load_fns = {math: self._sload, np: self._aload} if self._sload is not None else None
         self._yb: list[np.ndarray] = []
         self._y: list[float] | np.ndarray = [0.0] * 5
         self._batch = False
@@ -191,7 +193,7 @@ class AnalyticPlant(Plant):
             u0, u1 = float(u[0]), float(u[1])
 
             def integrate(t0):
-                self._y = (self._rk4(self._y, t0, self._deriv, (u0, u1)) if self.integrator == "rk4"
+                self._y = (self._rk4(self._y, t0, self._deriv, (math, u0, u1)) if self.integrator == "rk4"
                            else self._ivp(u0, u1, t0))
                 return self._single_checks()
         self._advance(integrate)
@@ -250,33 +252,24 @@ class AnalyticPlant(Plant):
         return d
 
     # -- right-hand sides -----------------------------------------------------------------------
-    # each ``(t, phi, phid, a, ad, arg) -> (phi'', alpha'', z')`` with ``arg`` the held input
-    # ``(T_m, T_s)`` or the feedback law; phi is unused (cyclic) but passed so the continuous-
-    # feedback law sees the whole stage state
-    def _deriv(self, t, phi, phid, a, ad, u):
-        u0, u1 = u
-        m_phi, m_a, h_phi, h_a = self._terms(phid, a, ad)
+    def _deriv(self, t, phi, phid, a, ad, arg):
+        """``(phi'', alpha'', z')`` for the input held over the interval, ``arg = (ops, T_m, T_s)``:
+        floats with ``ops`` = :mod:`math` (single run), (n,) arrays with numpy (batch). ``phi`` is
+        unused (cyclic) but passed, as to every right-hand side of :meth:`_rk4`."""
+        ops, u0, u1 = arg
+        m_phi, h_phi, h_a = self._model_terms(ops, phid, a, ad)
         r0 = u0 - h_phi
         r1 = u1 - h_a
-        if self._sload is not None:
-            qp, qa, _ = self._sload(t, phid, a, ad, m_phi)
-            r0 += qp
-            r1 += qa
-        return r0 / m_phi, r1 / m_a, self._R * math.tan(a) * phid
-
-    def _deriv_law(self, t, phi, phid, a, ad, law):
-        return self._deriv(t, phi, phid, a, ad, law(t, (phi, phid, a, ad)))
-
-    def _deriv_batch(self, t, phi, phid, a, ad, u):
-        u0, u1 = u
-        m_phi, m_a, h_phi, h_a = self._terms_array(phid, a, ad)
-        r0 = u0 - h_phi
-        r1 = u1 - h_a
-        if self._aload is not None:
-            qp, qa, _ = self._aload(t, phid, a, ad, m_phi)
+        if self._load_fns is not None:
+            qp, qa, _ = self._load_fns[ops](t, phid, a, ad, m_phi)
             r0 = r0 + qp
             r1 = r1 + qa
-        return r0 / m_phi, r1 / m_a, self._R * np.tan(a) * phid
+        return r0 / m_phi, r1 / self._m_alpha, self._R * ops.tan(a) * phid
+
+    def _deriv_law(self, t, phi, phid, a, ad, law):
+        """:meth:`_deriv` with the input of the feedback law ``law(t, x)`` at the stage's state."""
+        u = law(t, (phi, phid, a, ad))
+        return self._deriv(t, phi, phid, a, ad, (math, u[0], u[1]))
 
     def _rk4(self, y, t0, deriv, arg, *, stage_phi: bool = False):
         """Classical RK4 over one control interval in ``substeps`` steps.
@@ -318,7 +311,7 @@ class AnalyticPlant(Plant):
         """RK4 on the batch, state held as five contiguous (n,) arrays; ``u`` (n, 2) or (2,)."""
         u = np.broadcast_to(u, (self._yb[1].shape[0], 2))
         u0, u1 = np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1])
-        return self._rk4(self._yb, t0, self._deriv_batch, (u0, u1))
+        return self._rk4(self._yb, t0, self._deriv, (np, u0, u1))
 
     def _ivp(self, u0, u1, t0, *, law=None):
         from scipy.integrate import solve_ivp
@@ -327,12 +320,12 @@ class AnalyticPlant(Plant):
 
         if law is None:
             def fun(t, y):
-                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], (u0, u1))
+                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], (math, u0, u1))
                 return [y[1], ap, y[3], aa, zd]
         else:
             def fun(t, y):
                 uu = law(t, (y[0], y[1], y[2], y[3]))
-                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], uu)
+                ap, aa, zd = d(t, y[0], y[1], y[2], y[3], (math, uu[0], uu[1]))
                 return [y[1], ap, y[3], aa, zd]
 
         sol = solve_ivp(fun, (t0, t0 + self.control_dt), self._y, method=self.integrator,
