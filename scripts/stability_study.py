@@ -10,7 +10,7 @@ Writes into ``docs/`` (or ``--out``):
   with leg stiffness, preload, leg damping, masses and contact settings changed one at a time,
   beside the creep model's (with MuJoCo's creep coefficients read at each setting) and its
   onset speed;
-* ``figures/stability_growth.png``: growth rate against rotor speed, both plants.
+* ``figures/stability_growth.png``: growth rate per unit rotor speed against rotor speed.
 
 Zero gravity, horizontal pipe, speed and steering held (see pipesim.stability.held).
 About 10 minutes on one core (the 0.5 rad/s points take 20-60 s each); ``--quick``: 2, 10 rad/s.
@@ -135,30 +135,33 @@ def sensitivity(speeds, out_csv):
 
 
 def figure(rows, path):
+    """Growth rate per unit rotor speed against the speed: the rolling model's is a constant
+    (kappa); MuJoCo's creep lowers it at low speed, where the creep model's dotted line follows."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharey=True)
     for ax, table in zip(axes, ("table3", "table1")):
         for alpha, colour in ((0.3, "C0"), (0.8, "C1"), (-0.3, "C2")):
-            sel = [r for r in rows if r["table"] == table and r["alpha"] == alpha]
-            sp = np.array([r["speed"] for r in sel])
-            ax.plot(sp, [r["model_growth"] for r in sel], "-", color=colour, label=f"model, alpha {alpha:g}")
-            ax.plot(sp, [r["mujoco_growth"] for r in sel], "o", color=colour, mfc="none",
-                    label=f"MuJoCo Floquet, alpha {alpha:g}")
-            ax.plot(sp, [r["measured_growth"] for r in sel], "x", color=colour, label=f"MuJoCo run, alpha {alpha:g}")
-            ax.plot(sp, [r["creep_model_growth"] for r in sel], ":", color=colour,
-                    label=f"model + MuJoCo's creep, alpha {alpha:g}")
+            sel = [r for r in rows if r["table"] == table and float(r["alpha"]) == alpha]
+            sp = np.array([float(r["speed"]) for r in sel])
+            get = lambda key: np.array([float(r[key]) for r in sel]) / sp  # noqa: E731
+            ax.plot(sp, get("model_growth"), "-", color=colour, label=f"alpha {alpha:g}: rolling model")
+            ax.plot(sp, get("creep_model_growth"), ":", color=colour, label="  + MuJoCo's creep")
+            ax.plot(sp, get("mujoco_growth"), "o", color=colour, mfc="none", label="  MuJoCo Floquet")
+            ax.plot(sp, get("measured_growth"), "x", color=colour, label="  MuJoCo run")
         ax.set_xscale("log")
         ax.set_xlabel("rotor speed [rad/s]")
         ax.set_title(f"{table}: zero gravity, speed and alpha held", fontsize=9)
         ax.axhline(0.0, color="k", lw=0.6)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("largest growth rate [1/s]")
-    axes[1].legend(fontsize=7)
-    fig.tight_layout()
+    axes[0].set_ylabel("growth rate / rotor speed [1/rad]")
+    axes[0].set_ylim(-0.15, 1.15)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.tight_layout(rect=(0, 0.2, 1, 1))
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -169,9 +172,14 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default="docs")
     ap.add_argument("--skip-sensitivity", action="store_true")
+    ap.add_argument("--figure-only", action="store_true", help="redraw the figure from stability_sweep.csv")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.figure_only:
+        with open(out / "stability_sweep.csv") as fh:
+            figure(list(csv.DictReader(fh)), out / "figures" / "stability_growth.png")
+        return
     speeds = (2.0, 10.0) if args.quick else (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0)
     rows = sweep(speeds, out / "stability_sweep.csv")
     figure(rows, out / "figures" / "stability_growth.png")

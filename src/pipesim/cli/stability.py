@@ -53,7 +53,9 @@ def register(sub) -> None:
     a("--params", default="table3", help="table1 | table3 | FILE.toml (default table3)")
     a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
     a("--pipe", default="horizontal", help="vertical | horizontal | inclination in rad (default horizontal)")
-    a("--gravity", action="store_true", help="gravity on (default off: the instability needs none)")
+    a("--gravity", action="store_true",
+      help="gravity on (default off: the instability needs none); across the pipe the steady motion "
+           "is found by shooting (about 5x the cost)")
     a("--speed", default="10", help="rotor speed held [rad/s] (default 10)")
     a("--alpha", default="0.3", help="steering angle held [rad] (default 0.3)")
     a("--plant", default="mujoco", help="mujoco | model (default mujoco); a sweep runs both")
@@ -98,6 +100,11 @@ def _cmd_stability(args) -> int:
             "model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
         print(f"plant {label}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
               f"rotor speed {r.omega:.6g} rad/s, alpha {alpha:g} rad")
+        if r.plant == "mujoco" and args.gravity:
+            x, y, tx, ty = r.extra["offset"]
+            print(f"steady motion (found by shooting where gravity acts across the pipe): stator offset "
+                  f"({x * 1e3:.3f}, {y * 1e3:.3f}) mm, tilt ({tx * 1e3:.3f}, {ty * 1e3:.3f}) mrad, "
+                  f"roll creep {r.extra['roll_drift'] * 1e3:.3g} mrad/s")
         print("exponents [1/s] (growth rate, frequency), fastest growth first:")
         for rate, kind in list(zip(r.rates, r.kinds))[:12]:
             print(f"  {rate.real:+10.4f} {rate.imag:+10.4f}j  {kind}")

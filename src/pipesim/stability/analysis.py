@@ -80,7 +80,8 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
         idx = fl.physical()
         rates, kinds = fl.rates[idx], [fl.kinds[i] for i in idx]
         s = float(rates.real.max())
-        extra = {"period": fl.period, "steps": fl.steps, "seconds": fl.seconds}
+        extra = {"period": fl.period, "steps": fl.steps, "seconds": fl.seconds, "residual": fl.residual,
+                 "offset": fl.offset, "roll_drift": fl.roll_drift}
         om = fl.omega
     else:
         from pipesim.stability.rolling import RollingGeometry, creep_exponents, floquet_exponents
