@@ -96,7 +96,11 @@ def test_truncated_library_is_rebuilt(tmp_path, capsys):
     load_library(_probe_build(), folder)
     so, record = _entry(folder)
     full = so.read_bytes()
-    so.write_bytes(full[: len(full) // 2])          # an interrupted copy or a full disk
+    # an interrupted copy or a full disk, written as a new file: truncating the loaded file in
+    # place would fault this process's own mapping of it (SIGBUS at exit), not test the cache
+    half = so.with_name(so.name + ".half")
+    half.write_bytes(full[: len(full) // 2])
+    os.replace(half, so)
     lib = load_library(_probe_build(), folder)
     assert lib.pipesim_probe() == 42
     assert hashlib.sha256(so.read_bytes()).hexdigest() == record.read_text().strip()
