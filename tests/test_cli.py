@@ -323,3 +323,25 @@ def test_generic_option_flags_refuse_what_does_not_apply(tmp_path, capsys, args,
 
     status, _, stderr = _run(capsys, *args, "--out", str(tmp_path / "o"))
     assert status == 2 and stderr.count("\n") == 1 and re.search(message, stderr), stderr
+
+
+@pytest.mark.parametrize("controller, options, key", [
+    ("smc", ["c=5", "eta=2,3"], "c"),
+    ("smc", ["boundary_layer=0.02"], "boundary_layer"),
+    ("fl", ["kp=100", "kd=20"], "kp"),
+    ("lqr", ["Q=4e4,25,4e4,25"], "Q"),
+    ("lqr", ["operating_point=0,5,0.2,0"], "operating_point"),
+])
+def test_a_gain_option_changes_the_result_and_the_manifest(tmp_path, capsys, controller, options, key):
+    from pipesim.results import load_result
+
+    base, tuned = tmp_path / "base", tmp_path / "tuned"
+    assert _run(capsys, "--controller", controller, "--t-end", "0.5", "--out", str(base))[0] == 0
+    flags = [a for o in options for a in ("--controller-option", o)]
+    assert _run(capsys, "--controller", controller, *flags, "--t-end", "0.5", "--out", str(tuned))[0] == 0
+    mb, mt = _manifest(base), _manifest(tuned)
+    assert key not in mb["run"]["controller_options"] and key in mt["run"]["controller_options"]
+    assert mb["run_key"] != mt["run_key"]
+    # the inputs differ by more than rounding: the gain reached the law
+    ub, ut = load_result(base).u, load_result(tuned).u
+    assert abs(ub - ut).max() > 1e-6 * abs(ub).max()

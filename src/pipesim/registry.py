@@ -26,8 +26,10 @@ __all__ = ["Option", "Entry", "Registry", "OPTION_KINDS"]
 #: Kinds of option value: ``number`` (finite), ``positive`` (> 0), ``pair`` (> 0, one number for
 #: both channels or two), ``vector`` (``size`` finite numbers), ``int`` (>= 1), ``bool``,
 #: ``choice`` (one of ``choices``), ``choice_or_matrix`` (one of ``choices`` or a matrix of
-#: shape ``shape``), ``object`` (a Python object, from the Python API only).
-OPTION_KINDS = ("number", "positive", "pair", "vector", "int", "bool", "choice", "choice_or_matrix", "object")
+#: shape ``shape``), ``object`` (a Python object, from the Python API only), ``value`` (any number,
+#: numbers, bool or string: the options of a user's controller, checked by its class).
+OPTION_KINDS = ("number", "positive", "pair", "vector", "int", "bool", "choice", "choice_or_matrix", "object",
+                "value")
 
 
 @dataclass(frozen=True)
@@ -79,7 +81,8 @@ class Option:
             return " | ".join(self.choices) + f" or a {'x'.join(map(str, self.shape))} matrix"
         return {"number": "a finite number", "positive": "a number > 0",
                 "pair": "a number > 0 or two (phi, alpha)", "vector": f"{self.size} finite numbers",
-                "int": "an integer >= 1", "bool": "true | false", "object": "a Python object"}[k]
+                "int": "an integer >= 1", "bool": "true | false", "object": "a Python object",
+                "value": "a number, numbers, true | false or a string"}[k]
 
     def describe(self) -> str:
         """``name: expected (default ...) - help``."""
@@ -89,6 +92,8 @@ class Option:
     def check(self, v: Any, where: str) -> Any:
         """``v`` checked and normalised (floats, tuples); ``where`` names it in the message."""
         k = self.kind
+        if k == "value":
+            return _check_value(v, where)
         if k == "number":
             return check_number(v, where)
         if k == "positive":
@@ -126,6 +131,8 @@ class Option:
         k = self.kind
         if k in ("choice", "object"):
             return self.check(text, where)
+        if k == "value":
+            return _parse_value(text)
         if k == "choice_or_matrix" and text in self.choices:
             return text
         if k == "bool":
@@ -154,6 +161,31 @@ class Option:
                 raise ConfigError(f"{where} expects {self.expected()}, got {text!r}")
             return self.check(nums[0], where)
         return self.check(nums, where)
+
+
+def _check_value(v: Any, where: str) -> Any:
+    """A ``value`` option: a finite number, a list of them, a bool or a string (JSON-able)."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_check_value(e, where) for e in v]
+    return check_number(v, where)
+
+
+def _parse_value(text: str) -> Any:
+    """A command-line ``value``: ``true``/``false``, a number, comma-separated numbers, else the string."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        nums = [float(p) for p in text.split(",")]
+    except ValueError:
+        return text
+    if not all(math.isfinite(x) for x in nums):
+        return text
+    return nums[0] if len(nums) == 1 else nums
 
 
 @dataclass(frozen=True)
@@ -199,6 +231,12 @@ class Registry:
 
     kind: str
     entries: dict[str, Entry] = field(default_factory=dict)
+    #: ``resolver(name, where, probe=False) -> Entry | None``: an entry for a name that is not
+    #: registered (the controllers' ``file.py:Class`` / ``module:Class``), or None if the name is
+    #: not of that form; with ``probe`` only the form is checked, nothing is loaded
+    resolver: Callable[..., Entry | None] | None = None
+    #: what else a name may be, for messages (e.g. ``"FILE.py:Class or module:Class"``)
+    also: str = ""
 
     @classmethod
     def of(cls, kind: str, entries: Iterable[Entry]) -> "Registry":
@@ -221,6 +259,11 @@ class Registry:
     def __contains__(self, name: object) -> bool:
         return name in self.entries
 
+    def is_resolved(self, name: object) -> bool:
+        """Whether ``name`` is not a registered name but one :attr:`resolver` takes."""
+        return (isinstance(name, str) and name not in self.entries and self.resolver is not None
+                and self.resolver(name, self.kind, probe=True) is not None)
+
     def __iter__(self) -> Iterator[Entry]:
         return iter(self.entries.values())
 
@@ -232,7 +275,12 @@ class Registry:
         if isinstance(name, str) and name in self.entries:
             return self.entries[name]
         where = where or self.kind
-        raise ConfigError(f"{where} must be one of {', '.join(self.entries)}{extra}, got {name!r}")
+        if isinstance(name, str) and self.resolver is not None:
+            entry = self.resolver(name, where)
+            if entry is not None:
+                return entry
+        also = f" ({self.also})" if self.also and not extra else ""
+        raise ConfigError(f"{where} must be one of {', '.join(self.entries)}{extra}, got {name!r}{also}")
 
     def choices_help(self) -> str:
         """``a | b | c``: the names, for help texts."""

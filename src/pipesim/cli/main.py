@@ -85,7 +85,8 @@ def _run_flags():
         ("--params", "params", same, "table1 | table3 | FILE.toml (default table1)"),
         ("--plant", "plant", same, f"{PLANTS.choices_help()} (default {D['plant']})"),
         ("--model", "model", same, f"equations of the analytic plant: {MODELS.choices_help()} (default {D['model']})"),
-        ("--controller", "controller", same, f"{CONTROLLERS.choices_help()} (default {D['controller']})"),
+        ("--controller", "controller", same, f"{CONTROLLERS.choices_help()} | FILE.py:Class | module:Class (your "
+                                             f"own controller class) (default {D['controller']})"),
         ("--controller-model", "controller_model", same,
          f"controller's internal model: {MODELS.choices_help()} (default {D['controller_model']})"),
         ("--reference", "reference", same,
@@ -245,6 +246,8 @@ def _check_flags_apply(typed, controller: str, plant: str, drag: str) -> None:
     from pipesim.loads import DRAGS
 
     model_based = [e.name for e in CONTROLLERS if e.name != "none"]
+    if CONTROLLERS.is_resolved(controller):
+        model_based.append(controller)   # a user's class gets the model and the flag if it declares them
     for flag, applies, choice_flag, got in (
             ("--inputs", ["none"], "--controller", controller),
             ("--model", ["analytic"], "--plant", plant),

@@ -3,6 +3,8 @@
 :data:`CONTROLLERS` is the registry of controller names, factories and options;
 :func:`make_controller` builds one by name for the CLI, run descriptions and scripts. The
 classes can be used directly. Adding a controller: its module and one :class:`Entry` below.
+A user's class is named ``FILE.py:Class`` or ``module:Class`` and resolved into an entry by
+:mod:`pipesim.controllers.user` (the registry's resolver), so it runs like the built-in ones.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pipesim.controllers.lqr import (DEFAULT_ACCEL_SCALE, DEFAULT_OPERATING_POIN
 from pipesim.controllers.openloop import INTERPOLATIONS, OpenLoopReplay
 from pipesim.controllers.smc import SWITCHING_FUNCTIONS, TABLE2_SMC, SlidingModeController
 from pipesim.controllers.steering import DEFAULT_STEERING_OMEGA, SteeringHold
+from pipesim.controllers.user import UserController, is_user_spec, resolve_user_controller
 from pipesim.dynamics.base import AnalyticModel
 from pipesim.errors import ConfigError
 from pipesim.loads.laws import check_loads
@@ -23,7 +26,8 @@ from pipesim.registry import Entry, Option, Registry
 __all__ = [
     "Controller", "ModelBasedController", "FeedbackLinearization", "SlidingModeController",
     "LQRController", "SteeringHold", "OpenLoopReplay", "design_lqr", "linearize", "make_controller",
-    "CONTROLLERS", "CONTROLLER_NAMES", "model_based", "TABLE2_LQR", "TABLE2_SMC",
+    "CONTROLLERS", "CONTROLLER_NAMES", "model_based", "TABLE2_LQR", "TABLE2_SMC", "UserController",
+    "is_user_spec",
 ]
 
 
@@ -31,9 +35,11 @@ def model_based(cls):
     """Registry factory of a controller class ``cls(model, *, loads, compensate, **options)``.
 
     Every controller factory is called as ``factory(model=, inputs=, loads=, compensate=, name=,
-    **options)``; this one checks the internal model and passes the rest to the class.
+    params=, control_dt=, **options)``; this one checks the internal model and passes the loads,
+    the compensation flag and the options to the class.
     """
-    def factory(*, model=None, inputs=None, loads=(), compensate=False, name="", **options):
+    def factory(*, model=None, inputs=None, loads=(), compensate=False, name="", params=None, control_dt=None,
+                **options):
         if model is None:
             raise ConfigError(f"controller {name!r} needs an internal model (make_controller(..., "
                               "model=make_model('corrected', params)))")
@@ -43,7 +49,8 @@ def model_based(cls):
     return factory
 
 
-def _replay(*, model=None, inputs=None, loads=(), compensate=False, name="", **options):
+def _replay(*, model=None, inputs=None, loads=(), compensate=False, name="", params=None, control_dt=None,
+            **options):
     if inputs is None:
         raise ConfigError("controller 'none' (open-loop replay) needs --inputs FILE.csv with columns t,T_m,T_s")
     return OpenLoopReplay.from_csv(inputs, **options)
@@ -69,6 +76,9 @@ CONTROLLERS = Registry.of("controller", [
                size=4),
         Option("state_scale", "vector", DEFAULT_STATE_SCALE, "Bryson scales of the state errors", size=4),
         Option("accel_scale", "vector", DEFAULT_ACCEL_SCALE, "Bryson scales of the accelerations", size=2),
+        Option("Q", "vector", None, "diagonal of Q on the state errors (replaces Bryson's from state_scale)", size=4),
+        Option("R", "vector", None, "diagonal of R on (T_m, T_s) [1/(N m)^2] (replaces Bryson's from accel_scale)",
+               size=2),
         Option("control_dt", "positive", 1e-3, "control interval of the discrete design [s] (a run sets its own)"),
     )),
     Entry("steer", model_based(SteeringHold), "steering hold of the validation runs: T_s takes alpha to "
@@ -83,23 +93,28 @@ CONTROLLERS = Registry.of("controller", [
                flag="--interpolation"),
     )),
 ])
+CONTROLLERS.resolver = resolve_user_controller
+CONTROLLERS.also = "or your own controller class: FILE.py:Class | module:Class"
 CONTROLLER_NAMES = CONTROLLERS.names
 
 
 def make_controller(name: str, *, model=None, inputs=None, loads=(), compensate: bool = False,
-                    **options) -> Controller:
+                    params=None, control_dt: float | None = None, **options) -> Controller:
     """Controller by name (see :data:`CONTROLLERS`).
 
     Parameters
     ----------
     name : str
-        A name of :data:`CONTROLLERS` (``smc``, ``fl``, ``lqr``, ``steer``, ``none``).
+        A name of :data:`CONTROLLERS` (``smc``, ``fl``, ``lqr``, ``steer``, ``none``), or a user's
+        class ``FILE.py:Class`` / ``module:Class`` (:mod:`pipesim.controllers.user`).
     model : AnalyticModel
         Internal model (required by the model-based controllers), e.g. ``make_model("corrected", params)``.
     inputs : str or Path
         CSV file ``t,T_m,T_s`` (required for ``none``).
     loads, compensate
         Loads known to the controller and whether to compensate them (default off).
+    params, control_dt
+        The run's parameter set and control interval [s], for a user's class that declares them.
     **options
         Options of the controller (the entry's :attr:`~pipesim.registry.Entry.options`, e.g.
         ``switching="sign"`` for smc, ``gains="table2"`` for lqr, ``interpolation="linear"`` for none).
@@ -108,4 +123,11 @@ def make_controller(name: str, *, model=None, inputs=None, loads=(), compensate:
     compensate = check_bool(compensate, "make_controller(compensate=...)")
     loads = check_loads(loads, "make_controller(loads=...)")
     options = entry.check_options(options, f"make_controller({name!r})")
-    return entry.factory(model=model, inputs=inputs, loads=loads, compensate=compensate, name=name, **options)
+    context = {"params": params}
+    if entry.option("control_dt") is not None:      # an entry with its own design interval (lqr)
+        if control_dt is not None:
+            options.setdefault("control_dt", control_dt)
+    else:
+        context["control_dt"] = control_dt
+    return entry.factory(model=model, inputs=inputs, loads=loads, compensate=compensate, name=name, **context,
+                         **options)

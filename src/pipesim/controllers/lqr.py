@@ -100,10 +100,21 @@ class LQRDesign:
     poles: np.ndarray  # eig(A - B K) (continuous) or eig(Ad - Bd K) (discrete)
 
 
+def _diagonal(v, n: int, name: str) -> np.ndarray:
+    d = np.asarray(v, dtype=float)
+    if d.shape != (n,) or not np.all(np.isfinite(d)) or np.any(d <= 0):
+        raise ConfigError(f"LQR {name} must be {n} numbers > 0 (its diagonal), got {v!r}")
+    return np.diag(d)
+
+
 def design_lqr(model, *, method: str = "continuous", operating_point=DEFAULT_OPERATING_POINT,
                state_scale=DEFAULT_STATE_SCALE, accel_scale=DEFAULT_ACCEL_SCALE,
-               control_dt: float = 1e-3) -> LQRDesign:
-    """LQR gains from the Riccati equation of the internal model's linearisation (see module doc)."""
+               control_dt: float = 1e-3, Q=None, R=None) -> LQRDesign:
+    """LQR gains from the Riccati equation of the internal model's linearisation (see module doc).
+
+    ``Q`` (4 numbers > 0, the diagonal on the state errors) and ``R`` (2 numbers > 0, on
+    ``(T_m, T_s)`` [1/(N m)^2]) replace Bryson's weights from ``state_scale`` / ``accel_scale``.
+    """
     if method not in ("continuous", "discrete"):
         raise ConfigError(f"LQR method must be 'continuous' or 'discrete', got {method!r}")
     A, B, u_op = linearize(model, operating_point)
@@ -114,8 +125,8 @@ def design_lqr(model, *, method: str = "continuous", operating_point=DEFAULT_OPE
         raise ConfigError(f"state_scale must be 4 positive numbers, got {state_scale!r}")
     if acc.shape != (2,) or np.any(acc <= 0):
         raise ConfigError(f"accel_scale must be 2 positive numbers, got {accel_scale!r}")
-    Q = np.diag(1.0 / ss**2)
-    R = np.diag(1.0 / (model.mass(x_op) * acc) ** 2)
+    Q = np.diag(1.0 / ss**2) if Q is None else _diagonal(Q, 4, "Q")
+    R = np.diag(1.0 / (model.mass(x_op) * acc) ** 2) if R is None else _diagonal(R, 2, "R")
     if method == "continuous":
         P = scipy.linalg.solve_continuous_are(A, B, Q, R)
         K = np.linalg.solve(R, B.T @ P)
@@ -144,7 +155,7 @@ class LQRController(ModelBasedController):
         Gain source; default ``"continuous"``.
     feedforward : {"inverse", "none"}
         Feedforward; default ``"inverse"``.
-    operating_point, state_scale, accel_scale, control_dt
+    operating_point, state_scale, accel_scale, control_dt, Q, R
         Passed to :func:`design_lqr` for computed gains.
     loads, compensate
         See :class:`~pipesim.controllers.base.ModelBasedController` (feedforward only).
@@ -154,7 +165,8 @@ class LQRController(ModelBasedController):
 
     def __init__(self, model, *, gains="continuous", feedforward: str = "inverse",
                  operating_point=DEFAULT_OPERATING_POINT, state_scale=DEFAULT_STATE_SCALE,
-                 accel_scale=DEFAULT_ACCEL_SCALE, control_dt: float = 1e-3, loads=(), compensate=False):
+                 accel_scale=DEFAULT_ACCEL_SCALE, control_dt: float = 1e-3, Q=None, R=None, loads=(),
+                 compensate=False):
         super().__init__(model, loads=loads, compensate=compensate)
         if feedforward not in FEEDFORWARDS:
             raise ConfigError(f"feedforward must be one of {', '.join(FEEDFORWARDS)}, got {feedforward!r}")
@@ -168,7 +180,8 @@ class LQRController(ModelBasedController):
                 K = TABLE2_LQR.copy()
             else:
                 self.design = design_lqr(model, method=gains, operating_point=operating_point,
-                                         state_scale=state_scale, accel_scale=accel_scale, control_dt=control_dt)
+                                         state_scale=state_scale, accel_scale=accel_scale, control_dt=control_dt,
+                                         Q=Q, R=R)
                 K = self.design.K
         else:
             K = np.asarray(gains, dtype=float)

@@ -119,9 +119,8 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_st
         controller = make_controller("none", inputs=spec.inputs, **opts)
     else:
         cmodel = make_model(spec.controller_model, params, pipe=pipe, gravity=spec.gravity)
-        if spec.controller == "lqr":
-            opts.setdefault("control_dt", spec.control_dt)
-        controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate, **opts)
+        controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate,
+                                     params=params, control_dt=spec.control_dt, **opts)
     kwargs = {"t_end": spec.t_end, "x0": x0, "torque_limits": spec.torque_limits,
               "alpha_margin": spec.alpha_margin, "hold": spec.hold}
     return BuiltRun(spec=spec, params=params, plant=plant, controller=controller, reference=reference,

@@ -294,7 +294,7 @@ class RunSpec:
         """A stable hash (hex sha256) of what determines the run's result.
 
         Covers every key but ``id``, ``label`` and ``tags``, the resolved parameter values and the
-        contents of the reference and inputs files, so a saved run whose manifest holds the same
+        contents of the reference and inputs files and of a user controller's source file, so a saved run whose manifest holds the same
         key can be kept instead of run again. A replay (``inputs_from``) is keyed by its source's
         id; its caller must check the source too.
         """
@@ -310,6 +310,11 @@ class RunSpec:
         pd.pop("source", None)
         files = {k: _file_digest(getattr(self, k)) for k in ("reference", "inputs")
                  if getattr(self, k) and Path(getattr(self, k)).is_file()}
+        from pipesim.controllers.user import user_source
+
+        src = user_source(self.controller)
+        if src is not None:
+            files["controller"] = src["sha256"]
         text = json.dumps({"run": d, "parameters": pd, "files": files}, sort_keys=True, default=str)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
@@ -322,6 +327,8 @@ class RunSpec:
         """Short description: controller[internal model] on plant[/equations]."""
         if self.controller == "none":
             ctrl = f"replay of {self.inputs_from or self.inputs}"
+        elif registries()["controller"].is_resolved(self.controller):
+            ctrl = f"{self.controller}[{self.controller_model}]"
         else:
             ctrl = f"{self.controller.upper()}[{self.controller_model}]"
         plant = self.plant + (f"/{self.model}" if self.plant == "analytic" else "")
