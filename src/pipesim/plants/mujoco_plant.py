@@ -406,7 +406,7 @@ class MujocoPlant(Plant):
             th_r = (wz + self._qvel[self._rotor_dof]) * ahead
             th_s = wz * ahead
         if self.wall_normal == "leg":
-            q = np.take(self._xquat, self._leg_bodies, axis=0)
+            q = self._xquat.take(self._leg_bodies, axis=0)     # the method: np.take adds two Python calls
             if ahead != 0.0:  # q_z(theta) * q, theta per wheel
                 c, s = self._cbuf[:, 0], self._cbuf[:, 1]
                 c[:3], c[3:] = math.cos(0.5 * th_r), math.cos(0.5 * th_s)
@@ -414,7 +414,7 @@ class MujocoPlant(Plant):
                 w, x, y, z = q.T
                 q = np.stack([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w], axis=1)
             np.multiply(q[:, _QPERM], _QSIGN, out=self._mquat)
-            np.take(self._xmat, self._leg_bodies, axis=0, out=self._mbuf)
+            self._xmat.take(self._leg_bodies, axis=0, out=self._mbuf)
             n = self._mbuf[:, 2::3]
             if ahead != 0.0:
                 c2 = np.cos(np.where(self._is_rotor, th_r, th_s))
@@ -423,9 +423,9 @@ class MujocoPlant(Plant):
                 n[:, 1] = s2 * n[:, 0] + c2 * n[:, 1]
                 n[:, 0] = nx
             np.multiply(n, self._R, out=self._mpos)
-            self._mpos[:, 2] += np.take(self._xpos[:, 2], self._wheel_bodies)
+            self._mpos[:, 2] += self._xpos[:, 2].take(self._wheel_bodies)
         else:
-            np.take(self._xpos, self._wheel_bodies, axis=0, out=self._cbuf)
+            self._xpos.take(self._wheel_bodies, axis=0, out=self._cbuf)
             u = self._cxy / np.abs(self._cxy)
             if ahead != 0.0:
                 self._rot[:3] = cmath.exp(1j * th_r)
