@@ -73,11 +73,12 @@ def test_validation_steps_are_recorded_like_runs(quick):
 def test_report_has_a_row_per_claim(quick):
     out, info = quick
     md = (out / "report.md").read_text()
+    assert "## Claims (smoke check)" in md      # a --quick report says its verdicts are not the study's
     table = md.split("## Claims", 1)[1].split("## The open question", 1)[0]
     rows = [ln for ln in table.splitlines() if re.match(r"^\| \d+ \|", ln)]
     assert len(rows) == len(info["claims"]) >= len(CLAIMS)
     for ln, row in zip(rows, info["claims"]):
-        assert f"**{row.verdict}**" in ln
+        assert f"({row.verdict}, smoke check)" in ln and "**" not in ln
         assert row.verdict in ("reproduced", "not reproduced", "not checkable")
     for phrase in ("one tenth of FL", "about 2 N m", "10 N m (T_m) and 15 N m", "domain of attraction",
                    "0.5 m off after 10 s", "larger T_m", "order 1e-2"):
@@ -128,12 +129,20 @@ def test_claim_values_come_from_the_runs(quick):
 
 def test_a_failing_run_keeps_what_it_computed(tmp_path):
     out = tmp_path / "fail"
-    info = reproduce(out, quick=True, progress=False, scenarios=["fluid_vs_empty"], wall_limit=0.0)
+    info = reproduce(out, quick=True, progress=False, scenarios=["fluid_vs_empty"], step_budget=40)
     rec = info["records"][0]
-    assert rec.status == "failed: wall-time limit"
+    assert rec.status == "failed: step budget"
     assert (out / "fluid_vs_empty" / rec.run_id / "results.csv").is_file()
     md = (out / "report.md").read_text()
-    assert "did not finish" in md and "wall-time limit" in md
+    assert "did not finish" in md and "step budget" in md
+
+
+def test_the_wall_time_safety_net_is_reported_apart(tmp_path):
+    out = tmp_path / "wall"
+    info = reproduce(out, quick=True, progress=False, scenarios=["fluid_vs_empty"], wall_limit=1e-9)
+    assert info["records"][0].status == "failed: wall-time limit"
+    md = (out / "report.md").read_text()
+    assert "stopped by the wall-time safety net" in md and "no claim is judged on them" in md
 
 
 def test_existing_folder_is_not_overwritten(tmp_path):

@@ -6,8 +6,11 @@ steps the plant over one interval with the input held (zero-order hold). The pla
 between samples. :func:`simulate_batch` does the same for a batch of initial states with every
 array carrying a batch axis (analytic plant, numpy controllers).
 
-The loop's hooks, each free when unused: ``wall_limit`` (stop after that much wall time; also
-checked at every integrator stage under ``hold="continuous"``), ``progress`` (a callable
+The loop's hooks, each free when unused: ``step_budget`` (stop once the plant has done that much
+work, a deterministic count: right-hand-side evaluations on the analytic plant, control intervals
+on a plant without a counter, so the same run stops at the same instant on any machine),
+``wall_limit`` (stop after that much wall time, a safety net whose stop depends on the machine;
+also checked at every integrator stage under ``hold="continuous"``), ``progress`` (a callable
 ``(t, t_end)`` or a tqdm bar), ``observers`` (callables ``(t, plant)`` at every control instant,
 e.g. for video frames), and Ctrl-C: a ``KeyboardInterrupt`` inside the loop ends the run with
 status ``"interrupted"`` and the rows computed so far.
@@ -39,10 +42,12 @@ from pipesim.results.provenance import git_revision, package_versions
 from pipesim.results.result import CSV_COLUMNS, BatchResult, Result
 
 __all__ = ["Result", "BatchResult", "simulate", "simulate_batch", "CSV_COLUMNS", "package_versions", "git_revision",
-           "WALL_LIMIT_CAUSE", "INTERRUPTED_CAUSE"]
+           "WALL_LIMIT_CAUSE", "INTERRUPTED_CAUSE", "STEP_BUDGET_CAUSE"]
 
 #: ``failure_cause`` of a run stopped by ``wall_limit``.
 WALL_LIMIT_CAUSE = "wall-time limit"
+#: ``failure_cause`` of a run stopped by ``step_budget``.
+STEP_BUDGET_CAUSE = "step budget"
 #: ``failure_cause`` of a run ended by Ctrl-C (``KeyboardInterrupt``); its status is ``"interrupted"``.
 INTERRUPTED_CAUSE = "interrupted (Ctrl-C / SIGINT)"
 #: Seconds of wall time between two progress reports, at most (and at the end of the run).
@@ -101,8 +106,11 @@ class _Hooks:
     also checked at every integrator stage. Built only when at least one hook is set.
     """
 
-    def __init__(self, plant, t_rows: list[float], t_stop: float, *, wall_limit, progress, observers):
+    def __init__(self, plant, t_rows: list[float], t_stop: float, *, wall_limit, progress, observers,
+                 step_budget=None):
         self.plant = plant
+        self.step_budget = step_budget
+        self.counted = hasattr(plant, "work")
         self.t_rows = t_rows
         self.t_stop = t_stop
         self.wall_limit = wall_limit
@@ -147,6 +155,12 @@ class _Hooks:
             if now - self.last_report >= PROGRESS_PERIOD or k == len(self.t_rows) - 1:
                 self.last_report = now
                 self.progress(t, self.t_stop)
+        if self.step_budget is not None:
+            work = self.plant.work if self.counted else k
+            if work > self.step_budget:
+                what = "right-hand-side evaluations" if self.counted else "control intervals"
+                raise SimulationFailure(f"run stopped at t = {t:.4g} s after {work} {what}, beyond its step budget "
+                                        f"of {self.step_budget}", time=float(t), cause=STEP_BUDGET_CAUSE)
         if self.wall_limit is not None:
             self._check_wall(t)
 
@@ -165,7 +179,10 @@ class _Hooks:
             self.bar.close()
 
 
-def _make_hooks(plant, t_rows, t_stop, wall_limit, progress, observers) -> _Hooks | None:
+def _make_hooks(plant, t_rows, t_stop, wall_limit, progress, observers, step_budget=None) -> _Hooks | None:
+    if step_budget is not None:
+        if isinstance(step_budget, bool) or not isinstance(step_budget, numbers.Integral) or step_budget < 1:
+            raise ConfigError(f"step_budget must be an integer >= 1 or None, got {step_budget!r}")
     if wall_limit is not None:
         if isinstance(wall_limit, bool) or not isinstance(wall_limit, (int, float)) or not (
                 math.isfinite(wall_limit) and wall_limit >= 0):
@@ -179,10 +196,10 @@ def _make_hooks(plant, t_rows, t_stop, wall_limit, progress, observers) -> _Hook
     for obs in observers:
         if not callable(obs):
             raise ConfigError(f"observers must be callables (t, plant), got {obs!r}")
-    if wall_limit is None and not progress and not observers:
+    if wall_limit is None and not progress and not observers and step_budget is None:
         return None
     return _Hooks(plant, t_rows, t_stop, wall_limit=None if wall_limit is None else float(wall_limit),
-                  progress=progress, observers=observers)
+                  progress=progress, observers=observers, step_budget=None if step_budget is None else int(step_budget))
 
 
 def _default_x0(reference: Reference | None, t0: float) -> np.ndarray:
@@ -220,7 +237,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
              t0: float = 0.0, torque_limits=None, alpha_margin: float = DEFAULT_ALPHA_MARGIN,
              hold: str = "zoh", metadata: Mapping[str, Any] | None = None, wall_limit: float | None = None,
              progress: bool | Callable[[float, float], Any] | None = None,
-             observers: Iterable[Callable[[float, Any], Any]] = ()) -> Result:
+             observers: Iterable[Callable[[float, Any], Any]] = (), step_budget: int | None = None) -> Result:
     """Run one closed loop from ``t0`` to ``t0 + t_end``.
 
     Parameters
@@ -251,7 +268,13 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     wall_limit : float or None
         Wall time [s] after which the run stops: status ``"failed"``, cause
         :data:`WALL_LIMIT_CAUSE`, the rows so far kept. Checked at every control instant and,
-        under ``hold="continuous"``, at every integrator stage.
+        under ``hold="continuous"``, at every integrator stage. Where it stops depends on the
+        machine: a safety net, not a criterion.
+    step_budget : int or None
+        Work after which the run stops, checked at every control instant: the plant's ``work``
+        count (right-hand-side evaluations of the analytic plant) or, for a plant without one, the
+        control intervals done. Status ``"failed"``, cause :data:`STEP_BUDGET_CAUSE`; the same
+        run stops at the same instant on every machine.
     progress : None, bool or callable
         ``True``: a tqdm bar of simulated time (stderr, shown once the run has taken 1 s); a
         callable receives ``(t, t0 + t_end)``
@@ -286,7 +309,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     refs = reference.sample(ts) if reference is not None else np.full((n + 1, 6), np.nan)
     ref_rows = refs.tolist()
     t_rows = ts.tolist()
-    hooks = _make_hooks(plant, t_rows, t0 + t_end, wall_limit, progress, observers)
+    hooks = _make_hooks(plant, t_rows, t0 + t_end, wall_limit, progress, observers, step_budget)
 
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
@@ -380,6 +403,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "hold": ("zero-order hold at the control rate" if hold == "zoh"
                  else "continuous (controller evaluated at every integrator stage)"),
         "wall_limit_s": None if wall_limit is None else float(wall_limit),
+        "step_budget": None if step_budget is None else int(step_budget),
+        "plant_work": getattr(plant, "work", None),
     }
     params = getattr(plant, "params", None) or getattr(getattr(plant, "model", None), "params", None)
     if params is not None and hasattr(params, "as_dict"):

@@ -39,6 +39,26 @@ def _positive_int(text: str, name: str) -> int:
     return v
 
 
+def _count(text: str, name: str) -> int:
+    try:
+        v = int(float(text)) if float(text).is_integer() else 0
+    except (ValueError, OverflowError):
+        v = 0
+    if v < 2:
+        raise ConfigError(f"{name} expects an integer >= 2, got {text!r}")
+    return v
+
+
+def _seconds(text: str, name: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise ConfigError(f"{name} expects a number of seconds > 0, got {text!r}")
+    return v
+
+
 def _fps(text: str) -> float:
     try:
         v = float(text)
@@ -72,11 +92,14 @@ def _cmd_reproduce(args) -> int:
     scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
     vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
              "height": _positive_int(args.height, "--height")}
+    budget = None if args.step_budget is None else _count(args.step_budget, "--step-budget")
+    wall_limit = None if args.wall_limit is None else _seconds(args.wall_limit, "--wall-limit")
     if args.force and args.resume:
         raise ConfigError("--force runs everything again, --resume keeps finished runs: give one of them")
     try:
         out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
-                        scenarios=scen, force=args.force, video_options=vopts, resume=args.resume)
+                        scenarios=scen, force=args.force, video_options=vopts, resume=args.resume,
+                        step_budget=budget, wall_limit=wall_limit)
     except KeyboardInterrupt:
         print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
               f"them); 'pipesim reproduce --resume --out {args.out}' with the same options runs the rest",
@@ -87,7 +110,8 @@ def _cmd_reproduce(args) -> int:
     for row in out["claims"]:
         counts[row.verdict] = counts.get(row.verdict, 0) + 1
     print(f"pipesim reproduce: {len(out['records'])} runs in {out['wall_time']:.1f} s, {len(failed)} not ok; "
-          f"claims: {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}; report: {out['report_md']}")
+          f"claims{' (smoke check of --quick: not the study verdicts)' if args.quick else ''}: "
+          f"{', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}; report: {out['report_md']}")
     if args.videos:
         for name, v in out["videos"].items():
             print(f"  video {name}: {v}")
@@ -154,6 +178,12 @@ def register(subparsers) -> None:
     p.add_argument("--width", default="640", help="video width [px] (default 640)")
     p.add_argument("--height", default="480", help="video height [px] (default 480)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--step-budget", default=None, metavar="N",
+                   help="work budget of one run: right-hand-side evaluations of the analytic plant, control intervals "
+                        "on MuJoCo (default 10000000, quick 1500000; sweep runs half); the same on every machine")
+    p.add_argument("--wall-limit", default=None, metavar="SECONDS",
+                   help="safety net: stop a run after this much wall time (default none); a run it stops is listed "
+                        "as stopped and no claim is judged on it")
     p.set_defaults(func=_cmd_reproduce)
 
     p = subparsers.add_parser("video", help="render one MuJoCo run of a scenario to an MP4 (offscreen EGL)")

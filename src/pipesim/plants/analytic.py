@@ -113,6 +113,9 @@ class AnalyticPlant(Plant):
         self._t = 0.0
         self._k = 0
         self._t0 = 0.0
+        #: right-hand-side evaluations since reset: the deterministic measure of the work done, for
+        #: the step budget of simulate(); RK4 makes 4 per substep, solve_ivp reports its own
+        self.work = 0
 
     # -- interface ------------------------------------------------------------------------------
     def reset(self, x0, *, z0=0.0, t0: float = 0.0) -> None:
@@ -134,6 +137,7 @@ class AnalyticPlant(Plant):
             self._y = [*map(float, x0), float(z0)]
         self._t0 = float(t0)
         self._k = 0
+        self.work = 0
         self._t = float(t0)
 
     @property
@@ -196,6 +200,8 @@ class AnalyticPlant(Plant):
                 self._y = (self._rk4(self._y, t0, self._deriv, (math, u0, u1)) if self.integrator == "rk4"
                            else self._ivp(u0, u1, t0))
                 return self._single_checks()
+        if self.integrator == "rk4":
+            self.work += 4 * self.substeps
         self._advance(integrate)
 
     def step_feedback(self, law) -> None:
@@ -213,6 +219,8 @@ class AnalyticPlant(Plant):
             self._y = (self._rk4(self._y, t0, self._deriv_law, law, stage_phi=True) if self.integrator == "rk4"
                        else self._ivp(None, None, t0, law=law))
             return self._single_checks()
+        if self.integrator == "rk4":
+            self.work += 4 * self.substeps
         self._advance(integrate)
 
     def _single_checks(self) -> tuple[bool, float]:
@@ -330,6 +338,7 @@ class AnalyticPlant(Plant):
 
         sol = solve_ivp(fun, (t0, t0 + self.control_dt), self._y, method=self.integrator,
                         rtol=self.rtol, atol=self.atol)
+        self.work += int(sol.nfev)
         if not sol.success:
             raise SimulationFailure(f"integrator {self.integrator} failed at t = {t0:.6g} s: {sol.message}",
                                     time=t0, cause=f"integrator failure ({sol.message})")

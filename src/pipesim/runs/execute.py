@@ -128,7 +128,8 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_st
 
 
 def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata: Mapping[str, Any] | None = None,
-            max_steps: int = MAX_STEPS, wall_limit: float | None = None, progress: bool = False):
+            max_steps: int = MAX_STEPS, wall_limit: float | None = None, progress: bool = False,
+            step_budget: int | None = None, observers=()):
     """Build and run ``spec``; returns its :class:`~pipesim.simulate.Result`.
 
     Parameters
@@ -146,6 +147,11 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
         that many seconds of wall time.
     progress : bool
         Show a progress bar over simulated time (tqdm, on stderr, once the run has taken 1 s).
+    step_budget : int or None
+        Stop the run (failed, cause ``"step budget"``) once the plant has done this much work
+        (:func:`pipesim.simulate.simulate`): the machine-independent limit of studies and sweeps.
+    observers : sequence of callables ``(t, plant)``
+        Called at every control instant (video frames, viewers).
 
     Ctrl-C during the run returns the rows computed so far with status ``"interrupted"``.
     """
@@ -160,4 +166,4 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
     meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key()}
     meta.update(metadata or {})
     return simulate(built.plant, built.controller, built.reference, metadata=meta, wall_limit=wall_limit,
-                    progress=bool(progress), **built.simulate_kwargs)
+                    progress=bool(progress), step_budget=step_budget, observers=observers, **built.simulate_kwargs)

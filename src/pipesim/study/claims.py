@@ -201,12 +201,29 @@ def _column(col, study: Study) -> str:
     return "; ".join(_part(s, study) for s in col)
 
 
+#: Failure causes that say where the machine, not the simulation, stopped a run: such a run is
+#: never judged (the wall-time safety net, Ctrl-C).
+MACHINE_STOPS = ("wall-time limit", "interrupted (Ctrl-C / SIGINT)")
+
+
+def _machine_stop(res) -> bool:
+    return res is not None and _is_run(res) and not res.ok and res.failure_cause in MACHINE_STOPS
+
+
 def _unusable(ref: str, obj, judge_on: str) -> str:
     """Why ``obj`` cannot be judged ('' if it can)."""
     if obj is None:
         return f"{_name(ref)} not run"
+    if isinstance(obj, Sweep):
+        stopped = [f"{off:g} rad" for _, off, r in obj.items if _machine_stop(r)]
+        if stopped:
+            return (f"{_name(ref)}: runs at {', '.join(stopped)} stopped by the wall-time safety net or Ctrl-C "
+                    "(a verdict never depends on the machine)")
+        return ""
     if not _is_run(obj):
         return ""
+    if _machine_stop(obj):
+        return f"{_name(ref)} {_failure(obj)} (a verdict never depends on the machine)"
     if judge_on == "finished" and not obj.ok:
         return f"{_name(ref)} {_failure(obj)}"
     if judge_on == "recorded" and len(obj.t) < 2:

@@ -32,12 +32,14 @@ def _md_escape(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def claims_markdown(rows: Sequence[ClaimRow]) -> str:
-    """The claims table as GitHub markdown."""
-    head = ["#", "claim", "where", "paper", *COLUMNS, "verdict", "why"]
+def claims_markdown(rows: Sequence[ClaimRow], *, smoke: bool = False) -> str:
+    """The claims table as GitHub markdown; ``smoke`` (a ``--quick`` run): verdicts marked as a smoke
+    check and not bold, since short horizons do not decide the paper's claims."""
+    head = ["#", "claim", "where", "paper", *COLUMNS, "smoke-check verdict" if smoke else "verdict", "why"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for k, r in enumerate(rows, 1):
-        cells = [str(k), r.claim, r.source, r.paper_value, *r.values, f"**{r.verdict}**", r.why]
+        verdict = f"({r.verdict}, smoke check)" if smoke else f"**{r.verdict}**"
+        cells = [str(k), r.claim, r.source, r.paper_value, *r.values, verdict, r.why]
         lines.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
     return "\n".join(lines)
 
@@ -84,10 +86,19 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
         "*MuJoCo plant* = MuJoCo with controllers on the corrected model (paper-model controllers where stated).",
         "",
     ]
+    stopped = [r for r in failed if r.status.startswith("failed: wall-time limit")]
+    failed = [r for r in failed if r not in stopped]
     if failed:
         parts += [f"**{len(failed)} run(s) did not finish** (they keep what they computed; see *Runs*): "
                   + ", ".join(f"{r.scenario}/{r.run_id} ({r.status})" for r in failed), ""]
-    parts += ["## Claims", "", f"Verdicts: {_verdict_counts(rows)}.", "", claims_markdown(rows), "",
+    if stopped:
+        parts += [f"{len(stopped)} run(s) were stopped by the wall-time safety net (`--wall-limit`), which depends "
+                  "on the machine: no claim is judged on them: " + ", ".join(f"{r.scenario}/{r.run_id}" for r in stopped),
+                  ""]
+    claims_head = (["## Claims (smoke check)", "", "This is `--quick`: short horizons check that every run, claim "
+                    "and figure works; the verdicts below are not the study's (run without `--quick` for them).", ""]
+                   if study.quick else ["## Claims", ""])
+    parts += [*claims_head, f"Verdicts: {_verdict_counts(rows)}.", "", claims_markdown(rows, smoke=study.quick), "",
               "## The open question: FL's error on the ADAMS plant, drag or model?", "",
               "FL on MuJoCo (Table 3, Eq. 61) with and without the Eq. 60 drag, for each internal model. The share of "
               "the drag is (RMS with drag - RMS without) / RMS with drag; the rest is what the internal model gets "

@@ -10,8 +10,13 @@ Layout of ``out_dir``::
     figures/<scenario>_<kind>.png   and .pdf
     videos/<scenario>.mp4           with videos=True (MuJoCo runs only)
 
-A run that fails (the plant stops it, the controller diverges, or it hits the wall-time limit)
-keeps the rows it computed, is saved, and is listed as failed in the report; a run that cannot
+Every run stops at the latest on its step budget (:data:`STEP_BUDGET`: right-hand-side
+evaluations of the analytic plant, control intervals on MuJoCo), a count that is the same on every
+machine, so the verdicts are too. A wall-time limit is only a safety net the caller sets: a run it
+stops is listed as such and no claim is judged on it.
+
+A run that fails (the plant stops it, the controller diverges, it exhausts its step budget or hits
+the wall-time safety net) keeps the rows it computed, is saved, and is listed as failed in the report; a run that cannot
 even be built is listed with its error. Nothing stops the other runs but Ctrl-C: the run it
 interrupts is saved marked interrupted, ``runs.json`` lists what ran, and ``KeyboardInterrupt`` is
 raised. Every output path is built from slugs and stays under ``out_dir``
@@ -41,6 +46,11 @@ __all__ = ["reproduce", "STUDY_SCENARIOS"]
 
 #: The scenarios of the paper, in the order they are run.
 STUDY_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
+#: Work budget of one run (:func:`pipesim.simulate.simulate`'s ``step_budget``), full and ``quick``.
+#: Only the paper model under zero-order hold comes near it: LSODA needs about 9e5 right-hand-side
+#: evaluations per simulated second there (``lqr_noff_paper``), so 1e7 is about 2.5 s of that run
+#: (about 2 minutes on a 2-core machine; every other run needs < 1e5). Sweep runs get half.
+STEP_BUDGET = {False: 10_000_000, True: 1_500_000}
 
 
 def _progress(total: int, enabled: bool):
@@ -75,7 +85,7 @@ def _kept(out_dir: Path, key_name: str, key: str):
 
 
 def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resume: bool = False,
-             rerun: set | None = None):
+             rerun: set | None = None, step_budget: int | None = None):
     if resume and not (spec.inputs_from and spec.inputs_from in (rerun or set())):
         res = _kept(out_dir, "run_key", spec.key())
         if res is not None:
@@ -84,7 +94,8 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resum
         rerun.add(spec.id)
     t0 = time.perf_counter()
     try:
-        res = execute(spec, results=results, metadata={"scenario": scen}, wall_limit=wall_limit)
+        res = execute(spec, results=results, metadata={"scenario": scen}, wall_limit=wall_limit,
+                      step_budget=step_budget)
     except PipesimError as exc:
         return None, _record(scen, spec, None, time.perf_counter() - t0, " ".join(str(exc).split()))
     except Exception as exc:  # noqa: BLE001 - one broken run must not stop the study
@@ -101,7 +112,7 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resum
 
 
 def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
-              resume: bool = False) -> tuple[dict, list[RunRecord]]:
+              resume: bool = False, step_budget: int | None = None) -> tuple[dict, list[RunRecord]]:
     """Execute validation step ``vspec`` of scenario ``sc``; save each result like a run under ``out_dir``."""
     from pipesim.study.steps import run_step
 
@@ -114,7 +125,7 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
                                   short=vspec.short(rid)) for rid, r in kept.items()]
     t0 = time.perf_counter()
     try:
-        results = run_step(vspec, sc, wall_limit=wall_limit)
+        results = run_step(vspec, sc, wall_limit=wall_limit, step_budget=step_budget)
     except Exception as exc:  # noqa: BLE001 - one broken step must not stop the study
         msg = " ".join(str(exc).split()) if isinstance(exc, PipesimError) else f"{type(exc).__name__}: {exc}"
         wall = time.perf_counter() - t0
@@ -138,7 +149,7 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
 
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
               scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
-              video_options: dict | None = None, resume: bool = False) -> dict:
+              video_options: dict | None = None, resume: bool = False, step_budget: int | None = None) -> dict:
     """Run ``scenarios`` (default: the paper's three), write everything into ``out_dir``.
 
     Parameters
@@ -153,7 +164,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     progress : bool
         Show a tqdm progress bar over the runs.
     wall_limit : float, optional
-        Wall-time limit of one run [s]; default 120 s (20 s quick), sweep runs half of it.
+        Wall-time safety net of one run [s] (default none; sweep runs half of it): a run it stops
+        is listed as stopped and judged by no claim.
+    step_budget : int, optional
+        Work budget of one run (default :data:`STEP_BUDGET`; sweep runs half of it).
     video_options : dict, optional
         Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
     resume : bool
@@ -177,8 +191,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     for s in scenarios:
         if s not in known and not Path(s).exists():    # a folder or unreadable file: load_scenario says so
             raise ConfigError(f"scenario must be one of {', '.join(known)} or a TOML file, got {s!r} (no such file)")
-    if wall_limit is None:
-        wall_limit = 20.0 if quick else 120.0
+    if step_budget is None:
+        step_budget = STEP_BUDGET[bool(quick)]
     wall0 = time.perf_counter()
     loaded = {}
     for s in scenarios:
@@ -210,7 +224,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             rerun: set = set()
             for spec in sc.runs:
                 bar.set_postfix_str(f"{name}/{spec.id}")
-                res, rec = _run_one(name, spec, res_s, paths[name, spec.id], wall_limit, resume, rerun)
+                res, rec = _run_one(name, spec, res_s, paths[name, spec.id], wall_limit, resume, rerun,
+                                    step_budget=step_budget)
                 if res is not None:
                     res_s[spec.id] = res
                 records.append(rec)
@@ -221,8 +236,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
                 items = []
                 for base, off, spec in sw.runs(sc):
                     bar.set_postfix_str(f"{name}/{spec.id}")
-                    res, rec = _run_one(name, spec, res_s, paths[name, "sweeps", spec.id], wall_limit / 2.0, resume,
-                                        rerun)
+                    res, rec = _run_one(name, spec, res_s, paths[name, "sweeps", spec.id],
+                                        None if wall_limit is None else wall_limit / 2.0, resume, rerun,
+                                        step_budget=step_budget // 2)
                     items.append((base, off, res))
                     records.append(rec)
                     bar.update(1)
@@ -230,7 +246,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             sweeps[name] = sw_out
             for vspec in sc.validation:
                 bar.set_postfix_str(f"{name}/validation/{vspec.id}")
-                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit, resume)
+                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit, resume,
+                                           step_budget=step_budget)
                 res_s.update(step_res)
                 records.extend(recs)
                 bar.update(1)

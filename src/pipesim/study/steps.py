@@ -109,7 +109,7 @@ class ProfileSteering(Controller):
                 "steering": f"SteeringHold on the {self._steer.model.name} model, omega {self._steer.omega:g} rad/s"}
 
 
-def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
+def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, step_budget: int | None = None,
                        metadata: Mapping | None = None) -> dict[str, object]:
     """Parts ``mujoco``, ``paper``, ``corrected`` (see module docstring); ``base`` gives params, pipe, gravity, dt."""
     from pipesim.dynamics import make_model
@@ -131,11 +131,11 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None,
             steering_model = plant.model
         meta = dict(metadata or {}, part=part)
         out[part] = simulate(plant, ProfileSteering(cm, steering_model), None, t_end=t_end, wall_limit=wall_limit,
-                             x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
+                             step_budget=step_budget, x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
     return out
 
 
-def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None,
+def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None, step_budget: int | None = None,
                      metadata: Mapping | None = None) -> dict[str, object]:
     """Parts ``paper``, ``corrected`` (see module docstring); ``base`` gives params, reference, pipe, gravity."""
     from pipesim.pipe import Pipe
@@ -178,14 +178,15 @@ def _function(name: str) -> Callable:
     return getattr(importlib.import_module(module), attr)
 
 
-def run_step(spec, scenario, *, wall_limit: float | None = None) -> dict[str, object]:
+def run_step(spec, scenario, *, wall_limit: float | None = None, step_budget: int | None = None) -> dict[str, object]:
     """Execute validation step ``spec`` of ``scenario``; returns ``{"<id>_<part>": Result}`` in part order.
 
-    ``wall_limit`` [s] applies to each closed-loop part (recorded as failed, cause ``"wall-time limit"``).
+    ``wall_limit`` [s] (a safety net) and ``step_budget`` (simulated work, see
+    :func:`pipesim.simulate.simulate`) apply to each closed-loop part (recorded as failed).
     """
     base = scenario.run(spec.base)
     meta = {"scenario": scenario.name, "validation": {"id": spec.id, "step": spec.step, "base": spec.base,
                                                       "t_end": spec.t_end},
             "base_run_key": base.key()}      # what the step's results depend on (reproduce --resume)
-    parts = _function(spec.step)(base, spec.t_end, wall_limit=wall_limit, metadata=meta)
+    parts = _function(spec.step)(base, spec.t_end, wall_limit=wall_limit, step_budget=step_budget, metadata=meta)
     return {f"{spec.id}_{part}": parts[part] for part in STEPS[spec.step].parts}
