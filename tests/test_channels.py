@@ -34,6 +34,7 @@ def test_result_keeps_every_mujoco_channel_after_the_standard_columns(run, tmp_p
     assert tuple(res.channel_units) == tuple(units) and res.csv_columns == CSV_COLUMNS + tuple(units)
     expected = ({f"normal_force_{w}" for w in WHEELS} | {f"slip_speed_{w}" for w in WHEELS}
                 | {f"leg_compression_{w}" for w in WHEELS}
+                | {f"wheel_angle_{w}" for w in WHEELS} | {f"wheel_z_{w}" for w in WHEELS}
                 | {"steer_spread", "steer_input_error", "stator_tilt", "stator_offset", "screw_slip",
                    "motor_torque", "steer_torque"})
     assert set(units) == expected

@@ -158,11 +158,11 @@ def test_analytic_models_refuse_what_they_cannot_represent(table, got, model):
         make_plant("analytic", T3, model=model, pipe=table)
 
 
-@pytest.mark.parametrize("table, got", FEATURES)
+@pytest.mark.parametrize("table, got", FEATURES[3:])
 def test_mujoco_plant_refuses_what_it_cannot_represent(table, got):
     from pipesim.multibody.mjcf import build_spec
 
-    with pytest.raises(ConfigError, match=rf"^the MuJoCo plant represents a straight pipe of one radius .*; got {got}$"):
+    with pytest.raises(ConfigError, match=rf"^the MuJoCo plant represents a straight pipe with .*; got {got}$"):
         make_plant("mujoco", T3, pipe=table)
     with pytest.raises(ConfigError, match=rf"the MuJoCo plant .* got {got}$"):
         build_spec(T3, pipe=table)

@@ -269,6 +269,76 @@ class Pipe:
         return {"pipe_radius": seated.pipe_radius, "leg_compression": self.leg_compression(params),
                 "normal_force": seated.normal_force}
 
+    # ---- the pipe along its axis ----------------------------------------------------------------
+    def radius_profile_table(self, params) -> tuple["np.ndarray", "np.ndarray"]:
+        """``(z (n,), rho (n,))`` [m] of the inner radius along the axis: the ``radius_profile``
+        points, or one point ``(0, rho)`` of a uniform pipe. Beyond the first and last points the
+        radius stays constant (:meth:`radius_at`)."""
+        import numpy as np
+
+        if self.radius_profile:
+            pts = np.array(self.radius_profile, dtype=float)
+            return pts[:, 0].copy(), pts[:, 1].copy()
+        return np.zeros(1), np.array([self.radius_for(params)], dtype=float)
+
+    def radius_at(self, params, z):
+        """Inner radius ``rho(z)`` [m] at axial position(s) ``z`` [m] (piecewise linear, constant
+        beyond the profile's ends); ``z`` float or array, same shape out."""
+        import numpy as np
+
+        zs, rs = self.radius_profile_table(params)
+        out = np.interp(z, zs, rs)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def slope_at(self, params, z):
+        """``d rho / d z`` at ``z`` (the tangent of the wall's cone angle; 0 beyond the ends and in
+        a uniform pipe). At a profile point the slope of the segment that starts there."""
+        import numpy as np
+
+        zs, rs = self.radius_profile_table(params)
+        z_arr = np.asarray(z, dtype=float)
+        if len(zs) < 2:
+            out = np.zeros_like(z_arr)
+        else:
+            seg = np.diff(rs) / np.diff(zs)
+            i = np.clip(np.searchsorted(zs, z_arr, side="right") - 1, 0, len(seg) - 1)
+            out = np.where((z_arr < zs[0]) | (z_arr >= zs[-1]), 0.0, seg[i])
+        return float(out) if np.ndim(out) == 0 else out
+
+    def at(self, params, z: float) -> "Pipe":
+        """The uniform pipe of this one's inclination and local radius ``rho(z)`` (no other feature)."""
+        return Pipe(inclination=self.inclination, radius=self.radius_at(params, z), source=self.source)
+
+    def check_for(self, params) -> None:
+        """Refuse, with the numbers, a pipe the robot ``params`` cannot sit in or pass: a radius of the
+        profile beyond the legs' reach (each point as :meth:`seated_params` does), a deposit or weld
+        bead taller than the leg travel left at its position, or two deposits that overlap."""
+        where = self._label()
+        zs, rs = self.radius_profile_table(params)
+        if self.radius_profile:
+            for i, (zi, ri) in enumerate(zip(zs, rs)):
+                Pipe(inclination=self.inclination, radius=float(ri)).seated_params(
+                    params, where=f"{where}: radius_profile point {i} (z = {zi:g} m)")
+        for attr, items in (("deposits", self.deposits), ("weld_beads", self.weld_beads)):
+            for i, item in enumerate(items):
+                left = params.leg_travel - (params.pipe_radius - self.radius_at(params, item.z))
+                if item.height >= left:
+                    raise ConfigError(
+                        f"{where}: {attr}[{i}] at z = {item.z:g} m is {1e3 * item.height:.4g} mm high, the legs have "
+                        f"{1e3 * left:.4g} mm of travel left there (leg_travel {1e3 * params.leg_travel:.4g} mm); "
+                        "the wheels could not climb it")
+        deps = self.deposits
+        for i in range(len(deps)):
+            for j in range(i + 1, len(deps)):
+                a, b = deps[i], deps[j]
+                dang = abs(math.remainder(a.angle - b.angle, 2.0 * math.pi))
+                if abs(a.z - b.z) < 0.5 * (a.length + b.length) and dang < 0.5 * (a.width + b.width):
+                    raise ConfigError(
+                        f"{where}: deposits[{i}] (z = {a.z:g} m, angle {a.angle:g} rad) and deposits[{j}] "
+                        f"(z = {b.z:g} m, angle {b.angle:g} rad) overlap: axial gap {abs(a.z - b.z):.4g} m < "
+                        f"{0.5 * (a.length + b.length):.4g} m and angular gap {dang:.4g} rad < "
+                        f"{0.5 * (a.width + b.width):.4g} rad")
+
     def _label(self) -> str:
         return f"pipe ({self.source})" if self.source else "pipe"
 

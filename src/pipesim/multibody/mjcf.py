@@ -39,7 +39,7 @@ from pipesim.pipe import Pipe
 __all__ = [
     "ContactSettings", "ModelIndex", "models_root", "scene_path", "build_spec", "build_model",
     "rolling_qvel", "wall_poses", "model_pipe_radius", "leg_slide_offset", "DEFAULT_TIMESTEP",
-    "MUJOCO_PIPE_SCOPE",
+    "MUJOCO_PIPE_SCOPE", "model_radius_profile", "BEAD_SEGMENTS", "WHEEL_BITS",
 ]
 
 #: Default physics timestep [s]; see :mod:`pipesim.plants.mujoco_plant` for the reasons.
@@ -252,7 +252,69 @@ def _set_body(spec: mujoco.MjSpec, name: str, mass: float, inertia, pos=None) ->
 
 
 #: What the MuJoCo scenes can represent (other pipe features are refused).
-MUJOCO_PIPE_SCOPE = "a straight pipe of one radius (no radius profile, deposits, weld beads or friction zones yet)"
+MUJOCO_PIPE_SCOPE = "a straight pipe with a radius profile, deposits and weld beads (no friction zones yet)"
+#: Obstacle contact sensor: data ``found force pos`` (bits of mjtConDataField), reduce ``maxforce``.
+OBSTACLE_SENSOR_DATA = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (
+    1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_POS))
+OBSTACLE_SENSOR_REDUCE = 2
+OBSTACLE_BLOCK = 7   # found (1), force (3, normal first), pos (3, world)
+#: Capsules per weld-bead ring: the chords' midpoints sit ``Ra (1 - cos(pi / n))`` (0.06 mm at
+#: Ra = 0.11 m) nearer the axis than their ends, the ripple a wheel rolling along a bead feels.
+BEAD_SEGMENTS = 96
+#: Collision bits of the wheels (contype of rotor wheels 0..2, stator wheels 0..2 in robot.xml):
+#: the obstacles' conaffinity, so every wheel and nothing else collides with them.
+WHEEL_BITS = 2 | 4 | 8 | 16 | 32 | 64
+OBSTACLE_RGBA = (0.55, 0.35, 0.15, 1.0)
+
+
+def _deposit_geom(dep, rho: float) -> dict:
+    """MuJoCo geom (type, size, pos, quat) of a wall deposit on a wall of radius ``rho`` [m].
+
+    Frame: x radial outward at the deposit's angle, y tangential, z the pipe axis. ``ellipsoid``:
+    semi-axes (height, rho width / 2, length / 2) centred on the wall, so half of it protrudes.
+    ``cap``: a spherical cap of height ``h`` over a base of axial radius ``a = length / 2`` is the
+    part of a sphere of radius ``(a^2 + h^2) / (2 h)`` beyond the wall; scaled tangentially to the
+    angular width, an ellipsoid sunk into the wall. ``box``: inner face ``height`` from the wall,
+    as deep again behind it (the wall curves away under its tangential edges).
+    """
+    a = 0.5 * dep.length
+    half_arc = 0.5 * rho * dep.width
+    h = dep.height
+    if dep.shape == "ellipsoid":
+        gtype, size, rc = mujoco.mjtGeom.mjGEOM_ELLIPSOID, (h, half_arc, a), rho
+    elif dep.shape == "cap":
+        rs = (a * a + h * h) / (2.0 * h)
+        gtype, size, rc = mujoco.mjtGeom.mjGEOM_ELLIPSOID, (rs, rs * half_arc / a, rs), rho - h + rs
+    else:
+        gtype, size, rc = mujoco.mjtGeom.mjGEOM_BOX, (h, rho * math.sin(0.5 * dep.width), a), rho
+    c, sn = math.cos(dep.angle), math.sin(dep.angle)
+    return {"type": gtype, "size": [float(v) for v in size], "pos": [rc * c, rc * sn, dep.z],
+            "quat": [math.cos(0.5 * dep.angle), 0.0, 0.0, math.sin(0.5 * dep.angle)]}
+
+
+def _add_obstacles(spec: mujoco.MjSpec, pipe: Pipe, params: RobotParams, contact: "ContactSettings") -> None:
+    """Deposits (geoms ``deposit_<i>``) and weld beads (rings of capsules ``bead_<i>_<j>``) on the
+    static body ``pipe_obstacles``: collision with the six wheels only (contype 0, conaffinity the
+    wheels' bits; the wall planes have contype 0 too), wall friction and contact softness."""
+    body = spec.worldbody.add_body(name="pipe_obstacles")
+    common = dict(contype=0, conaffinity=WHEEL_BITS, condim=3, group=1, rgba=list(OBSTACLE_RGBA),
+                  friction=[params.wall_friction, 0.0, 0.0], solref=[contact.timeconst, contact.dampratio],
+                  solimp=list(contact.solimp), density=0.0)
+    for i, dep in enumerate(pipe.deposits):
+        g = _deposit_geom(dep, pipe.radius_at(params, dep.z))
+        body.add_geom(name=f"deposit_{i}", **g, **common)
+    for i, bead in enumerate(pipe.weld_beads):
+        rho = pipe.radius_at(params, bead.z)
+        h, a = bead.height, 0.5 * bead.width
+        c = (a * a + h * h) / (2.0 * h)          # capsule radius: protrudes h over an axial width w
+        ra = rho - h + c
+        th = 2.0 * math.pi * np.arange(BEAD_SEGMENTS + 1) / BEAD_SEGMENTS
+        for j in range(BEAD_SEGMENTS):
+            p0 = [ra * math.cos(th[j]), ra * math.sin(th[j]), bead.z]
+            p1 = [ra * math.cos(th[j + 1]), ra * math.sin(th[j + 1]), bead.z]
+            body.add_geom(name=f"bead_{i}_{j}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=p0 + p1,
+                          size=[c, 0.0, 0.0], **common)
+
 
 
 def build_spec(
@@ -302,10 +364,14 @@ def build_spec(
                 f"contact {key} = {tc} s must be at least 2 x timestep = {2 * timestep} s (MuJoCo's stability rule)"
             )
     pipe = Pipe.parse(pipe)
-    pipe.refuse_features("the MuJoCo plant", MUJOCO_PIPE_SCOPE)
+    pipe.refuse_features("the MuJoCo plant", MUJOCO_PIPE_SCOPE,
+                         allowed=("radius_profile", "deposits", "weld_beads"))
     pipe.seated_params(params)   # refuses a radius the legs cannot reach, with the numbers
+    pipe.check_for(params)       # ... and a profile, deposit or bead they cannot absorb
     incl = pipe.inclination
-    rho = pipe.radius_for(params)
+    rho_rotor = pipe.radius_at(params, params.ring_spacing)   # local radius at each ring's start
+    rho_stator = pipe.radius_at(params, 0.0)
+    rho = rho_rotor
     spec = mujoco.MjSpec.from_file(str(scene_path(pipe)))
     p = params
     R, r, rs = p.pipe_radius, p.wheel_radius, p.stator_wheel_radius
@@ -322,7 +388,9 @@ def build_spec(
     spec.option.impratio = float(contact.impratio)
     spec.option.noslip_iterations = int(contact.noslip_iterations)
     from pipesim.multibody.native_walls import NUSERDATA
-    spec.nuserdata = NUSERDATA   # configuration of the optional native wall callback
+    prof_z, prof_r = pipe.radius_profile_table(params)
+    # configuration of the optional native wall callback, then the radius profile (z..., rho...)
+    spec.nuserdata = NUSERDATA + 2 * len(prof_z)
 
     # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------
     rh = _STATOR_HULL_RADIUS_FRACTION * p.leg_length
@@ -353,6 +421,9 @@ def build_spec(
             j.stiffness = [float(p.spring_stiffness), 0.0, 0.0]
             j.springref = float(p.normal_force / p.spring_stiffness)
             j.damping = [2.0 * 0.5 * math.sqrt(p.spring_stiffness * (p.wheel_mass + p.leg_mass)), 0.0, 0.0]  # chosen: zeta 0.5
+            # leg travel: compression (slide < 0) and extension both bounded by leg_travel
+            j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            j.range = [-float(p.leg_travel), float(p.leg_travel)]
         # ---- geoms -------------------------------------------------------------------------
         for kind, rad in (("rotor", r), ("stator", rs)):
             gm = spec.geom(f"{kind}_wheel_{k}_collision")
@@ -399,8 +470,25 @@ def build_spec(
     psi = np.concatenate([_azimuths(), _azimuths()])
     zc = np.concatenate([np.full(_N, p.ring_spacing), np.zeros(_N)])
     centres = np.stack([np.cos(psi), np.sin(psi), zc], axis=1)
-    wpos, wquat = wall_poses(centres, rho)
+    wpos_r, wquat = wall_poses(centres, rho_rotor)
+    wpos_s, _ = wall_poses(centres, rho_stator)
+    wpos = np.concatenate([wpos_r[:_N], wpos_s[_N:]])
     spec.add_numeric(name="pipe_radius", data=[float(rho)])
+    spec.add_numeric(name="pipe_stator_radius", data=[float(rho_stator)])
+    spec.add_numeric(name="pipe_profile", data=[float(v) for v in np.concatenate([prof_z, prof_r])])
+    # wheel centres (the wheel paths) and, in a pipe with obstacles, each wheel's strongest
+    # obstacle contact; appended after the six wall-contact sensors of the scene
+    wheels = [f"rotor_wheel_{k}" for k in range(_N)] + [f"stator_wheel_{k}" for k in range(_N)]
+    for w in wheels:
+        spec.add_sensor(name=f"{w}_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=w)
+    if pipe.deposits or pipe.weld_beads:
+        _add_obstacles(spec, pipe, p, contact)
+        for w in wheels:
+            spec.add_sensor(name=f"{w}_obstacle", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=f"{w}_collision",
+                            reftype=mujoco.mjtObj.mjOBJ_BODY, refname="pipe_obstacles",
+                            intprm=[OBSTACLE_SENSOR_DATA, OBSTACLE_SENSOR_REDUCE, 1])
     names = [f"wall_rotor_{k}" for k in range(_N)] + [f"wall_stator_{k}" for k in range(_N)]
     for name, pos, q in zip(names, wpos, wquat):
         spec.body(name).pos = pos.tolist()
@@ -423,12 +511,12 @@ def build_spec(
 
 def build_model(params: RobotParams, **kwargs) -> mujoco.MjModel:
     """Compile :func:`build_spec` (same keyword arguments); the keyframe's leg slides sit at
-    ``rho - R`` (:func:`leg_slide_offset`)."""
+    ``rho - R`` of their ring's starting position (:func:`leg_slide_offset`)."""
     m = build_spec(params, **kwargs).compile()
-    q0 = leg_slide_offset(m, params)
-    if q0 != 0.0:
-        key = int(m.key("home").id)
-        for kind in ("rotor", "stator"):
+    key = int(m.key("home").id)
+    for kind in ("rotor", "stator"):
+        q0 = leg_slide_offset(m, params, ring=kind)
+        if q0 != 0.0:
             for k in range(_N):
                 m.key_qpos[key, m.joint(f"{kind}_leg_{k}_slide").qposadr[0]] = q0
     return m
@@ -439,10 +527,19 @@ def model_pipe_radius(m: mujoco.MjModel) -> float:
     return float(m.numeric("pipe_radius").data[0])
 
 
-def leg_slide_offset(m: mujoco.MjModel, params: RobotParams) -> float:
-    """Slide position ``rho - R`` [m] of every leg whose wheel touches the model's pipe wall
-    (spring preloaded to ``F_N`` at slide 0); negative: compressed."""
-    return model_pipe_radius(m) - params.pipe_radius
+def model_radius_profile(m: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """``(z (n,), rho (n,))`` [m]: the radius profile the model was built for (one point: uniform)."""
+    data = np.asarray(m.numeric("pipe_profile").data, dtype=float)
+    n = data.size // 2
+    return data[:n].copy(), data[n:].copy()
+
+
+def leg_slide_offset(m: mujoco.MjModel, params: RobotParams, ring: str = "rotor") -> float:
+    """Slide position ``rho - R`` [m] of the legs of ``ring`` (``"rotor"`` or ``"stator"``) whose
+    wheels touch the model's pipe wall at their starting position (spring preloaded to ``F_N``
+    at slide 0); negative: compressed."""
+    rho = model_pipe_radius(m) if ring == "rotor" else float(m.numeric("pipe_stator_radius").data[0])
+    return rho - params.pipe_radius
 
 
 def rolling_qvel(m: mujoco.MjModel, idx: ModelIndex, params: RobotParams, phi_dot: float,

@@ -9,8 +9,11 @@ computation inside ``mj_step``, so a control interval runs as one ``mj_step(m, d
 The callback is global to the process (MuJoCo has one ``mjcb_control``); it acts only on models
 whose ``mjData.userdata`` starts with :data:`MAGIC` and has the enable flag set, which only
 :class:`~pipesim.plants.mujoco_plant.MujocoPlant` writes. Layout of ``userdata`` (``NUSERDATA``
-numbers): ``[MAGIC, rho (the pipe radius of the model), rotor_dof, stator_wz_dof, enabled, leg_body x6, wheel_body x6,
-mocap_id x6, call_counter]``.
+numbers, then the radius profile): ``[MAGIC, rho (the pipe radius of the model), rotor_dof, stator_wz_dof,
+enabled, leg_body x6, wheel_body x6, mocap_id x6, call_counter, n, z_1..z_n, rho_1..rho_n]``. With
+``n >= 2`` each plane sits at the local radius ``rho(z)`` of its wheel's axial position
+(piecewise linear, constant beyond the ends) and is tilted by the cone angle ``atan(d rho / dz)``
+about the tangential axis ``e_z x n``, as the Python update does (``-n``: not tilted).
 
 Inside ``mj_forward`` the callback sees the kinematics of the current state; the planes it
 writes serve the next step's collision, so each is placed at its leg axis turned about the pipe
@@ -41,9 +44,9 @@ from pipesim.multibody.native_cache import NativeBuild, load_library
 __all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS"]
 
 MAGIC = 731415.9265
-NUSERDATA = 24
+NUSERDATA = 25
 OFFSETS = {"magic": 0, "radius": 1, "rotor_dof": 2, "wz_dof": 3, "enabled": 4, "legs": 5, "wheels": 11,
-           "mocap": 17, "counter": 23}
+           "mocap": 17, "counter": 23, "profile_n": 24, "profile": 25}
 
 _SOURCE = r"""
 #include <math.h>
@@ -51,6 +54,22 @@ _SOURCE = r"""
 
 #define MAGIC %(magic)r
 #define NUSER %(nuser)d
+
+/* local radius and slope d rho / dz at z of the profile table u[24] = n, z at u + 25, rho at u + 25 + n */
+static void local_radius(const mjtNum* u, int nu, mjtNum z, mjtNum R, mjtNum* rho, mjtNum* slope) {
+  int n = (int)u[24], tilt = n > 0;   /* a negative n: planes at the local radius, not tilted */
+  if (n < 0) n = -n;
+  *rho = R; *slope = 0.0;
+  if (n < 2 || 25 + 2 * n > nu) return;
+  const mjtNum* zs = u + 25; const mjtNum* rs = u + 25 + n;
+  if (z < zs[0]) { *rho = rs[0]; return; }
+  if (z >= zs[n - 1]) { *rho = rs[n - 1]; return; }
+  int i = 0;
+  while (i < n - 2 && z >= zs[i + 1]) i++;
+  mjtNum sl = (rs[i + 1] - rs[i]) / (zs[i + 1] - zs[i]);
+  *rho = rs[i] + sl * (z - zs[i]);
+  if (tilt) *slope = sl;
+}
 
 void pipesim_wall_callback(const mjModel* m, mjData* d) {
   if (m->nuserdata < NUSER) return;
@@ -70,14 +89,27 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
     const mjtNum* xm = d->xmat + 9 * leg;
     mjtNum nx = xm[2], ny = xm[5], nz = xm[8];
     mjtNum* p = d->mocap_pos + 3 * mc;
-    p[0] = R * (c * nx - s * ny);
-    p[1] = R * (s * nx + c * ny);
-    p[2] = R * nz + d->xpos[3 * wheel + 2];
+    mjtNum zw = d->xpos[3 * wheel + 2], rho, slope;
+    local_radius(u, m->nuserdata, zw, R, &rho, &slope);
+    mjtNum rx = c * nx - s * ny, ry = s * nx + c * ny;
+    p[0] = rho * rx;
+    p[1] = rho * ry;
+    p[2] = rho * nz + zw;
     const mjtNum* q = d->xquat + 4 * leg;           /* q_z(th) * q_leg * (0, 1, 0, 0) */
     mjtNum w2 = ch * q[0] - sh * q[3], x2 = ch * q[1] - sh * q[2];
     mjtNum y2 = ch * q[2] + sh * q[1], z2 = ch * q[3] + sh * q[0];
     mjtNum* o = d->mocap_quat + 4 * mc;
     o[0] = -x2; o[1] = w2; o[2] = z2; o[3] = -y2;
+    if (slope != 0.0) {   /* cone: turn by atan(slope) about a = e_z x n / |n_xy| */
+      mjtNum nh = sqrt(rx * rx + ry * ry);
+      mjtNum hb = 0.5 * atan(slope), cb = cos(hb), sb = sin(hb) / nh;
+      mjtNum ax = -ry * sb, ay = rx * sb;          /* (cb, ax, ay, 0) * o */
+      mjtNum w0 = o[0], x0 = o[1], y0 = o[2], z0 = o[3];
+      o[0] = cb * w0 - ax * x0 - ay * y0;
+      o[1] = cb * x0 + ax * w0 + ay * z0;
+      o[2] = cb * y0 + ay * w0 - ax * z0;
+      o[3] = cb * z0 + ax * y0 - ay * x0;
+    }
   }
   u[23] += 1.0;
 }

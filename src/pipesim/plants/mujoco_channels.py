@@ -20,7 +20,21 @@ Channels (``R``: the model's pipe radius; wheels ``rotor_0..2`` and ``stator_0..
 ``screw_slip``              m/s     axial slip ``z_dot - R tan(alpha) phi_dot`` (Eq. 1's rolling residual)
 ``motor_torque``            N m     torque the rotor motor applies for the interval starting there
 ``steer_torque``            N m     torque the steering motor applies (both after the plant's actuator limits)
+``wheel_angle_<wheel>``     rad     azimuth of the wheel centre about the pipe axis (the frame of a
+                                    deposit's ``angle``), unwrapped along the run
+``wheel_z_<wheel>``         m       axial position of the wheel centre (the wheel paths)
 ==========================  ======  ==================================================================
+
+In a pipe with deposits or weld beads, also (per wheel, from its strongest obstacle contact):
+
+==========================  ======  ==================================================================
+``obstacle_force_<wheel>``  N       normal force of the wheel on a deposit or bead (0: no contact)
+``deposit_<wheel>``         1       index (in the pipe file) of the deposit touched, -1 if none
+``bead_<wheel>``            1       index of the weld bead touched, -1 if none
+==========================  ======  ==================================================================
+
+The wheel positions and forces come from sensors, which after ``mj_step`` describe the state
+one physics step before the control instant (as the normal forces always did).
 """
 
 from __future__ import annotations
@@ -36,10 +50,12 @@ __all__ = ["MujocoChannelRecorder", "derive_channels", "channel_units", "WHEELS"
 
 WHEELS = ("rotor_0", "rotor_1", "rotor_2", "stator_0", "stator_1", "stator_2")
 _CONTACT_BLOCK = 7     # found (1), force (3: normal first), linvel (3: normal first) per wheel
+_OBSTACLE_BLOCK = 7    # found (1), force (3: normal first), pos (3: world) per wheel
 
 
-def channel_units() -> dict[str, str]:
-    """Every channel of the MuJoCo plant beyond the standard ones, in column order, with its unit."""
+def channel_units(obstacles: bool = False) -> dict[str, str]:
+    """Every channel of the MuJoCo plant beyond the standard ones, in column order, with its unit
+    (``obstacles``: a pipe with deposits or weld beads)."""
     u: dict[str, str] = {}
     u.update({f"normal_force_{w}": "N" for w in WHEELS})
     u.update({f"slip_speed_{w}": "m/s" for w in WHEELS})
@@ -47,6 +63,12 @@ def channel_units() -> dict[str, str]:
     u.update({f"leg_compression_{w}": "m" for w in WHEELS})
     u.update({"stator_tilt": "rad", "stator_offset": "m", "screw_slip": "m/s", "motor_torque": "N m",
               "steer_torque": "N m"})
+    u.update({f"wheel_angle_{w}": "rad" for w in WHEELS})
+    u.update({f"wheel_z_{w}": "m" for w in WHEELS})
+    if obstacles:
+        u.update({f"obstacle_force_{w}": "N" for w in WHEELS})
+        u.update({f"deposit_{w}": "1" for w in WHEELS})
+        u.update({f"bead_{w}": "1" for w in WHEELS})
     return u
 
 
@@ -54,7 +76,7 @@ def _views(plant):
     """Live memoryviews of the raw values: ``qpos`` and the contiguous contact-sensor blocks."""
     ix = plant.idx
     a0 = int(ix.sensor_contact[0])
-    return memoryview(plant.data.qpos), memoryview(plant.data.sensordata[a0: a0 + 6 * _CONTACT_BLOCK])
+    return memoryview(plant.data.qpos), memoryview(plant.data.sensordata[a0:])
 
 
 class _Layout:
@@ -73,6 +95,42 @@ class _Layout:
         self.lo = np.where(limited, model.actuator_forcerange[:2, 0], -np.inf)
         self.hi = np.where(limited, model.actuator_forcerange[:2, 1], np.inf)
         self.gear = model.actuator_gear[:2, 0].copy()
+        a0 = int(ix.sensor_contact[0])
+        self.pos0 = int(model.sensor("rotor_wheel_0_pos").adr[0]) - a0
+        self.obstacles = plant.pipe.deposits or plant.pipe.weld_beads
+        self.obs0 = int(model.sensor("rotor_wheel_0_obstacle").adr[0]) - a0 if self.obstacles else -1
+        self.pipe, self.params = plant.pipe, plant.params
+
+
+def identify_obstacles(pipe, params, pos: np.ndarray, found: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(deposit index, bead index)`` arrays (shape of ``found``; -1: none) of obstacle contacts at
+    world points ``pos`` (..., 3) [m] where ``found > 0``: the deposit or bead whose footprint, in
+    units of its half extents, is nearest the contact point (deposits never overlap)."""
+    shape = found.shape
+    dep = np.full(shape, -1, dtype=float)
+    bead = np.full(shape, -1, dtype=float)
+    hit = found > 0
+    if not hit.any():
+        return dep, bead
+    p = pos[hit]
+    ang, z = np.arctan2(p[:, 1], p[:, 0]), p[:, 2]
+    best = np.full(ang.shape, np.inf)
+    which = np.full(ang.shape, -1)
+    kind = np.zeros(ang.shape, dtype=int)
+    for i, d in enumerate(pipe.deposits):
+        da = np.remainder(ang - d.angle + np.pi, 2 * np.pi) - np.pi
+        dist = np.hypot((z - d.z) / (0.5 * d.length), da / (0.5 * d.width))
+        better = dist < best
+        best[better], which[better], kind[better] = dist[better], i, 0
+    for i, b in enumerate(pipe.weld_beads):
+        dist = np.abs(z - b.z) / (0.5 * b.width)
+        better = dist < best
+        best[better], which[better], kind[better] = dist[better], i, 1
+    dv, bv = dep[hit], bead[hit]
+    dv[kind == 0] = which[kind == 0]
+    bv[kind == 1] = which[kind == 1]
+    dep[hit], bead[hit] = dv, bv
+    return dep, bead
 
 
 _LAYOUTS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -91,7 +149,9 @@ def derive_channels(plant, raw: np.ndarray, x: np.ndarray, z_dot: np.ndarray, u:
     lay = _layout(plant)
     m = raw.shape[0]
     q = raw[:, :lay.nq]
-    s = raw[:, lay.nq:].reshape(m, len(WHEELS), _CONTACT_BLOCK)
+    sens = raw[:, lay.nq:]
+    s = sens[:, :6 * _CONTACT_BLOCK].reshape(m, len(WHEELS), _CONTACT_BLOCK)
+    wpos = sens[:, lay.pos0: lay.pos0 + 18].reshape(m, len(WHEELS), 3)
     normal = s[:, :, 1].copy()
     slip = np.hypot(s[:, :, 5], s[:, :, 6])
     steer = q[:, lay.steer]
@@ -114,6 +174,20 @@ def derive_channels(plant, raw: np.ndarray, x: np.ndarray, z_dot: np.ndarray, u:
     out["stator_offset"] = np.hypot(q[:, a], q[:, a + 1])
     out["screw_slip"] = z_dot - lay.radius * np.tan(x[:, 2]) * x[:, 1]
     out["motor_torque"], out["steer_torque"] = torque[:, 0], torque[:, 1]
+    ang = np.unwrap(np.arctan2(wpos[:, :, 1], wpos[:, :, 0]), axis=0)
+    for j, w in enumerate(WHEELS):
+        out[f"wheel_angle_{w}"] = ang[:, j]
+    for j, w in enumerate(WHEELS):
+        out[f"wheel_z_{w}"] = wpos[:, j, 2].copy()
+    if lay.obstacles:
+        ob = sens[:, lay.obs0: lay.obs0 + 6 * _OBSTACLE_BLOCK].reshape(m, len(WHEELS), _OBSTACLE_BLOCK)
+        dep, bead = identify_obstacles(lay.pipe, lay.params, ob[:, :, 4:7], ob[:, :, 0])
+        for j, w in enumerate(WHEELS):
+            out[f"obstacle_force_{w}"] = ob[:, j, 1].copy()
+        for j, w in enumerate(WHEELS):
+            out[f"deposit_{w}"] = dep[:, j]
+        for j, w in enumerate(WHEELS):
+            out[f"bead_{w}"] = bead[:, j]
     return out
 
 
@@ -132,7 +206,7 @@ class MujocoChannelRecorder(ChannelRecorder):
 
     def __init__(self, plant):
         self._plant = plant
-        self.units = channel_units()
+        self.units = channel_units(bool(plant.pipe.deposits or plant.pipe.weld_beads))
         qv, sv = _views(plant)
         self._row = qv.nbytes + sv.nbytes
         self._buf = bytearray()

@@ -67,8 +67,8 @@ from pipesim.multibody.applied_loads import LoadApplier
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.multibody.mjcf import (
-    DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, leg_slide_offset, model_pipe_radius, rolling_qvel,
-    wall_poses,
+    DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, leg_slide_offset, model_pipe_radius,
+    model_radius_profile, rolling_qvel, wall_poses,
 )
 from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
@@ -128,6 +128,13 @@ class MujocoPlant(Plant):
         omega_f)`` law): from MuJoCo's soft-constraint creep ``v = T (1 - d) tc / (2 I)``,
         ``d = 1 - 2 I omega_f / (T_f tc)`` with ``I = 1 / (M^-1)_rotor``. For like-for-like
         comparisons with the analytic plant near zero rotor speed.
+    wall_tilt : bool
+        In a radius profile, tilt each wall plane by the local cone angle ``atan(d rho / dz)``
+        (default) or keep it normal to the leg at the local radius. The tilt is the true wall,
+        and it moves a sphere wheel's contact ``r sin(beta)`` off the steering axis: the
+        circumferential friction then steers the wheels (Table 3 with SMC loses a wheel within
+        30 ms of entering a 0.04 reducer cone); False keeps the contact on the steering axis,
+        as the corrected model assumes, and the legs still follow ``rho(z)``.
     """
 
     name = "mujoco"
@@ -153,6 +160,7 @@ class MujocoPlant(Plant):
         slip_time: float = 0.02,
         settle_time: float = 0.03,
         axle_friction_law: str = "dry",
+        wall_tilt: bool = True,
     ):
         check_instance(params, "MujocoPlant(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
         timestep = check_number(DEFAULT_TIMESTEP if timestep is None else timestep, "MujocoPlant(timestep=...)",
@@ -204,20 +212,31 @@ class MujocoPlant(Plant):
         if axle_friction_law not in ("dry", "regularized"):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
         self.axle_friction_law = axle_friction_law
+        self.wall_tilt = check_bool(wall_tilt, "MujocoPlant(wall_tilt=...)")
         self._regularized = axle_friction_law == "regularized"
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
                                  contact=self.contact, actuator_limits=actuator_limits)
         self.data = mujoco.MjData(self.model)
         self.idx = ModelIndex.from_model(self.model)
-        self.analytic = CorrectedModel(params, pipe=pipe, gravity=gravity)
+        # the analytic companion (loads, Eq. 13) sees the uniform pipe of the rotor ring's starting radius;
+        # in a radius profile the plant updates R and Eq. 13's F_N every interval (_follow_profile)
+        self.analytic = CorrectedModel(params, pipe=pipe.at(params, params.ring_spacing), gravity=gravity)
         self.seated = self.analytic.params   # the robot seated in the pipe (R -> rho, F_N + k (R - rho))
         self.plugin = LoadApplier(loads, self.analytic, stator_body=self.idx.stator_body,
                                  rotor_dof=self.idx.rotor_dof, input_dof=self.idx.input_dof)
         self._has_loads = self.plugin.active
         m = self.model
         self._R = model_pipe_radius(m)
-        self._leg_q0 = leg_slide_offset(m, params)
+        self._leg_q0 = np.array([leg_slide_offset(m, params, ring="rotor")] * 3
+                                + [leg_slide_offset(m, params, ring="stator")] * 3)
+        prof_z, prof_r = model_radius_profile(m)
+        # radius profile (z, rho, segment slopes) or None in a uniform pipe
+        self._profile = ((prof_z, prof_r, np.diff(prof_r) / np.diff(prof_z), prof_z.tolist(), prof_r.tolist())
+                         if prof_z.size >= 2 else None)
+        if self._profile is not None and not self.wall_tilt:
+            self._profile = (prof_z, prof_r, np.zeros(prof_z.size - 1)) + self._profile[3:]
+        self._ring_spacing = float(params.ring_spacing)
         self._tf_max = self.seated.axle_friction_torque_max
         self._lost_wall_force = self.lost_wall_fraction * self.seated.normal_force   # [N]
         self._key_home = int(m.key("home").id)
@@ -270,6 +289,10 @@ class MujocoPlant(Plant):
         if not np.array_equal(ix.sensor_contact, a0 + 7 * np.arange(6)):
             raise ConfigError(f"contact sensors must be contiguous blocks of 7, got addresses {ix.sensor_contact}")
         self._fn = self._sd[a0 + 1: a0 + 1 + 42: 7]       # normal force of each wheel (view)
+        self._fn_obs = None                                 # ... on deposits and beads (view)
+        if self.pipe.deposits or self.pipe.weld_beads:
+            b0 = int(self.model.sensor("rotor_wheel_0_obstacle").adr[0])
+            self._fn_obs = self._sd[b0 + 1: b0 + 1 + 42: 7]
 
     def _configure_native(self) -> None:
         """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
@@ -278,6 +301,12 @@ class MujocoPlant(Plant):
         if self.model.nuserdata < NUSERDATA:
             raise ConfigError(f"model has nuserdata = {self.model.nuserdata}, the wall callback needs {NUSERDATA}")
         ud = np.zeros(self.model.nuserdata)
+        pz, pr = model_radius_profile(self.model)
+        if pz.size >= 2:
+            n = pz.size
+            ud[OFFSETS["profile_n"]] = n if self.wall_tilt else -n
+            ud[OFFSETS["profile"]: OFFSETS["profile"] + n] = pz
+            ud[OFFSETS["profile"] + n: OFFSETS["profile"] + 2 * n] = pr
         ud[OFFSETS["magic"]] = MAGIC
         ud[OFFSETS["radius"]] = self._R
         ud[OFFSETS["rotor_dof"]] = self.idx.rotor_dof
@@ -303,8 +332,8 @@ class MujocoPlant(Plant):
         m.opt.gravity[:] = 0.0
         self.reset(np.zeros(4), _settle_only=True)
         m.opt.gravity[:] = g
-        for adr in np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]):
-            m.qpos_spring[adr] += d.qpos[adr] - self._leg_q0
+        for adr, q0 in zip(np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]), self._leg_q0):
+            m.qpos_spring[adr] += d.qpos[adr] - q0
 
     # ------------------------------------------------------------------------------------------
     def reset(self, x0: np.ndarray, *, z0: float = 0.0, t0: float = 0.0, _settle_only: bool = False) -> None:
@@ -424,6 +453,8 @@ class MujocoPlant(Plant):
                 n[:, 0] = nx
             np.multiply(n, self._R, out=self._mpos)
             self._mpos[:, 2] += self._xpos[:, 2].take(self._wheel_bodies)
+            if self._profile is not None:
+                self._profile_walls()
         else:
             self._xpos.take(self._wheel_bodies, axis=0, out=self._cbuf)
             u = self._cxy / np.abs(self._cxy)
@@ -435,6 +466,53 @@ class MujocoPlant(Plant):
             h = np.sqrt(u)
             np.multiply(h, _SQRT_HALF, out=self._mquat_wx)
             np.multiply(np.conjugate(h), -_SQRT_HALF, out=self._mquat_yz)
+            if self._profile is not None:
+                self._mpos[:, 2] = np.take(self._xpos[:, 2], self._wheel_bodies)
+                self._profile_walls()
+
+    def _profile_walls(self) -> None:
+        """Put the planes placed at radius ``R`` at the local radius ``rho(z_wheel)`` of the profile
+        and tilt them by the cone angle ``atan(d rho / dz)`` about ``a = e_z x n / |n_xy|`` (``n``
+        the plane's radial direction), so the plane is the cone's tangent plane; the native
+        callback does the same (:mod:`pipesim.multibody.native_walls`)."""
+        zs, rs, seg = self._profile[:3]
+        zw = np.take(self._xpos[:, 2], self._wheel_bodies)
+        n = self._mpos.copy()
+        n[:, 2] -= zw
+        n /= self._R
+        rho = np.interp(zw, zs, rs)
+        i = np.clip(np.searchsorted(zs, zw, side="right") - 1, 0, seg.size - 1)
+        slope = np.where((zw < zs[0]) | (zw >= zs[-1]), 0.0, seg[i])
+        np.multiply(n, rho[:, None], out=self._mpos)
+        self._mpos[:, 2] += zw
+        hb = 0.5 * np.arctan(slope)
+        sb = np.sin(hb) / np.hypot(n[:, 0], n[:, 1])
+        cb, ax, ay = np.cos(hb), -n[:, 1] * sb, n[:, 0] * sb
+        w0, x0, y0, z0 = self._mquat.T.copy()
+        q = self._mquat
+        q[:, 0] = cb * w0 - ax * x0 - ay * y0
+        q[:, 1] = cb * x0 + ax * w0 + ay * z0
+        q[:, 2] = cb * y0 + ay * w0 - ax * z0
+        q[:, 3] = cb * z0 + ax * y0 - ay * x0
+
+    def _follow_profile(self) -> None:
+        """In a radius profile: the kinematic radius ``R`` (slip check) is the local radius at the
+        rotor wheels, and Eq. 13's friction follows the spring's ``F_N + k (R_nominal - rho)`` there."""
+        import bisect
+
+        zs, rs = self._profile[3], self._profile[4]
+        z = self._q_mv[self._adr_z] + self._ring_spacing
+        if z <= zs[0]:
+            rho = rs[0]
+        elif z >= zs[-1]:
+            rho = rs[-1]
+        else:
+            i = bisect.bisect_right(zs, z) - 1
+            rho = rs[i] + (rs[i + 1] - rs[i]) * (z - zs[i]) / (zs[i + 1] - zs[i])
+        self._R = rho
+        p = self.params
+        dr = p.pipe_radius - rho   # the leg compression: b - dr and F_N + k dr in Eq. 13
+        self._tf_max = p.n_wheels * (p.leg_length - dr) * p.axle_friction * (p.normal_force + p.spring_stiffness * dr)
 
     def _apply_loads(self) -> None:
         if self._has_loads:
@@ -450,6 +528,8 @@ class MujocoPlant(Plant):
         ctrl = self._ctrl_mv
         ctrl[0] = u[0]
         ctrl[1] = u[1]
+        if self._profile is not None:
+            self._follow_profile()
         self._set_friction(self._q_mv[self._adr_x[2]])
         if self._native_interval:   # the default: one mj_step call, the callback moves the walls
             t_start = d.time
@@ -526,7 +606,7 @@ class MujocoPlant(Plant):
                     f"{screw:.4g} m/s (limit {limit:.3g} m/s) since t = {self._slip_since:.4f} s", "slip")
         else:
             self._slip_since = None
-        fn = self._fn
+        fn = self._fn if self._fn_obs is None else self._fn + self._fn_obs   # a wheel on a deposit is held
         fmin = self._lost_wall_force
         # the float min first (cheap); numpy's min decides (it propagates a NaN)
         if min(fn.tolist()) < fmin and fn.min() < fmin:
@@ -594,6 +674,7 @@ class MujocoPlant(Plant):
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
                                    "slip_rel": self.slip_rel, "slip_time": self.slip_time},
             "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
+            "wall_tilt": self.wall_tilt,
             "loads": self.plugin.describe()["loads"],
             "params": self.params.name,
         }

@@ -1,0 +1,135 @@
+"""The MuJoCo plant in pipes with a radius profile, deposits and weld beads."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pipesim.controllers import make_controller
+from pipesim.dynamics import make_model
+from pipesim.errors import ConfigError
+from pipesim.params import load_params
+from pipesim.pipe import Pipe
+from pipesim.plants.mujoco_plant import MujocoPlant
+from pipesim.references import PolynomialReference
+from pipesim.simulate import simulate
+
+P = load_params("table3")
+R = P.pipe_radius
+# a 4 mm reducer over 0.1 m starting 0.2 m up (cone slope 0.04)
+REDUCER = {"inclination": "vertical", "radius_profile": [[0.0, R], [0.2, R], [0.3, R - 0.004], [3.0, R - 0.004]]}
+
+
+def _spring_force(rho):
+    return P.normal_force + P.spring_stiffness * (R - rho)
+
+
+@pytest.mark.parametrize("tilt", [True, False])
+def test_reducer_normal_force_follows_the_spring_python_and_native_agree(tilt):
+    """Robot held still at several places in the reducer: each wheel's F_N within 5 % of
+    F_N0 + k (R - rho(z_wheel)) (the contact stiffness, ~3e5 N/m in series with k = 3000 N/m,
+    takes ~1 %), and the Python and native wall updates give the same forces (1e-6 relative:
+    the same planes, up to rounding)."""
+    plants = [MujocoPlant(P, pipe=REDUCER, wall_update=m, gravity=False, wall_tilt=tilt) for m in ("step", "native")]
+    for z0 in (0.05, 0.1, 0.15, 0.25):
+        forces = []
+        for pl in plants:
+            pl.reset(np.zeros(4), z0=z0)
+            pl.step(np.zeros(2))
+            forces.append(pl.normal_forces())
+        np.testing.assert_allclose(forces[0], forces[1], rtol=1e-6)
+        pred = _spring_force(np.array([Pipe.parse(REDUCER).radius_at(P, z0 + P.ring_spacing)] * 3
+                                      + [Pipe.parse(REDUCER).radius_at(P, z0)] * 3))
+        np.testing.assert_allclose(forces[0], pred, rtol=0.05)
+
+
+def test_climbing_through_a_reducer_legs_follow_the_profile():
+    """SMC climbing at 5 rad/s, alpha 0.4 through the reducer (planes at the local radius, not
+    tilted: the tilted cone steers the sphere wheels, see MujocoPlant(wall_tilt=...)): every
+    rotor wheel's F_N within 5 % of the spring's prediction at its recorded axial position."""
+    pl = MujocoPlant(P, pipe=REDUCER, wall_tilt=False)
+    smc = make_controller("smc", model=make_model("corrected", P))
+    res = simulate(pl, smc, PolynomialReference(phi=(5.0, 0.0), alpha=(0.4,)), t_end=1.0,
+                   x0=np.array([0.0, 5.0, 0.4, 0.0]))
+    assert res.ok, res.failure_message
+    pipe = Pipe.parse(REDUCER)
+    c = res.channels
+    zw = c["wheel_z_rotor_0"]
+    assert zw[-1] > 0.32   # through the whole transition
+    for k in range(3):
+        pred = _spring_force(pipe.radius_at(P, c[f"wheel_z_rotor_{k}"]))
+        np.testing.assert_allclose(c[f"normal_force_rotor_{k}"][5:], pred[5:], rtol=0.05)
+    assert c["normal_force_rotor_0"][-1] > 1.7 * P.normal_force   # the legs did work: 15 -> 27 N
+
+
+def test_deposit_contact_where_and_when_the_kinematics_say():
+    """A spherical cap (footprint 40 mm, 1 mm high: part of a sphere of radius Rs sunk into the
+    wall) centred on rotor wheel 0's planned screw path at t = 0.3 s. The kinematics: the wheel
+    (a sphere of radius r whose centre lies r inside the wall, on the recorded wheel path) first
+    touches the cap when the distance of the two centres falls to r + Rs. MuJoCo's first contact
+    force must come within 2 ms of that instant (1 ms of sensor lag and interval, 1 ms for the
+    wheel's 0.05 mm sink into the soft wall plane: about 1 mm of path at this grazing angle).
+    Wheel 0 is the first to touch, and only deposit 1."""
+    w, a, h, length = 5.0, 0.4, 0.001, 0.04
+    t_c = 0.3
+    zd, ad = P.ring_spacing + R * math.tan(a) * w * t_c, w * t_c
+    pipe = {"inclination": "vertical",
+            "deposits": [{"z": 0.8, "angle": 0.0, "height": 0.001, "length": 0.01, "width": 0.1},   # off every path
+                         {"z": zd, "angle": ad, "height": h, "length": length, "width": length / R}]}
+    pl = MujocoPlant(P, pipe=pipe, check_failures=False)
+    smc = make_controller("smc", model=make_model("corrected", P))
+    res = simulate(pl, smc, PolynomialReference(phi=(w, 0.0), alpha=(a,)), t_end=0.29, x0=np.array([0, w, a, 0]))
+    c = res.channels
+    f = c["obstacle_force_rotor_0"]
+    hit = np.nonzero(f > 0)[0]
+    assert hit.size
+    rs = ((0.5 * length) ** 2 + h * h) / (2 * h)
+    r = P.wheel_radius
+    cap = np.array([(R - h + rs) * math.cos(ad), (R - h + rs) * math.sin(ad), zd])
+    ang, zw = c["wheel_angle_rotor_0"], c["wheel_z_rotor_0"]
+    wheel = np.stack([(R - r) * np.cos(ang), (R - r) * np.sin(ang), zw], axis=1)
+    reach = np.nonzero(np.linalg.norm(wheel - cap, axis=1) <= r + rs)[0]
+    assert reach.size
+    assert res.t[hit[0]] == pytest.approx(res.t[reach[0]], abs=2e-3)
+    assert set(c["deposit_rotor_0"][hit]) == {1.0}
+    assert (c["deposit_rotor_0"][f == 0] == -1).all()
+    # (after 5 ms on the cap the bump has steered the wheels off: SMC's T_s cannot hold Table 3's
+    # 2e-6 kg m^2 steering against the contact's lever on the steering axis; later contacts differ)
+    first = slice(0, hit[0] + 5)
+    for wn in ("rotor_1", "rotor_2", "stator_0", "stator_1", "stator_2"):
+        assert not (c[f"obstacle_force_{wn}"][first] > 0).any()
+    # the leg gives way: compression rises above its rest value while on the cap
+    assert c["leg_compression_rotor_0"][hit].max() > c["leg_compression_rotor_0"][0] + 3e-4
+
+
+def test_weld_bead_is_hit_by_every_wheel_ring():
+    """A weld bead ring at z = 0.2: the rotor wheels (at z = 0.12 + z) reach it first."""
+    pipe = {"inclination": "vertical", "weld_beads": [{"z": 0.2, "height": 0.0005, "width": 0.01}]}
+    pl = MujocoPlant(P, pipe=pipe, check_failures=False)
+    pl.reset(np.zeros(4), z0=0.2 - P.ring_spacing - 0.001)   # rotor wheels 1 mm before the bead centre
+    pl.step(np.zeros(2))
+    assert (pl.channels()["obstacle_force_rotor_0"] > 0)
+    assert pl.channels()["bead_rotor_0"] == 0.0 and pl.channels()["deposit_rotor_0"] == -1.0
+
+
+def test_bad_pipes_are_refused_with_the_numbers():
+    tall = {"deposits": [{"z": 0.3, "angle": 0.0, "height": 0.02, "length": 0.02, "width": 0.2}]}
+    with pytest.raises(ConfigError, match=r"deposits\[0\] at z = 0.3 m is 20 mm high.*10 mm of travel"):
+        MujocoPlant(P, pipe=tall)
+    overlap = {"deposits": [{"z": 0.3, "angle": 0.0, "height": 0.002, "length": 0.02, "width": 0.2},
+                            {"z": 0.31, "angle": 0.1, "height": 0.002, "length": 0.02, "width": 0.2}]}
+    with pytest.raises(ConfigError, match=r"deposits\[0\].*deposits\[1\].*overlap"):
+        MujocoPlant(P, pipe=overlap)
+    narrow = {"radius_profile": [[0.0, R], [0.1, R - 0.02]]}
+    with pytest.raises(ConfigError, match=r"radius_profile point 1 .*beyond the leg travel"):
+        MujocoPlant(P, pipe=narrow)
+
+
+def test_leg_travel_is_the_slide_joint_range():
+    pl = MujocoPlant(P, pipe="vertical")
+    m = pl.model
+    for kind in ("rotor", "stator"):
+        for k in range(3):
+            j = m.joint(f"{kind}_leg_{k}_slide")
+            assert j.limited[0] == 1
+            np.testing.assert_allclose(j.range, [-P.leg_travel, P.leg_travel])
