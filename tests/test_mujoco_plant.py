@@ -217,9 +217,11 @@ def test_sin_disturbance_reaches_the_rotor_hinge():
 
 # ---- failure detection ----------------------------------------------------------------------
 def test_lost_wall_is_detected_with_time():
+    """A 100 N sideways shove lifts a stator wheel at 4 ms without screw slip (z_dot < 1 um/s;
+    400 N also drives the robot along the axis at 10 mm/s from the first millisecond, a slip)."""
     plant = MujocoPlant(T1, pipe="horizontal", gravity=False)
     plant.reset(np.zeros(4))
-    plant.data.xfrc_applied[plant.idx.stator_body, 0] = 400.0  # shove the stator sideways
+    plant.data.xfrc_applied[plant.idx.stator_body, 0] = 100.0  # shove the stator sideways
     with pytest.raises(SimulationFailure) as exc:
         for _ in range(200):
             plant.step((0.0, 0.0))

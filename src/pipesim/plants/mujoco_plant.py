@@ -43,13 +43,19 @@ Failure detection (after every control interval; each raises
 
 * ``"diverged"``: any MuJoCo warning raised during the interval (``data.warning``: a non-finite or
   huge ``qpos``, ``qvel`` or ``qacc``, which MuJoCo checks at every physics step, constraint
-  buffer full, ...);
+  buffer full, ...), at the time of the physics step that raised it (MuJoCo resets the data on a
+  bad state and steps on from time 0; the plant counts back);
 * ``"lost_wall"``: a wheel's normal force below ``lost_wall_fraction * F_N`` (default 5 %);
 * ``"slip"``: the axial screw slip ``|z_dot - R tan(alpha) phi_dot|`` above
   ``slip_abs + slip_rel * |R tan(alpha) phi_dot|`` (default 5 mm/s + 10 %) for longer than
   ``slip_time`` (default 20 ms; a short excess during a torque step is soft-contact creep), or
-  above ten times that limit at once (checked before the normal forces, so a wheel that leaves
-  the wall because the robot slipped is reported as the slip).
+  above ten times that limit at once; a wheel that loses the wall while the slip is beyond its
+  limit is reported as the slip;
+* ``"unstable"``: a wheel lost the wall (or the robot slipped) after the whirl of steady screw
+  motion (``docs/stability.md``) had grown: the stator's transverse amplitude (offset and tilt
+  times the ring spacing, sampled every 5 ms) beyond ``whirl_amplitude`` while the rotor turns
+  and growing; the message gives the growth rate fitted to the samples. The run still stops at
+  the lost wall or slip, not at the onset.
 """
 
 from __future__ import annotations
@@ -116,8 +122,9 @@ class MujocoPlant(Plant):
         Symmetric motor limits [N m]; default none.
     check_failures : bool
         Set False to run on regardless (diagnostics).
-    lost_wall_fraction, slip_abs, slip_rel, slip_time
-        Failure thresholds (module docstring).
+    lost_wall_fraction, slip_abs, slip_rel, slip_time, whirl_amplitude
+        Failure thresholds (module docstring); ``whirl_amplitude`` [m] defaults to 4 % of the
+        legs' preload compression ``F_N / k``.
     settle_time : float
         Duration of the leg settling in :meth:`reset` [s].
     axle_friction_law : "dry" or "regularized"
@@ -158,6 +165,7 @@ class MujocoPlant(Plant):
         slip_abs: float = 0.005,
         slip_rel: float = 0.10,
         slip_time: float = 0.02,
+        whirl_amplitude: float | None = None,
         settle_time: float = 0.03,
         axle_friction_law: str = "dry",
         wall_tilt: bool = True,
@@ -208,6 +216,12 @@ class MujocoPlant(Plant):
         self.slip_abs = float(slip_abs)
         self.slip_rel = float(slip_rel)
         self.slip_time = float(slip_time)
+        # 4 % of the legs' preload compression F_N / k (0.2 mm on Table 3): measured, a wheel of the
+        # growing whirl unloads at an amplitude of 0.4-0.9 mm (Table 3, 20-40 rad/s), and the sag in a
+        # horizontal pipe is 0.08 mm
+        self.whirl_amplitude = check_number(
+            0.04 * params.normal_force / params.spring_stiffness if whirl_amplitude is None else whirl_amplitude,
+            "MujocoPlant(whirl_amplitude=...)", positive=True)
         self.settle_time = float(settle_time)
         if axle_friction_law not in ("dry", "regularized"):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
@@ -243,6 +257,11 @@ class MujocoPlant(Plant):
         self._stale = True        # data.xpos etc. older than qpos (true after mj_step)
         self._slip_since = None
         self._failed: SimulationFailure | None = None
+        # whirl samples every 5 ms (cost ~2 us each; the slowest whirl worth naming grows in 0.1 s)
+        self._whirl_every = max(1, int(round(0.005 / control_dt)))
+        self._ring_spacing = float(params.ring_spacing)
+        self._reset_warnings = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
+                                int(mujoco.mjtWarning.mjWARN_BADQACC))
         self._act_limited = bool(m.actuator_forcelimited.any())
         self._cache_views()
         self._configure_native()
@@ -258,6 +277,7 @@ class MujocoPlant(Plant):
         # written through memoryviews (Python floats, ~20 ns an access against ~45 ns for numpy)
         self._adr_x = (int(ix.rotor_qpos), int(ix.rotor_dof), int(ix.input_qpos), int(ix.input_dof))
         self._adr_z, self._adr_zd = int(ix.stator_qpos) + 2, int(ix.stator_dof) + 2
+        self._adr_stator_q = int(ix.stator_qpos)
         self._q_mv, self._v_mv = memoryview(d.qpos), memoryview(d.qvel)
         self._ctrl = d.ctrl
         self._ctrl_mv = memoryview(d.ctrl)
@@ -390,7 +410,10 @@ class MujocoPlant(Plant):
         mujoco.mj_forward(m, d)
         self._stale = False
         self._place_walls(0.0)   # exact for t0 (a native callback in mj_forward predicted t0 + dt)
+        self._counter_end = self._ud[self._counter]   # the callback's count the next step starts from
         self._slip_since = None
+        self._whirl_since, self._whirl_info, self._whirl_samples = None, None, []
+        self._whirl_countdown = self._whirl_every
         self._failed = None
 
     # ------------------------------------------------------------------------------------------
@@ -538,10 +561,14 @@ class MujocoPlant(Plant):
                 self.plugin.apply(d, t_start, (q[a[0]], v[a[1]], q[a[2]], v[a[3]]), v[self._adr_zd])
             ud, nstep, counter = self._ud, self.nstep, self._counter
             c0 = ud[counter]
+            if c0 != self._counter_end:   # an mj_forward since the last step moved the planes a step ahead
+                self._replace_walls()
+                c0 = ud[counter]
             mujoco.mj_step(m, d, nstep)
-            if ud[counter] - c0 != nstep:
+            self._counter_end = ud[counter]
+            if self._counter_end - c0 != nstep:
                 if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
-                    self._check()
+                    self._check(t_start)
                 # the walls stood still over this interval: a failure at its start (the rows before
                 # it are valid and kept by simulate), not an error that would drop them
                 self._failed = SimulationFailure(
@@ -550,12 +577,16 @@ class MujocoPlant(Plant):
                 raise self._failed
         elif self.wall_update == "interval" and self.load_update == "interval":
             dt = self.timestep
+            t_start = d.time
             self._apply_loads()
             # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
             self._place_walls(0.5 * (self.nstep - 1) * dt)
             mujoco.mj_step(m, d, self.nstep)
         else:
             dt = self.timestep
+            t_start = d.time
+            if self.wall_update == "native" and self._ud[self._counter] != self._counter_end:
+                self._replace_walls()
             if self.load_update == "interval":
                 self._apply_loads()
             if self.wall_update == "interval":
@@ -569,22 +600,33 @@ class MujocoPlant(Plant):
                     pass  # the callback moved them at the end of the previous step
                 mujoco.mj_step(m, d)
                 self._stale = True
+            self._counter_end = self._ud[self._counter]
         self._stale = True
         if self.check_failures:
-            self._check()
+            self._check(t_start)
 
-    def _fail(self, msg: str, cause: str) -> None:
-        t = float(self.data.time)
+    def _replace_walls(self) -> None:
+        """Put the planes back on the wheels of the current state after an ``mj_forward`` outside
+        :meth:`step`: its native callback placed them for one physics step later (the prediction
+        for the step that follows a step), which sheared every contact by ``phi_dot x timestep``
+        of azimuth at the next collision (Table 1, 5 rad/s, an ``mj_forward`` after every interval:
+        ``phi`` 35 % short after 0.5 s). The Python update is exact for the current state."""
+        self._stale = True
+        self._place_walls(0.0)
+        self._counter_end = self._ud[self._counter]
+
+    def _fail(self, msg: str, cause: str, t: float | None = None) -> None:
+        t = float(self.data.time if t is None else t)
         self._failed = SimulationFailure(f"t = {t:.4f} s: {msg}", time=t, cause=cause)
         raise self._failed
 
-    def _check(self) -> None:
+    def _check(self, t_start: float) -> None:
         """The failure checks of the module docstring (every control interval: scalar reads and
-        comparisons first; a numpy reduction on these small arrays costs ~0.3 us)."""
+        comparisons first; a numpy reduction on these small arrays costs ~0.3 us). ``t_start`` is
+        the time the interval began [s]."""
         d = self.data
         if any(self._warn):
-            names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
-            self._fail(f"MuJoCo warning(s) {', '.join(names)}", "diverged")
+            self._fail_diverged(t_start)
         # No separate finiteness check of qpos, qvel: MuJoCo checks both at the start of every
         # physics step and qacc after its forward pass (NaN, or beyond 1e10), resets the data on a
         # bad value and counts a warning, so a step without a warning ends on a finite state (the
@@ -594,14 +636,16 @@ class MujocoPlant(Plant):
         screw = self._R * math.tan(self._q_mv[input_qpos]) * vm[rotor_dof]
         slip = vm[self._adr_zd] - screw
         limit = self.slip_abs + self.slip_rel * abs(screw)
+        self._whirl_countdown -= 1
+        if self._whirl_countdown <= 0:
+            self._sample_whirl()
         if abs(slip) > limit:
             t = d.time
             if self._slip_since is None:
                 self._slip_since = t
-            # sustained for slip_time, or at once if ten times the limit (a wheel losing its wall
-            # while slipping is then reported as the slip it follows from)
+            # sustained for slip_time, or at once if ten times the limit
             if t - self._slip_since >= self.slip_time - 1e-12 or abs(slip) > 10.0 * limit:
-                self._fail(
+                self._fail_first_cause(
                     f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
                     f"{screw:.4g} m/s (limit {limit:.3g} m/s) since t = {self._slip_since:.4f} s", "slip")
         else:
@@ -612,7 +656,81 @@ class MujocoPlant(Plant):
         if min(fn.tolist()) < fmin and fn.min() < fmin:
             k = int(np.argmin(fn))
             wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
-            self._fail(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
+            self._fail_first_cause(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
+
+    def _fail_diverged(self, t_start: float) -> None:
+        """A MuJoCo warning: ``diverged``, at the physics step that raised it.
+
+        On a non-finite or huge ``qpos``, ``qvel`` or ``qacc`` MuJoCo resets the data (time 0,
+        the model's ``qpos0``) and steps on, so after ``n`` physics steps of which ``k`` ran before
+        the bad one, ``data.time = (n - k) timestep``: the divergence was at ``t_start + k
+        timestep = t_start + control_dt - data.time`` (with several resets in one interval, the
+        last)."""
+        d = self.data
+        names = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
+        reset = [(mujoco.mjtWarning(i).name, d.warning[i].lastinfo) for i in self._reset_warnings
+                 if d.warning[i].number]
+        t = float(d.time)
+        detail = ""
+        if reset and not self.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_AUTORESET:
+            k = self.nstep - round(t / self.timestep)   # physics steps before the bad one
+            t = t_start + min(max(k, 0), self.nstep) * self.timestep
+            name, dof = reset[0]
+            detail = (f" ({name} at dof {dof}: MuJoCo reset the data, which is no longer the run's; "
+                      f"the state before t = {t:.4f} s is)")
+        self._fail(f"MuJoCo warning(s) {', '.join(names)}{detail}", "diverged", t)
+
+    def _sample_whirl(self) -> None:
+        """Record the transverse amplitude ``sqrt(x^2 + y^2 + L^2 (theta_x^2 + theta_y^2))`` of the
+        stator (offset from the pipe axis and tilt, ``L`` the ring spacing: about the rotor ring's
+        offset) every ``_whirl_every`` intervals; mark the onset of a whirl when it exceeds
+        ``whirl_amplitude`` while the rotor turns and the amplitude grows."""
+        self._whirl_countdown = self._whirl_every
+        q, a = self._q_mv, self._adr_stator_q
+        x, y, w, qx, qy = q[a], q[a + 1], q[a + 3], q[a + 4], q[a + 5]
+        s = 2.0 if w >= 0.0 else -2.0            # small-angle rotation vector of the quaternion
+        L = self._ring_spacing
+        amp = math.sqrt(x * x + y * y + L * L * s * s * (qx * qx + qy * qy))
+        samples = self._whirl_samples
+        samples.append((self.data.time, math.log(max(amp, 1e-300))))
+        if len(samples) > 400:
+            del samples[:200]
+        if self._whirl_since is None and amp > self.whirl_amplitude and abs(self._v_mv[self._adr_x[1]]) > 0.1:
+            growth, span = self._whirl_growth()
+            if growth > 0.0:
+                self._whirl_since = float(self.data.time)
+                self._whirl_info = (amp, growth, span)
+
+    def _whirl_growth(self, efolds: float = 3.0) -> tuple[float, float]:
+        """Least-squares slope of ``log(amplitude)`` [1/s] over the last recorded samples that rise
+        (within 5 %) and lie within ``efolds`` e-folds below the last one, and the time span they
+        cover [s]; (0, 0) with fewer than 3."""
+        samples = self._whirl_samples
+        top = samples[-1][1]
+        k = len(samples) - 1
+        while k > 0 and samples[k - 1][1] > top - efolds and samples[k - 1][1] < samples[k][1] + 0.05:
+            k -= 1
+        window = samples[k:]
+        if len(window) < 3:
+            return 0.0, 0.0
+        t, lg = np.array(window).T
+        return float(np.polyfit(t, lg, 1)[0]), float(t[-1] - t[0])
+
+    def _fail_first_cause(self, msg: str, cause: str) -> None:
+        """Fail with the first physical cause: a whirl that had grown beyond ``whirl_amplitude``
+        before (``unstable``), else a slip already beyond its limit when a wheel lost the wall
+        (``slip``), else ``cause``."""
+        whirl, slip = self._whirl_since, self._slip_since
+        if whirl is not None and (slip is None or whirl <= slip):
+            # the growth over the last two e-folds before the failure, where the whirl outgrows the
+            # sag and the start-up transients (Table 3, 20 rad/s: 9.39 1/s; linearisation 9.37)
+            self._sample_whirl()
+            growth, span = self._whirl_growth(2.0)
+            self._fail(f"unstable: the stator's offset and tilt grew at {growth:.3g} 1/s (fit over {span:.2f} s) "
+                       f"beyond {self.whirl_amplitude * 1e3:.3g} mm at t = {whirl:.4f} s; then {msg}", "unstable")
+        if cause == "lost_wall" and slip is not None:
+            self._fail(f"screw slip beyond its limit since t = {slip:.4f} s; then {msg}", "slip")
+        self._fail(msg, cause)
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -672,7 +790,8 @@ class MujocoPlant(Plant):
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},
             "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
-                                   "slip_rel": self.slip_rel, "slip_time": self.slip_time},
+                                   "slip_rel": self.slip_rel, "slip_time": self.slip_time,
+                                   "whirl_amplitude": self.whirl_amplitude},
             "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
             "wall_tilt": self.wall_tilt,
             "loads": self.plugin.describe()["loads"],
