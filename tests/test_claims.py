@@ -25,7 +25,7 @@ from pipesim.study.scenarios import load_scenario
 P1 = load_params("table1")
 R = P1.pipe_radius
 T_END, N = 2.0, 401
-SCEN = {n: load_scenario(n) for n in ("matlab_study", "adams_study", "fluid_vs_empty")}
+SCEN = {n: load_scenario(n) for n in ("matlab_study", "adams_study", "fluid_vs_empty", "obstacle_bypass")}
 KEYS = [c.key for c in CLAIMS]
 
 
@@ -121,6 +121,18 @@ def _slowing(t, x):
     return x
 
 
+def _bypass(clearance_rotor, planned=0.0077, overlaps=(), t_goal=2.8):
+    """A synthetic obstacle-bypass run: ``bypass`` outcomes in its manifest."""
+    r = run()
+    b = {"deposits_in_plant": True, "recorded_clearance_rotor": clearance_rotor, "planned_clearance_rotor": planned,
+         "overlaps": [{"wheel": w, "deposit": d, "clearance": -0.01} for w, d in overlaps], "contacts": 0,
+         "peak_contact_force": float("nan"), "time_to_goal": t_goal, "energy": 12.0}
+    return dataclasses.replace(r, manifest={**r.manifest, "bypass": b})
+
+
+BYPASS = ("obstacle_bypass/bypass_fixed_smc", "obstacle_bypass/bypass_planned_smc", "obstacle_bypass/bypass_planned_fl")
+
+
 #: key -> (study meeting the criterion, study missing it)
 CASES = {
     "smc_accuracy": (
@@ -164,6 +176,12 @@ CASES = {
                        for m in ("paper", "corrected")})),
     "energy": (lambda: study({r: run(u=(tm, 0.0)) for a, b in ENERGY for r, tm in ((a, 3.0), (b, 1.0))}),
                lambda: study({r: run(u=(tm, 0.0)) for a, b in ENERGY for r, tm in ((a, 1.0), (b, 3.0))})),
+    # planned 7.7 mm; the recorded FL path keeps 3 mm, under half of it, in the failing case
+    "obstacle_bypass": (
+        lambda: study(dict(zip(BYPASS, (_bypass(-0.014, planned=-0.014, overlaps=[("rotor_0", 0)]), _bypass(0.008),
+                                        _bypass(0.0075))))),
+        lambda: study(dict(zip(BYPASS, (_bypass(-0.014, planned=-0.014, overlaps=[("rotor_0", 0)]), _bypass(0.008),
+                                        _bypass(0.003)))))),
 }
 #: claims whose verdict does not depend on runs
 FIXED = {"wheel_path": NOT_CHECKABLE, "horizon": NOT_REPRODUCED}

@@ -699,6 +699,48 @@ def _crit_energy(groups, s):
                   "every finished pair; both track the same reference, so the work differs only through the feedback).")
 
 
+
+_OB = "obstacle_bypass"
+_BYPASS_HALF = 0.5   # the recorded paths keep at least half the planned clearance (the planner's margin is for the plan)
+
+
+def _ob(rid: str) -> str:
+    return f"{_OB}/{rid}"
+
+
+def _bp(r) -> dict:
+    return dict(r.manifest.get("bypass", {}))
+
+
+def _bypass_text(r) -> str:
+    b = _bp(r)
+    hit = sorted({o["deposit"] for o in b["overlaps"] if o["wheel"].startswith("rotor")})
+    where = "deposits in the plant" if b["deposits_in_plant"] else "plant without deposits: geometric overlaps"
+    contacts = f", {b['contacts']} contact events (peak {_f(b['peak_contact_force'], 'N')})" if b["contacts"] else ""
+    return (f"recorded rotor clearance {_f(1e3 * b['recorded_clearance_rotor'], 'mm')} (planned "
+            f"{_f(1e3 * b['planned_clearance_rotor'], 'mm')}), rotor overlaps with deposits {hit or 'none'}{contacts}, "
+            f"time to goal {_f(b['time_to_goal'], 's')}, energy {_f(b['energy'], 'J')} ({where})")
+
+
+def _crit_bypass(groups, s):
+    (fixed, smc, fl), = groups
+    bf, bs, bl = _bp(fixed), _bp(smc), _bp(fl)
+    hits = sorted({o["deposit"] for o in bf["overlaps"] if o["wheel"].startswith("rotor")})
+    hit = bool(hits) or bf["contacts"] > 0
+    keeps = [b["recorded_clearance_rotor"] >= _BYPASS_HALF * b["planned_clearance_rotor"] > 0 for b in (bs, bl)]
+    goal = all(math.isfinite(b["time_to_goal"]) for b in (bs, bl))
+    where = ("with the deposits as collision geometry in the MuJoCo plant" if bf["deposits_in_plant"] else
+             "measured as overlaps of the recorded wheel paths with the deposits' footprints (the plant ran without "
+             "the deposits: it does not represent them)")
+    return hit and all(keeps) and goal, (
+        f"the fixed pitch's rotor wheels hit deposits {hits} (smallest clearance "
+        f"{1e3 * bf['recorded_clearance_rotor']:.3g} mm); along the planned pitch the recorded rotor paths keep "
+        f"{1e3 * bs['recorded_clearance_rotor']:.3g} mm (SMC) and {1e3 * bl['recorded_clearance_rotor']:.3g} mm (FL) "
+        f"against {1e3 * bs['planned_clearance_rotor']:.3g} mm planned, and reach the goal in "
+        f"{bs['time_to_goal']:.3g} s and {bl['time_to_goal']:.3g} s (fixed pitch {bf['time_to_goal']:.3g} s); "
+        f"criterion: the fixed pitch hits one or more deposits, both planned runs keep half the planned clearance "
+        f"and reach the goal; {where}.")
+
 _SMC = ("smc_paper", "smc_corrected", "smc_mujoco")
 _T2 = "K1 = [2.2618, 0.0180, -10.6091, 0.0063], K2 = [3.0803, 0.0184, 0.7177, 0.0887]"
 
@@ -812,6 +854,15 @@ CLAIMS: tuple[Claim, ...] = (
                 for a, b in _ENERGY_PAIRS),
           judged=tuple((_m(a), _m(b)) for a, b in _ENERGY_PAIRS), use="any", criterion=_crit_energy,
           unavailable="no SMC/LQR pair finished"),
+    Claim("obstacle_bypass", "the steerable robot can bypass obstacles that a fixed-pitch robot hits",
+          "abstract; conclusions", "qualitative ('the robot is able to bypass the obstacles')",
+          ("not simulated (the paper's equations have no wall deposits)",
+           "not simulated (the analytic plant does not represent deposits)",
+           (Show("fixed pitch, SMC", (_ob("bypass_fixed_smc"),), _bypass_text),
+            Show("planned, SMC", (_ob("bypass_planned_smc"),), _bypass_text),
+            Show("planned, FL", (_ob("bypass_planned_fl"),), _bypass_text))),
+          judged=((_ob("bypass_fixed_smc"), _ob("bypass_planned_smc"), _ob("bypass_planned_fl")),),
+          criterion=_crit_bypass, unavailable="the obstacle_bypass study's runs did not finish"),
 )
 
 

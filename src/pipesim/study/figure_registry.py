@@ -65,6 +65,10 @@ FIGURES: dict[str, FigureKind] = {k.name: k for k in (
     FigureKind("fl_error_split", f"{_F}:fig_fl_error_split",
                "FL's RMS errors with and without drag, paper and corrected internal models, against SMC"),
     FigureKind("fluid_input", f"{_F}:fig_fluid_input", "phi and T_m with and without flow, SMC", ("16",)),
+    FigureKind("bypass_wall", "pipesim.study.bypass_figures:fig_bypass_wall",
+               "unrolled wall: deposits, stator lines, planned and recorded rotor-wheel paths, fixed against planned"),
+    FigureKind("bypass_forces", "pipesim.study.bypass_figures:fig_bypass_forces",
+               "normal force of each wheel against time, fixed pitch against planned pitch"),
 )}
 
 #: The names a scenario may list in ``outputs.figures``.

@@ -45,7 +45,7 @@ from pipesim.study.scenarios import builtin_scenarios, load_scenario
 __all__ = ["reproduce", "STUDY_SCENARIOS"]
 
 #: The scenarios of the paper, in the order they are run.
-STUDY_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
+STUDY_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty", "obstacle_bypass")
 #: Work budget of one run (:func:`pipesim.simulate.simulate`'s ``step_budget``), full and ``quick``.
 #: Only the paper model under zero-order hold comes near it: LSODA needs about 9e5 right-hand-side
 #: evaluations per simulated second there (``lqr_noff_paper``), so 1e7 is about 2.5 s of that run

@@ -24,6 +24,9 @@ Steps (:data:`STEPS`):
     with no loads (Fig. 6), at 701 instants over ``[0, t_end]``. The result's ``x`` is the
     reference itself, ``u`` the inputs, ``z``, ``z_dot`` the reference's axial motion.
 
+``obstacle_bypass``, ``obstacle_bypass_stator`` (parts ``fixed_smc``, ``planned_smc``, ``planned_fl``)
+    A fixed-pitch robot against the planned pitch past wall deposits: see :mod:`pipesim.study.bypass`.
+
 The plants are imported when a step runs (the scenarios validate step names against
 :data:`STEPS` when they load).
 """
@@ -59,6 +62,12 @@ STEPS: dict[str, StepKind] = {k.name: k for k in (
              ("mujoco", "paper", "corrected")),
     StepKind("inverse_dynamics", "pipesim.study.steps:inverse_dynamics",
              "inverse-dynamics inputs along the reference, paper and corrected models", ("paper", "corrected")),
+    StepKind("obstacle_bypass", "pipesim.study.bypass:obstacle_bypass",
+             "fixed pitch (SMC) against the planned pitch (SMC, FL) past five deposits off the stator lines",
+             ("fixed_smc", "planned_smc", "planned_fl")),
+    StepKind("obstacle_bypass_stator", "pipesim.study.bypass:obstacle_bypass_stator",
+             "the same with a sixth deposit on a stator line (planned rotor, the stator wheel climbs)",
+             ("fixed_smc", "planned_smc", "planned_fl")),
 )}
 STEP_NAMES: tuple[str, ...] = tuple(STEPS)
 
