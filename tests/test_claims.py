@@ -213,7 +213,7 @@ def test_claim_without_runs_is_not_checkable(key):
 #: claims whose criterion judges a failed run itself (the run stopping is part of the physics)
 JUDGES_FAILURES = {"lqr_inputs": NOT_REPRODUCED, "lqr_alpha_error": NOT_REPRODUCED, "table2_lqr": NOT_REPRODUCED,
                    "fl_fails": REPRODUCED, "kinematics": REPRODUCED, "doa": NOT_REPRODUCED,
-                   "overdamped": NOT_CHECKABLE}
+                   "overdamped": NOT_CHECKABLE, "obstacle_bypass": NOT_REPRODUCED}
 
 
 def _all_failed(st: Study) -> Study:

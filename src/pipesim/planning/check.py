@@ -21,7 +21,8 @@ import numpy as np
 from pipesim.pipe import Pipe
 from pipesim.planning.geometry import N_WHEELS, WheelLayout, clearance
 
-__all__ = ["WheelClearance", "wheel_clearance", "ReferenceCheck", "check_reference", "recorded_clearance"]
+__all__ = ["WheelClearance", "wheel_clearance", "paths_clearance", "ReferenceCheck", "check_reference",
+           "recorded_clearance", "WHEEL_NAMES"]
 
 WHEEL_NAMES = tuple(f"rotor_{k}" for k in range(N_WHEELS)) + tuple(f"stator_{k}" for k in range(N_WHEELS))
 
@@ -131,13 +132,41 @@ def check_reference(reference, params, pipe, *, z_start: float = 0.0, t_end: flo
 
 
 def recorded_clearance(result, params, pipe) -> WheelClearance:
-    """Clearance of the wheels along a run's recorded ``z`` and ``phi`` (and the stator's roll if the
-    run recorded a ``stator_roll`` channel)."""
+    """Clearance of the wheels along a run's recorded paths: the plant's ``wheel_z_<wheel>`` and
+    ``wheel_angle_<wheel>`` channels where it records them (the MuJoCo plant: the wheel centres,
+    whose contact points share their axial position and azimuth), else the recorded ``z`` and
+    ``phi`` through the wheel layout (the analytic plant)."""
     pipe = Pipe.parse(pipe)
     layout = WheelLayout.of(params, pipe)
-    roll = None
     ch = getattr(result, "channels", None) or {}
-    if "stator_roll" in ch:
-        roll = np.asarray(ch["stator_roll"], dtype=float)
+    if all(f"wheel_z_{w}" in ch and f"wheel_angle_{w}" in ch for w in WHEEL_NAMES):
+        return paths_clearance(layout, pipe.deposits,
+                               np.stack([np.asarray(ch[f"wheel_z_{w}"], dtype=float) for w in WHEEL_NAMES], axis=1),
+                               np.stack([np.asarray(ch[f"wheel_angle_{w}"], dtype=float) for w in WHEEL_NAMES], axis=1))
     return wheel_clearance(layout, pipe.deposits, np.asarray(ch["z"], dtype=float),
-                           np.asarray(result.x[:, 0], dtype=float), stator_roll=roll)
+                           np.asarray(result.x[:, 0], dtype=float))
+
+
+def paths_clearance(layout: WheelLayout, deposits, z, theta) -> WheelClearance:
+    """Clearance of six wheel paths given directly: ``z``, ``theta`` of shape (n, 6) in the order
+    rotor_0..2, stator_0..2."""
+    z = np.asarray(z, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    D = len(deposits)
+    per = np.full((2 * N_WHEELS, D), math.inf)
+    idx = np.zeros((2 * N_WHEELS, D), dtype=int)
+    if D and z.shape[0]:
+        for off, rw in ((0, layout.wheel_radius), (N_WHEELS, layout.stator_wheel_radius)):
+            c = clearance(deposits, z[:, off:off + N_WHEELS], theta[:, off:off + N_WHEELS], layout.radius, rw)
+            am = c.argmin(axis=1)
+            for d in range(D):
+                for k in range(N_WHEELS):
+                    per[off + k, d] = c[d, am[d, k], k]
+                    idx[off + k, d] = am[d, k]
+    if D:
+        w, d = np.unravel_index(int(np.argmin(per)), per.shape)
+        minimum, wheel, dep = float(per[w, d]), WHEEL_NAMES[w], int(d)
+    else:
+        minimum, wheel, dep = math.inf, "", -1
+    return WheelClearance(per, idx, minimum, wheel, dep,
+                          {"rotor": (z[:, :N_WHEELS], theta[:, :N_WHEELS]), "stator": (z[:, N_WHEELS:], theta[:, N_WHEELS:])})

@@ -41,6 +41,7 @@ import numpy as np
 from pipesim.errors import ConfigError
 
 __all__ = ["Z_GOAL", "FIXED_ALPHA", "PLAN_OPTIONS", "PARTS", "bypass_pipe", "bypass_references", "outcomes",
+           "deposit_contacts",
            "obstacle_bypass", "obstacle_bypass_stator"]
 
 #: Goal of the stator origin [m] (the robot starts at z = 0).
@@ -115,7 +116,7 @@ def outcomes(result, params, pipe, reference, *, deposits_in_plant: bool) -> dic
     energy = float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t))) if t.size > 1 else 0.0
     summ = result.summary()
     events = list((result.manifest or {}).get("events", []))
-    contacts = [e for e in events if e.get("kind") == "deposit_contact"]
+    contacts = [e for e in events if e.get("kind") == "deposit_contact"] or deposit_contacts(result)
     normal = {k: float(np.max(np.abs(v))) for k, v in result.channels.items() if k.startswith("normal_force_")}
     planned = (getattr(reference, "plan", {}) or {}).get("check", {})
     return {
@@ -124,7 +125,7 @@ def outcomes(result, params, pipe, reference, *, deposits_in_plant: bool) -> dic
         "closest": {"wheel": wc.wheel, "deposit": wc.deposit, "clearance": wc.minimum},
         "planned_clearance_rotor": planned.get("rotor_clearance", math.nan),
         "overlaps": [{"wheel": w, "deposit": d, "clearance": c} for w, d, c in wc.touched()],
-        "contacts": len(contacts), "peak_contact_force": max((float(e.get("peak_force", 0.0)) for e in contacts),
+        "contacts": len(contacts), "contact_list": contacts[:50], "peak_contact_force": max((float(e.get("peak_force", 0.0)) for e in contacts),
                                                               default=math.nan),
         "climbs": sum(1 for e in events if e.get("kind") == "climb"),
         "stuck_events": sum(1 for e in events if e.get("kind") == "stuck"),
@@ -135,7 +136,31 @@ def outcomes(result, params, pipe, reference, *, deposits_in_plant: bool) -> dic
     }
 
 
-def _run_parts(step: str, base, t_end: float, *, wall_limit, metadata) -> dict[str, object]:
+def deposit_contacts(result) -> list[dict]:
+    """Wheel-deposit contacts from the plant's ``deposit_<wheel>`` and ``obstacle_force_<wheel>``
+    channels: one entry per uninterrupted contact of a wheel with a deposit (``wheel``, ``deposit``,
+    ``t`` its start [s], ``duration`` [s], ``peak_force`` [N]); empty if the plant records none."""
+    from pipesim.planning.check import WHEEL_NAMES
+
+    out = []
+    t = np.asarray(result.t)
+    for w in WHEEL_NAMES:
+        dep, force = result.channels.get(f"deposit_{w}"), result.channels.get(f"obstacle_force_{w}")
+        if dep is None or force is None:
+            continue
+        dep = np.asarray(dep).astype(int)
+        on = (dep >= 0) & (np.asarray(force) > 0)
+        key = np.where(on, dep, -1)
+        edges = np.nonzero(np.diff(np.concatenate([[-1], key, [-1]])))[0]
+        for a, b in zip(edges[:-1], edges[1:]):
+            if key[a] >= 0:
+                out.append({"kind": "deposit_contact", "wheel": w, "deposit": int(key[a]), "t": float(t[a]),
+                            "duration": float(t[min(b, t.size - 1)] - t[a]),
+                            "peak_force": float(np.max(np.asarray(force)[a:b]))})
+    return sorted(out, key=lambda e: e["t"])
+
+
+def _run_parts(step: str, base, t_end: float, *, wall_limit, step_budget, metadata) -> dict[str, object]:
     from pipesim.controllers import make_controller
     from pipesim.dynamics import make_model
     from pipesim.runs.execute import build_loads, build_params
@@ -155,7 +180,7 @@ def _run_parts(step: str, base, t_end: float, *, wall_limit, metadata) -> dict[s
         meta = dict(metadata or {}, part=part, pipe_with_deposits=pipe.as_dict(),
                     deposits_not_in_plant=why)
         horizon = math.floor(min(t_end, ref.t1) / base.control_dt + 1e-9) * base.control_dt   # whole intervals
-        res = simulate(plant, ctrl, ref, t_end=horizon, wall_limit=wall_limit,
+        res = simulate(plant, ctrl, ref, t_end=horizon, wall_limit=wall_limit, step_budget=step_budget,
                        alpha_margin=base.alpha_margin, metadata=meta)
         res = dataclasses.replace(res, manifest={**res.manifest, "bypass": outcomes(
             res, params, pipe, ref, deposits_in_plant=in_plant), "reference_plan": ref.plan})
@@ -163,13 +188,15 @@ def _run_parts(step: str, base, t_end: float, *, wall_limit, metadata) -> dict[s
     return out
 
 
-def obstacle_bypass(base, t_end: float, *, wall_limit: float | None = None,
+def obstacle_bypass(base, t_end: float, *, wall_limit: float | None = None, step_budget: int | None = None,
                     metadata: Mapping | None = None) -> dict[str, object]:
     """Parts :data:`PARTS` in the pipe of five deposits off the stator lines (see module docstring)."""
-    return _run_parts("obstacle_bypass", base, t_end, wall_limit=wall_limit, metadata=metadata)
+    return _run_parts("obstacle_bypass", base, t_end, wall_limit=wall_limit, step_budget=step_budget,
+                      metadata=metadata)
 
 
-def obstacle_bypass_stator(base, t_end: float, *, wall_limit: float | None = None,
+def obstacle_bypass_stator(base, t_end: float, *, wall_limit: float | None = None, step_budget: int | None = None,
                            metadata: Mapping | None = None) -> dict[str, object]:
     """Parts :data:`PARTS` with a sixth deposit on a stator line (planned with ``stator="climb"``)."""
-    return _run_parts("obstacle_bypass_stator", base, t_end, wall_limit=wall_limit, metadata=metadata)
+    return _run_parts("obstacle_bypass_stator", base, t_end, wall_limit=wall_limit, step_budget=step_budget,
+                      metadata=metadata)

@@ -68,7 +68,8 @@ def _draw_wall(ax, results, case, title):
             ax.add_patch(Ellipse((d.z, th), d.length + 2 * grow, d.width + 2 * grow / lay.radius, fill=False,
                                  ls="--", lw=0.5, ec="0.3", zorder=3))
             ax.annotate(str(i), (d.z, th + d.width / 2 + 0.08), ha="center", fontsize=7)
-    z_st = np.array([0.0, max(float(np.max(first.channels["z"])), 0.0)])
+    z_st = np.array([0.0, max(max(float(np.max(r.channels["z"])) for p, *_ in _RUNS
+                                  if (r := results.get(f"{case}_{p}")) is not None), 0.0)])
     for k, off in enumerate(lay.offsets):
         ax.plot(z_st, [off, off], color="0.35", lw=3.0, alpha=0.5, solid_capstyle="butt",
                 label="stator wheel lines (swept)" if k == 0 else None)
@@ -79,7 +80,11 @@ def _draw_wall(ax, results, case, title):
             continue
         z = np.asarray(res.channels["z"]) + lay.ring_spacing
         for k, off in enumerate(lay.offsets):
-            zz, th = _wrapped(z, res.x[:, 0] + off)
+            if f"wheel_z_rotor_{k}" in res.channels:      # the plant's recorded wheel centres
+                zz, th = _wrapped(np.asarray(res.channels[f"wheel_z_rotor_{k}"]),
+                                  np.asarray(res.channels[f"wheel_angle_rotor_{k}"]))
+            else:
+                zz, th = _wrapped(z, res.x[:, 0] + off)
             ax.plot(zz, th, color=color, ls=ls, lw=1.6 if part == "planned_smc" else 1.1, zorder=2,
                     label=label if k == 0 else None)
         if part in ("fixed_smc", "planned_smc"):
@@ -111,7 +116,8 @@ def fig_bypass_wall(scenario, results, out_dir):
 
 
 def fig_bypass_forces(scenario, results, out_dir):
-    """Normal force of each wheel against time: fixed pitch and planned pitch (SMC), both cases."""
+    """Normal force of each wheel on the wall against time (dotted: on a deposit), fixed pitch and
+    planned pitch (SMC), both cases."""
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
         for col, case in enumerate(("bypass", "bypass_stator")):
@@ -124,13 +130,22 @@ def fig_bypass_forces(scenario, results, out_dir):
                 for w in ("rotor_0", "rotor_1", "rotor_2", "stator_0", "stator_1", "stator_2"):
                     ch = res.channels.get(f"normal_force_{w}")
                     if ch is not None:
-                        ax.plot(res.t, ch, lw=0.9, ls="-" if w.startswith("rotor") else "--", label=w)
+                        line, = ax.plot(res.t, ch, lw=0.9, ls="-" if w.startswith("rotor") else "--", label=w)
+                        ob = res.channels.get(f"obstacle_force_{w}")
+                        if ob is not None and np.any(ob > 0):
+                            ax.plot(res.t, ob, lw=1.4, ls=":", color=line.get_color(), label=f"{w} on a deposit")
+                if not res.ok:
+                    ax.axvline(res.failure_time, color="k", lw=0.8)
+                    ax.annotate(f"stops: {res.failure_cause}", (res.failure_time, 0.5), xycoords=("data", "axes fraction"),
+                                fontsize=7, rotation=90, ha="right")
                 b = res.manifest.get("bypass", {})
                 note = "" if b.get("deposits_in_plant", True) else " (plant without deposits)"
                 ax.set_title(f"{dict(_CASES)[case]}: {label}{note}")
                 ax.set_ylabel("normal force [N]")
         for ax in axes[-1]:
             ax.set_xlabel("t [s]")
-        axes[0, 0].legend(ncol=2, fontsize=6)
+        for ax in axes.ravel():
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(ncol=2, fontsize=6)
         fig.suptitle(f"{scenario.title}: wheel normal forces")
         return _save(fig, out_dir, f"{scenario.name}_bypass_forces")

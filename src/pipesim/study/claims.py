@@ -717,7 +717,7 @@ def _bypass_text(r) -> str:
     hit = sorted({o["deposit"] for o in b["overlaps"] if o["wheel"].startswith("rotor")})
     where = "deposits in the plant" if b["deposits_in_plant"] else "plant without deposits: geometric overlaps"
     contacts = f", {b['contacts']} contact events (peak {_f(b['peak_contact_force'], 'N')})" if b["contacts"] else ""
-    return (f"recorded rotor clearance {_f(1e3 * b['recorded_clearance_rotor'], 'mm')} (planned "
+    return (f"recorded rotor clearance {_f(1e3 * b['recorded_clearance_rotor'], 'mm')} (reference "
             f"{_f(1e3 * b['planned_clearance_rotor'], 'mm')}), rotor overlaps with deposits {hit or 'none'}{contacts}, "
             f"time to goal {_f(b['time_to_goal'], 's')}, energy {_f(b['energy'], 'J')} ({where})")
 
@@ -728,16 +728,19 @@ def _crit_bypass(groups, s):
     hits = sorted({o["deposit"] for o in bf["overlaps"] if o["wheel"].startswith("rotor")})
     hit = bool(hits) or bf["contacts"] > 0
     keeps = [b["recorded_clearance_rotor"] >= _BYPASS_HALF * b["planned_clearance_rotor"] > 0 for b in (bs, bl)]
-    goal = all(math.isfinite(b["time_to_goal"]) for b in (bs, bl))
+    goal = smc.ok and fl.ok and all(math.isfinite(b["time_to_goal"]) for b in (bs, bl))
+    fate = (f"stops at t = {fixed.failure_time:.3g} s ({fixed.failure_message})" if not fixed.ok else
+            f"reaches the goal in {bf['time_to_goal']:.3g} s" if math.isfinite(bf["time_to_goal"]) else
+            "does not reach the goal")
     where = ("with the deposits as collision geometry in the MuJoCo plant" if bf["deposits_in_plant"] else
              "measured as overlaps of the recorded wheel paths with the deposits' footprints (the plant ran without "
              "the deposits: it does not represent them)")
     return hit and all(keeps) and goal, (
-        f"the fixed pitch's rotor wheels hit deposits {hits} (smallest clearance "
+        f"the fixed pitch's rotor wheels hit deposits {hits} ({bf['contacts']} contact(s) recorded, smallest clearance "
         f"{1e3 * bf['recorded_clearance_rotor']:.3g} mm); along the planned pitch the recorded rotor paths keep "
         f"{1e3 * bs['recorded_clearance_rotor']:.3g} mm (SMC) and {1e3 * bl['recorded_clearance_rotor']:.3g} mm (FL) "
         f"against {1e3 * bs['planned_clearance_rotor']:.3g} mm planned, and reach the goal in "
-        f"{bs['time_to_goal']:.3g} s and {bl['time_to_goal']:.3g} s (fixed pitch {bf['time_to_goal']:.3g} s); "
+        f"{bs['time_to_goal']:.3g} s and {bl['time_to_goal']:.3g} s; the fixed-pitch robot {fate}; "
         f"criterion: the fixed pitch hits one or more deposits, both planned runs keep half the planned clearance "
         f"and reach the goal; {where}.")
 
@@ -862,7 +865,8 @@ CLAIMS: tuple[Claim, ...] = (
             Show("planned, SMC", (_ob("bypass_planned_smc"),), _bypass_text),
             Show("planned, FL", (_ob("bypass_planned_fl"),), _bypass_text))),
           judged=((_ob("bypass_fixed_smc"), _ob("bypass_planned_smc"), _ob("bypass_planned_fl")),),
-          criterion=_crit_bypass, unavailable="the obstacle_bypass study's runs did not finish"),
+          criterion=_crit_bypass, judge_on="recorded",
+          unavailable="the obstacle_bypass study's runs did not run"),
 )
 
 
