@@ -33,7 +33,7 @@ def test_a_step_is_parsed_with_its_quick_horizon():
 
 @pytest.mark.parametrize("validation, match", [
     ([{"id": "v", "step": "nope", "base": "a"}], r"validation 'v': key 'step' must be one of steered_comparison, "
-                                                 r"inverse_dynamics, got 'nope'"),
+                                                 r"inverse_dynamics, obstacle_bypass, obstacle_bypass_stator, got 'nope'"),
     ([{"id": "v", "step": "inverse_dynamics", "base": "zz"}], r"validation 'v': key 'base' must name a run, got 'zz'"),
     ([{"id": "v", "step": "inverse_dynamics", "base": "a", "colour": 1}], r"validation 'v': key 'colour' is unknown"),
     ([{"id": "V!", "step": "inverse_dynamics", "base": "a"}], r"validation\[0\] key 'id' must be a lower-case slug"),
