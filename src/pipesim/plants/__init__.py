@@ -62,6 +62,10 @@ PLANTS = Registry.of("plant", [
         Option("slip_time", "positive", 0.02, "time a slip must last to stop the run [s]"),
         Option("settle_time", "positive", 0.03, "time after start before failures are checked [s]"),
         Option("contact", "object", None, "pipesim.multibody.mjcf.ContactSettings (Python only)"),
+        Option("impratio", "positive", None, "MuJoCo's friction-to-normal impedance ratio (default 100; "
+               "1e4 holds a robot still: creep < 0.04 mm/s at alpha <= 1.2)"),
+        Option("whirl_amplitude", "positive", None, "stator offset-and-tilt amplitude [m] beyond which a "
+               "growing whirl is the cause 'unstable' (default 4 % of F_N / k)"),
     )),
 ])
 PLANT_NAMES = PLANTS.names

@@ -61,6 +61,7 @@ Failure detection (after every control interval; each raises
 from __future__ import annotations
 
 import cmath
+import dataclasses
 import math
 from typing import Sequence
 
@@ -118,6 +119,11 @@ class MujocoPlant(Plant):
         When the loads are recomputed.
     contact : ContactSettings, optional
         Contact and equality-constraint softness.
+    impratio : float, optional
+        Overrides ``contact.impratio`` (default 100). MuJoCo's friction creeps like a viscous
+        law whose coefficient grows in proportion to ``impratio``: a robot held by its holding
+        torque slides down 0.12-3.1 mm/s (``alpha`` 0-1.2) at 100, 0.001-0.037 mm/s at 1e4
+        (``docs/holding.md``); the stability study's numbers are for 100.
     actuator_limits : (T_m_max, T_s_max), optional
         Symmetric motor limits [N m]; default none.
     check_failures : bool
@@ -159,6 +165,7 @@ class MujocoPlant(Plant):
         wall_normal: str = "leg",
         load_update: str = "interval",
         contact: ContactSettings | None = None,
+        impratio: float | None = None,
         actuator_limits: tuple[float, float] | None = None,
         check_failures: bool = True,
         lost_wall_fraction: float = 0.05,
@@ -211,6 +218,9 @@ class MujocoPlant(Plant):
         self.load_update = load_update
         self._native_interval = wall_update == "native" and load_update == "interval"
         self.contact = contact or ContactSettings()
+        if impratio is not None:
+            self.contact = dataclasses.replace(
+                self.contact, impratio=check_number(impratio, "MujocoPlant(impratio=...)", positive=True))
         self.check_failures = bool(check_failures)
         self.lost_wall_fraction = float(lost_wall_fraction)
         self.slip_abs = float(slip_abs)
