@@ -111,6 +111,6 @@ def _cmd_plan(args) -> int:
     for c in pl["climbs"]:
         print(f"to climb: {describe_deposit(pipe, c['deposit'])} on {c['wheel']}'s line "
               f"(clearance {1e3 * c['clearance']:.3g} mm)")
-    print(f"run it: pipesim run --params {args.params} --pipe {pipe.name} --reference {out} --t-end {ref.t1:.6g}"
-          + (" (a plant that represents deposits takes --pipe FILE.toml)" if pipe.deposits else ""))
+    plant = " --plant mujoco" if pipe.features() else ""     # the analytic plant refuses deposits
+    print(f"run it: pipesim run --params {args.params}{plant} --pipe {args.pipe} --reference {out} --t-end {ref.t1:.6g}")
     return 0

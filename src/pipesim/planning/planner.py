@@ -331,11 +331,13 @@ def plan_pitch(params: RobotParams, pipe, z_start: float, z_goal: float, **optio
     blocks = _stator_blocks(layout, pipe, min(z0, z1), max(z0, z1), c_req)
     climbs = []
     if blocks:
-        names = "; ".join(f"{describe_deposit(pipe, d)} is {1e3 * c:.3g} mm from stator wheel {k}'s line "
+        names = "; ".join(f"{describe_deposit(pipe, d)} lies on stator wheel {k}'s line (azimuth "
+                          f"{2 * math.pi * k / 3:.4g} rad): the wheel would overlap it by {-1e3 * c:.3g} mm" if c < 0 else
+                          f"{describe_deposit(pipe, d)} is {1e3 * c:.3g} mm from stator wheel {k}'s line "
                           f"(azimuth {2 * math.pi * k / 3:.4g} rad)" for d, c, k in blocks)
         if o["stator"] == "refuse":
             raise PlanInfeasible(
-                f"no reference avoids every deposit: {names}, closer than the clearance {1e3 * c_req:g} mm; the "
+                f"no reference avoids every deposit: {names} (clearance {1e3 * c_req:g} mm); the "
                 f"stator wheels keep their azimuths, so steering cannot avoid it: the legs must climb it "
                 f"(plan with stator='climb', pipesim plan --stator climb) or the robot must roll its stator", blocking=[d for d, _, _ in blocks],
                 reason="stator_line")
