@@ -15,7 +15,7 @@ from matplotlib.patches import Ellipse, Rectangle  # noqa: E402
 
 from pipesim.study.figures import STYLE, _save  # noqa: E402
 
-__all__ = ["fig_bypass_wall", "fig_bypass_forces"]
+__all__ = ["fig_bypass_wall", "fig_bypass_forces", "fig_bypass_3d"]
 
 _CASES = (("bypass", "five deposits off the stator lines"), ("bypass_stator", "a sixth on stator wheel 1's line"))
 _RUNS = (("fixed_smc", "fixed pitch 0.5 rad, SMC (recorded)", "tab:red", "-"),
@@ -149,3 +149,54 @@ def fig_bypass_forces(scenario, results, out_dir):
                 ax.legend(ncol=2, fontsize=6)
         fig.suptitle(f"{scenario.title}: wheel normal forces")
         return _save(fig, out_dir, f"{scenario.name}_bypass_forces")
+
+
+def fig_bypass_3d(scenario, results, out_dir):
+    """3-D view of the first case: the pipe wall (wireframe), the deposits (surface patches of their
+    footprints, drawn at their height), the recorded rotor-wheel paths of the fixed and planned runs."""
+    from pipesim.planning.geometry import WheelLayout
+
+    with plt.rc_context(STYLE):
+        fig = plt.figure(figsize=(6.5, 7))
+        ax = fig.add_subplot(projection="3d")
+        first = next((r for p, *_ in _RUNS if (r := results.get(f"bypass_{p}")) is not None), None)
+        if first is None:
+            ax.set_title("obstacle bypass: not run")
+            return _save(fig, out_dir, f"{scenario.name}_bypass_3d")
+        params, pipe = _context(first)
+        lay = WheelLayout.of(params, pipe)
+        R = lay.radius
+        zz = np.linspace(0.0, 0.6, 13)
+        tt = np.linspace(0, 2 * math.pi, 49)
+        T, Z = np.meshgrid(tt, zz)
+        ax.plot_wireframe(R * np.cos(T), R * np.sin(T), Z, color="0.8", lw=0.3)
+        for d in pipe.deposits:
+            u = np.linspace(-1, 1, 9)
+            U, V = np.meshgrid(u, u)
+            th, z = d.angle + V * d.width / 2, d.z + U * d.length / 2
+            inside = np.ones_like(U, dtype=bool) if d.shape == "box" else (U ** 2 + V ** 2 <= 1.0)
+            rr = np.where(inside, R - d.height, np.nan)
+            ax.plot_surface(rr * np.cos(th), rr * np.sin(th), z, color="0.35", shade=True)
+        for part, label, color, ls in _RUNS:
+            res = results.get(f"bypass_{part}")
+            if res is None:
+                continue
+            for k in range(3):
+                if f"wheel_z_rotor_{k}" in res.channels:
+                    z, th = res.channels[f"wheel_z_rotor_{k}"], res.channels[f"wheel_angle_rotor_{k}"]
+                else:
+                    z, th = res.channels["z"] + lay.ring_spacing, res.x[:, 0] + lay.offsets[k]
+                ax.plot(R * np.cos(th), R * np.sin(th), z, color=color, ls=ls, lw=1.2, label=label if k == 0 else None)
+        for k, off in enumerate(lay.offsets):
+            zs = np.array([0.0, max(float(np.max(r.channels["z"])) for p, *_ in _RUNS
+                                    if (r := results.get(f"bypass_{p}")) is not None)])
+            ax.plot(R * np.cos([off, off]), R * np.sin([off, off]), zs, color="0.35", lw=3, alpha=0.6,
+                    label="stator wheel lines (swept)" if k == 0 else None)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        ax.set_box_aspect((1, 1, 0.6 / (2 * R)))
+        ax.view_init(elev=15, azim=-60)
+        ax.legend(loc="upper left", fontsize=6)
+        ax.set_title("obstacle bypass: recorded rotor-wheel paths and the five deposits (3-D)", fontsize=8)
+        return _save(fig, out_dir, f"{scenario.name}_bypass_3d")

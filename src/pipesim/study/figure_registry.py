@@ -69,6 +69,8 @@ FIGURES: dict[str, FigureKind] = {k.name: k for k in (
                "unrolled wall: deposits, stator lines, planned and recorded rotor-wheel paths, fixed against planned"),
     FigureKind("bypass_forces", "pipesim.study.bypass_figures:fig_bypass_forces",
                "normal force of each wheel against time, fixed pitch against planned pitch"),
+    FigureKind("bypass_3d", "pipesim.study.bypass_figures:fig_bypass_3d",
+               "3-D view of the pipe wall, the deposits and the recorded rotor-wheel paths"),
 )}
 
 #: The names a scenario may list in ``outputs.figures``.
