@@ -28,12 +28,17 @@ def test_every_kind_names_a_drawing_function(name):
 
 
 def test_every_drawing_function_is_registered():
-    """No figure function of the drawing module is left out of the registry."""
-    from pipesim.study import figures
+    """No figure function of a drawing module is left out of the registry."""
+    import importlib
 
-    drawn = {n for n, f in vars(figures).items() if n.startswith("fig_") and callable(f)}
-    registered = {FIGURES[k].function.partition(":")[2] for k in FIGURE_KINDS}
-    assert drawn == registered
+    modules = {FIGURES[k].function.partition(":")[0] for k in FIGURE_KINDS} | {"pipesim.study.figures"}
+    for name in modules:
+        mod = importlib.import_module(name)
+        drawn = {n for n, f in vars(mod).items() if n.startswith("fig_") and callable(f)
+                 and getattr(f, "__module__", "") == name}
+        registered = {FIGURES[k].function.partition(":")[2] for k in FIGURE_KINDS
+                      if FIGURES[k].function.partition(":")[0] == name}
+        assert drawn == registered, name
 
 
 def test_unknown_kind_is_refused_by_name():
