@@ -423,6 +423,7 @@ class MujocoPlant(Plant):
         self._counter_end = self._ud[self._counter]   # the callback's count the next step starts from
         self._slip_since = None
         self._whirl_since, self._whirl_info, self._whirl_samples = None, None, []
+        self.whirl_growth = math.nan   # [1/s] fitted when a run ends as "unstable"
         self._whirl_countdown = self._whirl_every
         self._failed = None
 
@@ -736,6 +737,7 @@ class MujocoPlant(Plant):
             # sag and the start-up transients (Table 3, 20 rad/s: 9.39 1/s; linearisation 9.37)
             self._sample_whirl()
             growth, span = self._whirl_growth(2.0)
+            self.whirl_growth = growth
             self._fail(f"unstable: the stator's offset and tilt grew at {growth:.3g} 1/s (fit over {span:.2f} s) "
                        f"beyond {self.whirl_amplitude * 1e3:.3g} mm at t = {whirl:.4f} s; then {msg}", "unstable")
         if cause == "lost_wall" and slip is not None:

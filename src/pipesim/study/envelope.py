@@ -1,0 +1,91 @@
+"""The MuJoCo plant's operating envelope: does a held screw motion stay on the wall for 5 s?
+
+At each operating point (rotor speed ``omega`` [rad/s], ``alpha`` [rad], pipe, gravity on) the
+plant and the corrected model run the same loop (a PI speed loop on the corrected model,
+``T_m = h_phi + m_phi (50 e + 600 int e)``, ``e = omega - phi_dot``, as
+:func:`pipesim.stability.measured.plant_hold`, and the steering hold
+:class:`~pipesim.controllers.steering.SteeringHold`), started from the same state on the axis.
+Recorded: whether MuJoCo ran to the end, else the failure's time and cause (``unstable``,
+``slip``, ``lost_wall``, ``diverged``: :mod:`pipesim.plants.mujoco_plant`); where it ran to the
+end, the relative RMS differences of ``z`` and ``phi_dot`` against the model; for ``unstable``
+the growth rate the plant fitted to its whirl; the growth rate the
+rolling model predicts, without creep (``Re kappa(alpha) omega``) and with MuJoCo's creep
+(:func:`pipesim.stability.analysis.stability`); CPU seconds of the point.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from pipesim.controllers.steering import SteeringHold
+from pipesim.errors import SimulationFailure
+from pipesim.params import RobotParams
+from pipesim.plants import make_plant
+
+__all__ = ["hold_run", "envelope_point"]
+
+_KP, _KI = 50.0, 600.0   # the PI speed loop of plant_hold [1/s, 1/s^2]
+
+
+def hold_run(plant, omega: float, alpha: float, t_end: float) -> dict:
+    """Hold ``omega`` and ``alpha`` on ``plant`` for ``t_end`` s from ``(0, omega, alpha, 0)``.
+
+    Returns ``t`` (n,), ``phi_dot``, ``z`` [m] up to the end or the failure, and ``failure``
+    (``None`` or the :class:`~pipesim.errors.SimulationFailure`)."""
+    cm = plant.analytic if hasattr(plant, "analytic") else plant.model
+    steer = SteeringHold(cm)
+    ref = np.array([0.0, 0.0, 0.0, alpha, 0.0, 0.0])
+    plant.reset(np.array([0.0, omega, alpha, 0.0]))
+    dt = plant.control_dt
+    n = int(round(t_end / dt))
+    t, phid, z = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    integ = 0.0
+    failure = None
+    try:
+        for k in range(n):
+            x = plant.state
+            e = omega - x[1]
+            integ += e * dt
+            m_phi, _, h_phi, _ = cm.terms_scalar(x[1], x[2], x[3])
+            plant.step((h_phi + m_phi * (_KP * e + _KI * integ), steer(plant.t, x, ref)[1]))
+            xs, zk, _, _ = plant.sample()
+            t[k], phid[k], z[k] = plant.t, xs[1], zk
+    except SimulationFailure as exc:
+        failure = exc
+    ok = np.isfinite(t)
+    return {"t": t[ok], "phi_dot": phid[ok], "z": z[ok], "failure": failure}
+
+
+def _rrms(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((a - b) ** 2)) / max(np.sqrt(np.mean(b ** 2)), 1e-300))
+
+
+def envelope_point(params: RobotParams, omega: float, alpha: float, pipe: str, *, t_end: float = 5.0,
+                   creep_prediction: bool = True) -> dict:
+    """One operating point of the envelope (module docstring), gravity on."""
+    from pipesim.stability.analysis import stability
+
+    c0 = time.process_time()
+    plant = make_plant("mujoco", params, pipe=pipe, gravity=True)
+    mj = hold_run(plant, omega, alpha, t_end)
+    an = hold_run(make_plant("analytic", params, pipe=pipe, gravity=True), omega, alpha, t_end)
+    fail = mj["failure"]
+    row = {"params": params.name, "pipe": pipe, "omega": omega, "alpha": alpha,
+           "on_wall": fail is None, "failure_time": np.nan if fail is None else float(fail.time),
+           "cause": "" if fail is None else fail.cause, "message": "" if fail is None else str(fail),
+           "growth_measured": float(plant.whirl_growth), "z_rrms": np.nan, "phi_dot_rrms": np.nan}
+    if fail is None:
+        n = min(len(mj["t"]), len(an["t"]))
+        row["z_rrms"] = _rrms(mj["z"][:n], an["z"][:n])
+        row["phi_dot_rrms"] = _rrms(mj["phi_dot"][:n], an["phi_dot"][:n])
+    row["growth_rolling"] = stability(params, omega, alpha, plant="model").largest_growth
+    row["growth_creep"] = np.nan
+    if creep_prediction:
+        try:   # reads MuJoCo's creep coefficients at the steady motion, refused if not reached in 0.1 s
+            row["growth_creep"] = stability(params, omega, alpha, plant="model", creep="mujoco").largest_growth
+        except ValueError:
+            pass
+    row["cpu"] = time.process_time() - c0
+    return row
