@@ -9,9 +9,10 @@ extra              packages               needed for
 ``derivation``     sympy                  :mod:`pipesim.dynamics.derivation` (Kane's method)
 ``video``          trimesh, imageio-ffmpeg  ``pipesim video`` / ``reproduce --videos``: the pipe
                                           shell in the picture and the MP4 encoder
+``cluster``        dask[distributed]      ``pipesim sweep --scheduler local|ADDRESS`` (Dask)
 =================  =====================  ======================================================
 
-The ``test`` extra installs both, so the test suite runs every test.
+The ``test`` extra installs all of them, so the test suite runs every test.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ EXTRAS = {
     "sympy": ("sympy", "derivation"),
     "trimesh": ("trimesh", "video"),
     "imageio_ffmpeg": ("imageio-ffmpeg", "video"),
+    "distributed": ("dask[distributed]", "cluster"),
 }
 
 

@@ -425,7 +425,14 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     ``x0`` (nb, 4); the plant must accept batches (``AnalyticPlant`` with ``rk4``) and the
     controller is called with ``x`` (nb, 4) and the reference sample (6,). Same loop, limits,
     recording and hooks (``wall_limit``, ``progress``, ``observers``, Ctrl-C) as
-    :func:`simulate`; a failure or an interruption stops the whole batch.
+    :func:`simulate`.
+
+    A member that fails (its state diverges or reaches the singular limit, its controller output
+    becomes non-finite) is frozen and the others go on: its own status, failure time and cause are
+    in ``member_status``, ``member_failure_time``, ``member_failure_cause``, its rows after the
+    failure are NaN and ``member_rows`` counts the rows it computed (as :func:`simulate` would
+    keep). The batch's ``status`` is ``"failed"`` if any member failed; the wall-time limit and
+    Ctrl-C stop every member still running.
     """
     t_end, t0, _, alpha_margin = _checked_arguments("simulate_batch", plant, controller, reference, t_end=t_end,
                                                     t0=t0, z0=0.0, alpha_margin=alpha_margin)  # z0 may be (nb,)
@@ -443,10 +450,25 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
     nb = x0.shape[0]
-    X = np.empty((n + 1, nb, 4))
-    U = np.empty((n + 1, nb, 2))
-    Z = np.empty((n + 1, nb))
-    FD = np.empty((n + 1, nb))
+    X = np.full((n + 1, nb, 4), np.nan)
+    U = np.full((n + 1, nb, 2), np.nan)
+    Z = np.full((n + 1, nb), np.nan)
+    ZD = np.full((n + 1, nb), np.nan)
+    FD = np.full((n + 1, nb), np.nan)
+    rows = np.zeros(nb, dtype=int)          # rows computed by each member
+    alive = np.ones(nb, dtype=bool)
+    m_status = ["ok"] * nb
+    m_time = np.full(nb, np.nan)
+    m_cause = [""] * nb
+    freeze = getattr(plant, "freeze", None)
+    take_faults = getattr(plant, "take_faults", None)
+
+    def fail(idx, when, cause, status="failed"):
+        for i in np.atleast_1d(idx):
+            if alive[i]:
+                alive[i] = False
+                m_status[i], m_time[i], m_cause[i] = status, float(when), cause
+
     status, f_time, f_cause = "ok", None, ""
     m = 0                                   # complete rows
     tk = t0
@@ -457,28 +479,48 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
         for k in range(n + 1):
             tk = ts[k]
             x = plant.state
-            X[k] = x
             ch = plant.channels()
-            Z[k] = ch["z"]
-            FD[k] = ch["drag_force"]
-            u = controller(ts[k], x, refs[k])
+            with np.errstate(all="ignore"):
+                u = np.asarray(controller(ts[k], x, refs[k]), dtype=float)
             if lim is not None:
                 u = np.clip(u, -np.asarray(lim), np.asarray(lim))
-            U[k] = u
+            X[k, alive] = x[alive]
+            Z[k, alive] = ch["z"][alive]
+            ZD[k, alive] = ch["z_dot"][alive]
+            FD[k, alive] = np.broadcast_to(ch["drag_force"], (nb,))[alive]
+            U[k, alive] = np.broadcast_to(u, (nb, 2))[alive]
+            rows[alive] += 1
             m = k + 1
             if hooks is not None:
                 hooks.at(k)
             if k == n:
                 break
+            bad = alive & ~np.all(np.isfinite(np.broadcast_to(u, (nb, 2))), axis=1)
+            if bad.any():
+                fail(np.flatnonzero(bad), tk, "non-finite controller output")
+                if freeze is None:
+                    raise SimulationFailure(f"controller output became non-finite at t = {tk:.6g} s",
+                                            time=float(tk), cause="non-finite controller output")
+                freeze(bad)
+            if not alive.any():
+                break
             plant.step(u)
+            for idx, when, cause in (take_faults() if take_faults is not None else ()):
+                fail(idx, when, cause)
     except SimulationFailure as exc:
         status, f_time, f_cause = "failed", exc.time if exc.time is not None else float(tk), exc.cause
+        fail(np.flatnonzero(alive), f_time, f_cause)
     except KeyboardInterrupt:
         status, f_time, f_cause = "interrupted", float(tk), INTERRUPTED_CAUSE
+        fail(np.flatnonzero(alive), f_time, f_cause, status="interrupted")
     finally:
         if hooks is not None:
             hooks.close()
+    if status == "ok" and not all(s == "ok" for s in m_status):
+        first = int(np.nanargmin(np.where(np.isfinite(m_time), m_time, np.inf)))
+        status, f_time, f_cause = "failed", float(m_time[first]), m_cause[first]
     wall = time.perf_counter() - wall0
     return BatchResult(t=ts[:m].copy(), x=X[:m], u=U[:m], ref=refs[:m].copy(),
-                       channels={"z": Z[:m], "drag_force": FD[:m]}, status=status, failure_time=f_time,
-                       failure_cause=f_cause, wall_time=wall)
+                       channels={"z": Z[:m], "z_dot": ZD[:m], "drag_force": FD[:m]}, status=status,
+                       failure_time=f_time, failure_cause=f_cause, wall_time=wall, member_status=tuple(m_status),
+                       member_failure_time=m_time, member_failure_cause=tuple(m_cause), member_rows=rows)

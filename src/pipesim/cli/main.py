@@ -184,11 +184,12 @@ def build_parser() -> argparse.ArgumentParser:
       help="start from a scenario's run (NAME or FILE.toml; see pipesim scenarios); typed flags replace its keys")
     a("--run", default=None, help="with --scenario: index or id of the scenario's run (default 0)")
     a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
-    from pipesim.cli import plan as cli_plan, stability as cli_stability, study as cli_study
+    from pipesim.cli import plan as cli_plan, stability as cli_stability, study as cli_study, sweep as cli_sweep
 
     cli_study.register(sub)
     cli_stability.register(sub)
     cli_plan.register(sub)
+    cli_sweep.register(sub)
     return parser
 
 

@@ -26,7 +26,9 @@ poorly (the hold cannot cancel a 20 kHz mode). With :meth:`AnalyticPlant.step_fe
 model cancels the coupling at every stage and either integrator is fast.
 
 The run fails (:class:`~pipesim.errors.SimulationFailure`) when the state stops being finite or
-``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity).
+``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity). In a
+batch such a member is frozen at its last state and reported by :meth:`AnalyticPlant.take_faults`;
+the other members go on.
 """
 
 from __future__ import annotations
@@ -110,6 +112,8 @@ class AnalyticPlant(Plant):
         self._yb: list[np.ndarray] = []
         self._y: list[float] | np.ndarray = [0.0] * 5
         self._batch = False
+        self._frozen = np.zeros(0, dtype=bool)
+        self._faults: list[tuple[np.ndarray, float, str]] = []
         self._t = 0.0
         self._k = 0
         self._t0 = 0.0
@@ -133,6 +137,8 @@ class AnalyticPlant(Plant):
                 raise ConfigError(f"a batch of states needs integrator 'rk4', got {self.integrator!r}")
             z = np.broadcast_to(np.asarray(z0, dtype=float), (x0.shape[0],))
             self._yb = [np.ascontiguousarray(x0[:, j]) for j in range(4)] + [z.copy()]
+            self._frozen = np.zeros(x0.shape[0], dtype=bool)
+            self._faults = []
         else:
             self._y = [*map(float, x0), float(z0)]
         self._t0 = float(t0)
@@ -186,13 +192,8 @@ class AnalyticPlant(Plant):
 
     def step(self, u) -> None:
         if self._batch:
-            ub = np.asarray(u, dtype=float)
-
-            def integrate(t0):
-                with np.errstate(all="ignore"):
-                    self._yb = self._rk4_batch(ub, t0)
-                ok = all(bool(np.all(np.isfinite(v))) for v in self._yb)
-                return ok, float(np.max(np.abs(self._yb[2]))) if ok else float("nan")
+            self._step_batch(u)
+            return
         else:
             u0, u1 = float(u[0]), float(u[1])
 
@@ -203,6 +204,44 @@ class AnalyticPlant(Plant):
         if self.integrator == "rk4":
             self.work += 4 * self.substeps
         self._advance(integrate)
+
+    def _step_batch(self, u) -> None:
+        """One interval of the batch; a member that diverges or reaches the singular limit is
+        frozen at its last state and reported by :meth:`take_faults`, the others go on."""
+        t0 = self._t
+        ub = np.array(np.broadcast_to(np.asarray(u, dtype=float), (self._yb[1].shape[0], 2)))
+        frozen = self._frozen
+        ub[frozen] = 0.0                       # a frozen member's input may be NaN: keep the arithmetic quiet
+        old = self._yb
+        with np.errstate(all="ignore"):
+            new = self._rk4_batch(ub, t0)
+        self._k += 1
+        self._t = self._t0 + self._k * self.control_dt
+        finite = np.logical_and.reduce([np.isfinite(v) for v in new])
+        singular = finite & (np.abs(new[2]) >= self.alpha_limit)
+        for mask, when, cause in ((~finite & ~frozen, t0, "non-finite state (divergence)"),
+                                  (singular & ~frozen, self._t, "alpha reached the singular limit")):
+            if mask.any():
+                self._faults.append((np.flatnonzero(mask), float(when), cause))
+        keep = frozen | ~finite | singular
+        if keep.any():
+            new = [np.where(keep, o, v) for o, v in zip(old, new)]
+            self._frozen = keep
+        self._yb = new
+
+    def freeze(self, members) -> None:
+        """Stop advancing the batch members ``members`` (a bool mask (n,) or indices): their state
+        stays as it is (used when their controller output became non-finite)."""
+        if not self._batch:
+            raise ConfigError("freeze() applies to a batch of states")
+        self._frozen = self._frozen.copy()
+        self._frozen[members] = True
+
+    def take_faults(self) -> list[tuple[np.ndarray, float, str]]:
+        """``[(member indices, time [s], cause), ...]`` of the batch members that failed since the
+        last call (each member once: it is frozen from then on)."""
+        out, self._faults = self._faults, []
+        return out
 
     def step_feedback(self, law) -> None:
         """Advance one control interval with the input re-evaluated at every integrator stage.

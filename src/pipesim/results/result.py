@@ -186,10 +186,30 @@ class BatchResult:
     failure_time: float | None = None
     failure_cause: str = ""
     wall_time: float = 0.0
+    #: Each member's status, failure time [s] (NaN if ok), cause and number of rows computed;
+    #: a failed member's rows after its failure are NaN.
+    member_status: tuple[str, ...] = ()
+    member_failure_time: np.ndarray | None = None
+    member_failure_cause: tuple[str, ...] = ()
+    member_rows: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    def member(self, i: int, manifest: Mapping[str, Any] | None = None) -> Result:
+        """Member ``i`` as a :class:`Result` of the rows it computed (no saturation flags)."""
+        n = int(self.member_rows[i]) if self.member_rows is not None else len(self.t)
+        st = self.member_status[i] if self.member_status else self.status
+        ft = self.member_failure_time[i] if self.member_failure_time is not None else self.failure_time
+        u = self.u[:n, i]
+        channels = {"z": self.channels["z"][:n, i], "z_dot": self.channels["z_dot"][:n, i],
+                    "drag_force": self.channels["drag_force"][:n, i],
+                    "T_m_demand": u[:, 0], "T_s_demand": u[:, 1]}
+        return Result(t=self.t[:n].copy(), x=self.x[:n, i].copy(), u=u.copy(), ref=self.ref[:n].copy(),
+                      channels=channels, status=st, failure_time=None if st == "ok" else float(ft),
+                      failure_cause=self.member_failure_cause[i] if self.member_failure_cause else self.failure_cause,
+                      manifest=dict(manifest or {}))
 
     def errors(self) -> np.ndarray:
         """``(phi - phi_d, alpha - alpha_d)`` [rad], shape (n, nb, 2)."""

@@ -1,0 +1,73 @@
+"""``pipesim sweep SPEC --out DIR``: a sweep of runs (see :mod:`pipesim.sweeps`), and ``pipesim
+sweeps``, the list of shipped specs.
+
+Exit status: 0 every member finished (members whose run failed are results, counted in the
+summary); 2 a refused spec or option, one line, before anything runs; 130 interrupted (the
+finished members are kept and summarised; ``--resume`` finishes the rest).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from pipesim.errors import ConfigError
+
+__all__ = ["register"]
+
+EXIT_INTERRUPTED = 130
+
+
+def register(sub) -> None:
+    """Add ``sweep`` and ``sweeps`` to an argparse subparsers object (``func`` set)."""
+    p = sub.add_parser("sweep", help="run a spec's grid / random samples of runs; summary.csv in --out")
+    a = p.add_argument
+    a("spec", metavar="SPEC", help="a shipped spec (pipesim sweeps lists them) or a TOML file")
+    a("--out", required=True, help="output folder (summary.csv, spec.toml, manifest.json, members/)")
+    a("--workers", default=None, help="worker processes (default: the cores)")
+    a("--scheduler", default=None,
+      help="'local': a Dask LocalCluster of --workers processes; tcp://HOST:PORT: that Dask scheduler "
+           "(default: a local process pool)")
+    a("--resume", action="store_true", help="finish the sweep in --out, keeping its finished members")
+    a("--keep-series", action="store_true", help="also save every member's run folder under DIR/series/")
+    a("--quick", action="store_true", help="the spec's quick form (short horizon, coarse grid)")
+    a("--progress", action=__import__("argparse").BooleanOptionalAction, default=None,
+      help="progress bar (default: on a terminal)")
+    p.set_defaults(func=_cmd_sweep)
+    q = sub.add_parser("sweeps", help="list the shipped sweep specs")
+    q.set_defaults(func=_cmd_sweeps)
+
+
+def _cmd_sweeps(args) -> int:
+    from pipesim.sweeps import builtin_sweeps, load_sweep
+
+    for name in builtin_sweeps():
+        full, quick = load_sweep(name), load_sweep(name, quick=True)
+        print(f"{name:20s} {len(full.members):6d} runs ({len(quick.members)} quick)  {full.title}")
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from pipesim.sweeps import load_sweep, run_sweep
+    from pipesim.sweeps.executors import check_scheduler
+
+    workers = None
+    if args.workers is not None:
+        try:
+            workers = int(args.workers)
+        except ValueError:
+            workers = 0
+        if workers < 1:
+            raise ConfigError(f"--workers expects an integer >= 1, got {args.workers!r}")
+    check_scheduler(args.scheduler)
+    spec = load_sweep(args.spec, quick=args.quick)
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    res = run_sweep(spec, args.out, workers=workers, scheduler=args.scheduler, resume=args.resume,
+                    keep_series=args.keep_series, progress=progress)
+    outcomes = ", ".join(f"{k} {v}" for k, v in res.counts.items() if v)
+    state = "complete" if res.complete else ("INTERRUPTED" if res.interrupted else "incomplete")
+    print(f"{spec.name}: {res.done}/{res.total} runs finished ({res.computed} now, {res.failed} failed; {outcomes}); "
+          f"{state}, {res.wall_time:.3g} s -> {res.out / 'summary.csv'}")
+    if res.interrupted:
+        print("pipesim: interrupted; the finished runs are kept, --resume finishes the rest", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0

@@ -1,0 +1,161 @@
+"""Sweeps: spec refusals, identical numbers on every executor and worker count, resume after
+kill -9, and a batch whose failing member leaves the others intact."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipesim import load_params
+from pipesim.cli.main import main
+from pipesim.controllers import make_controller
+from pipesim.dynamics import make_model
+from pipesim.errors import ConfigError
+from pipesim.plants import make_plant
+from pipesim.references import make_reference
+from pipesim.simulate import simulate, simulate_batch
+from pipesim.sweeps import load_sweep, read_summary, run_sweep, sweep_from_mapping
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# six analytic members, 0.1 s each: 2 controllers x 3 alpha offsets (one member diverges: Table 2
+# LQR on the corrected model), vectorised in batches of 2
+SMALL = """
+name = "small"
+seed = 3
+batch_size = 2
+[base]
+t_end = 0.1
+[[axes]]
+key = "variant"
+values = [{ name = "smc", controller = "smc" }, { name = "lqr2", controller = "lqr", controller_options = { gains = "table2" } }]
+[[axes]]
+key = "offset.alpha"
+values = [-0.3, 0.0, 0.3]
+"""
+
+
+def _spec(tmp_path, text=SMALL, name="spec.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _mapping(**over):
+    d = {"name": "s", "base": {"t_end": 0.1}, "axes": [{"key": "offset.phi", "values": [0.0, 1.0]}]}
+    d.update(over)
+    return d
+
+
+@pytest.mark.parametrize("over, words", [
+    ({"axes": [{"key": "set.no_such_parameter", "values": [1.0]}]}, ["parameter 'no_such_parameter' is unknown"]),
+    ({"axes": [{"key": "colour", "values": [1]}]}, ["axis 1: key 'key'", "'colour'"]),
+    ({"axes": [{"key": "t_end", "start": 1.0, "stop": 1.0, "num": 3}]}, ["axis 't_end'", "an empty range"]),
+    ({"axes": [{"key": "set.mass", "dist": "uniform", "low": 2.0, "high": 1.0}], "samples": 3}, ["an empty range"]),
+    ({"axes": [{"key": "flow_speed", "dist": "normal", "mean": 1.0, "std": 1.0}]}, ["need key 'samples'"]),
+    ({"base": {"plant": "mujoco", "t_end": 0.1}, "axes": [{"key": "hold", "values": ["zoh", "continuous"]}]},
+     ["member 1 (hold = 'continuous')", "needs plant 'analytic'"]),
+    ({"axes": [{"key": "offset.alpha", "values": [0.0, 1.6]}]}, ["member 1", "singular"]),
+    ({"colour": 1}, ["key 'colour' is unknown"]),
+])
+def test_refused_specs_name_the_key_before_running(over, words):
+    with pytest.raises(ConfigError) as err:
+        sweep_from_mapping(_mapping(**over))
+    msg = str(err.value)
+    assert "\n" not in msg and all(w in msg for w in words), msg
+
+
+def test_cli_refusal_is_one_line_exit_2(tmp_path, capsys):
+    bad = _spec(tmp_path, SMALL.replace("[-0.3, 0.0, 0.3]", "[]"))
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "non-empty list" in err and not (tmp_path / "o").exists()
+
+
+def test_shipped_specs_validate_with_their_quick_forms():
+    for name in ("doa_matlab", "doa_adams", "montecarlo_adams"):
+        full, quick = load_sweep(name), load_sweep(name, quick=True)
+        assert 0 < len(quick.members) < len(full.members)
+
+
+def test_same_numbers_on_pool_1_and_2_workers_and_dask_localcluster(tmp_path):
+    pytest.importorskip("distributed")
+    spec = load_sweep(_spec(tmp_path))
+    outs = []
+    for k, (workers, sched) in enumerate([(1, None), (2, None), (2, "local")]):
+        res = run_sweep(spec, tmp_path / f"o{k}", workers=workers, scheduler=sched)
+        assert res.complete and res.done == 6
+        outs.append((tmp_path / f"o{k}" / "summary.csv").read_bytes())
+    assert outs[0] == outs[1] == outs[2]
+    rows = read_summary(tmp_path / "o0" / "summary.csv")
+    assert [r["variant"] for r in rows] == ["smc"] * 3 + ["lqr2"] * 3
+    # Table 2's LQR diverges on the corrected model (see the claims); SMC reaches its horizon
+    assert {r["status"] for r in rows[:3]} == {"ok"} and {r["status"] for r in rows[3:]} == {"failed"}
+    assert {r["outcome"] for r in rows[3:]} <= {"diverged", "singular limit"}
+    assert "time" not in rows[0] and "wall" not in ",".join(rows[0])
+
+
+def test_batch_member_matches_its_single_run(tmp_path):
+    # a batched member (simulate_batch) against the same RunSpec through execute(): rounding only
+    from pipesim.runs import execute
+
+    spec = load_sweep(_spec(tmp_path))
+    run_sweep(spec, tmp_path / "o", workers=1, keep_series=True)
+    rows = read_summary(tmp_path / "o" / "summary.csv")
+    single = execute(spec.members[0].run).summary()
+    assert float(rows[0]["phi_err_rms"]) == pytest.approx(single["phi_err_rms"], rel=1e-9)
+    assert float(rows[0]["T_m_max"]) == pytest.approx(single["T_m_max"], rel=1e-9)
+    assert (tmp_path / "o" / "series" / "m000000" / "results.csv").is_file()
+
+
+def test_kill_9_then_resume_recomputes_nothing_and_loses_nothing(tmp_path):
+    # one member per task (batch_size 1) and a longer horizon, so the kill lands mid-sweep
+    text = SMALL.replace("batch_size = 2", "batch_size = 1").replace("t_end = 0.1", "t_end = 1.0")
+    spec_file = _spec(tmp_path, text)
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "pipesim", "sweep", str(spec_file), "--out", str(out),
+                             "--workers", "1", "--no-progress"], env=env, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list((out / "members").glob("*.json"))) < 2:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.read_bytes() for p in (out / "members").glob("*.json")}
+    assert 2 <= len(before) < 6, "the kill must land mid-sweep"
+    spec = load_sweep(spec_file)
+    res = run_sweep(spec, out, workers=1, resume=True)
+    assert res.complete and res.computed == 6 - len(before)
+    assert all((out / "members" / n).read_bytes() == b for n, b in before.items())  # not recomputed
+    ref = run_sweep(spec, tmp_path / "whole", workers=1)
+    assert ref.complete
+    assert (out / "summary.csv").read_bytes() == (tmp_path / "whole" / "summary.csv").read_bytes()
+    with pytest.raises(ConfigError, match="not empty; --resume"):
+        run_sweep(spec, out)
+    with pytest.raises(ConfigError, match="holds another sweep"):
+        run_sweep(load_sweep(spec_file, quick=True), out, resume=True)
+
+
+def test_failing_batch_member_leaves_the_others_intact():
+    p = load_params("table1")
+    ref = make_reference("eq50")
+    mk = lambda: make_controller("smc", model=make_model("corrected", p))  # noqa: E731
+    # member 1 starts with alpha 1.56 rad racing towards the singular limit (pi/2 - 1e-3)
+    x0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.56, 20.0], [0.5, 0.0, 0.2, 0.0]])
+    b = simulate_batch(make_plant("analytic", p), mk(), ref, t_end=0.3, x0=x0)
+    assert b.member_status == ("ok", "failed", "ok")
+    assert b.member_failure_cause[1] == "alpha reached the singular limit"
+    for i in range(3):
+        r = simulate(make_plant("analytic", p), mk(), ref, t_end=0.3, x0=x0[i])
+        assert r.status == b.member_status[i] and len(r.t) == b.member_rows[i]
+        m = b.member(i)
+        # same arithmetic on numpy arrays and on floats: rounding only (1e-9 after 0.3 s)
+        np.testing.assert_allclose(m.x, r.x, rtol=0, atol=1e-9)
+        if r.status != "ok":
+            assert m.failure_time == pytest.approx(r.failure_time, abs=1e-12)
+            assert np.isnan(b.x[b.member_rows[i]:, i]).all()
