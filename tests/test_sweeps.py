@@ -19,6 +19,7 @@ from pipesim.errors import ConfigError
 from pipesim.plants import make_plant
 from pipesim.references import make_reference
 from pipesim.simulate import simulate, simulate_batch
+from pipesim.study.scenarios import scenario_run_keys
 from pipesim.sweeps import load_sweep, read_summary, run_sweep, sweep_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,7 +80,8 @@ def test_cli_refusal_is_one_line_exit_2(tmp_path, capsys):
 
 def test_shipped_specs_validate_with_their_quick_forms():
     for name in ("doa_matlab", "doa_adams", "montecarlo_adams"):
-        full, quick = load_sweep(name), load_sweep(name, quick=True)
+        full = load_sweep(name, scenario_run=scenario_run_keys)
+        quick = load_sweep(name, quick=True, scenario_run=scenario_run_keys)
         assert 0 < len(quick.members) < len(full.members)
 
 

@@ -38,15 +38,18 @@ def register(sub) -> None:
 
 
 def _cmd_sweeps(args) -> int:
+    from pipesim.study.scenarios import scenario_run_keys
     from pipesim.sweeps import builtin_sweeps, load_sweep
 
     for name in builtin_sweeps():
-        full, quick = load_sweep(name), load_sweep(name, quick=True)
+        full = load_sweep(name, scenario_run=scenario_run_keys)
+        quick = load_sweep(name, quick=True, scenario_run=scenario_run_keys)
         print(f"{name:20s} {len(full.members):6d} runs ({len(quick.members)} quick)  {full.title}")
     return 0
 
 
 def _cmd_sweep(args) -> int:
+    from pipesim.study.scenarios import scenario_run_keys
     from pipesim.sweeps import load_sweep, run_sweep
     from pipesim.sweeps.executors import check_scheduler
 
@@ -59,7 +62,7 @@ def _cmd_sweep(args) -> int:
         if workers < 1:
             raise ConfigError(f"--workers expects an integer >= 1, got {args.workers!r}")
     check_scheduler(args.scheduler)
-    spec = load_sweep(args.spec, quick=args.quick)
+    spec = load_sweep(args.spec, quick=args.quick, scenario_run=scenario_run_keys)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     res = run_sweep(spec, args.out, workers=workers, scheduler=args.scheduler, resume=args.resume,
                     keep_series=args.keep_series, progress=progress)

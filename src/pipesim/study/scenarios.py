@@ -122,6 +122,12 @@ def scenario_path(name_or_file: str | Path) -> tuple[str, str]:
     raise ConfigError(f"scenario must be one of {', '.join(builtin_scenarios())} or a TOML file, got {s!r} (no such file)")
 
 
+def scenario_run_keys(name_or_file: str | Path, run_id: str) -> dict[str, Any]:
+    """The resolved run keys (``RunSpec.as_dict()``) of run ``run_id`` of a scenario (full form);
+    the reader a sweep spec's base needs (:func:`pipesim.sweeps.load_sweep`)."""
+    return load_scenario(name_or_file).run(run_id).as_dict()
+
+
 def load_scenario(name_or_file: str | Path, *, quick: bool = False) -> Scenario:
     """Load and validate a scenario (built-in name or TOML file); ``quick`` applies the quick overrides."""
     text, source = scenario_path(name_or_file)

@@ -265,7 +265,7 @@ def _parse_variants(where: str, raw: Mapping[str, Any]) -> Axis:
     return Axis(key="variant", values=tuple(tables), args={"tables": tables})
 
 
-def _base_run(name: str, raw: Any, quick: bool, quick_keys: Mapping[str, Any]) -> RunSpec:
+def _base_run(name: str, raw: Any, quick: bool, quick_keys: Mapping[str, Any], scenario_run=None) -> RunSpec:
     check_mapping(raw, _where(name, "base"))
     raw = dict(raw)
     scen, run = raw.pop("scenario", None), raw.pop("run", None)
@@ -275,18 +275,15 @@ def _base_run(name: str, raw: Any, quick: bool, quick_keys: Mapping[str, Any]) -
                               f"and run keys: {', '.join(RUN_KEYS)}")
     keys: dict[str, Any] = {}
     if scen is not None:
-        from pipesim.study.scenarios import load_scenario
-
         check_str(scen, f"sweep {name!r}, base: key 'scenario'", non_empty=True)
-        try:
-            sc = load_scenario(scen, quick=False)
-        except PipesimError as exc:
-            raise ConfigError(f"sweep {name!r}, base: {exc}") from None
         if run is None:
-            raise ConfigError(f"sweep {name!r}, base: key 'run' must name one of the runs of scenario "
-                              f"{scen!r}: {', '.join(sc.ids)}")
+            raise ConfigError(f"sweep {name!r}, base: key 'scenario' needs key 'run' (the id of one of its runs)")
+        check_str(run, f"sweep {name!r}, base: key 'run'")
+        if scenario_run is None:
+            raise ConfigError(f"sweep {name!r}, base: a scenario's run needs the scenario reader: "
+                              "load_sweep(..., scenario_run=pipesim.study.scenarios.scenario_run_keys)")
         try:
-            keys = sc.run(check_str(run, f"sweep {name!r}, base: key 'run'")).as_dict()
+            keys = dict(scenario_run(scen, run))
         except PipesimError as exc:
             raise ConfigError(f"sweep {name!r}, base: {exc}") from None
         if keys.get("inputs_from"):
@@ -381,8 +378,11 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
 
 
 def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text: str | None = None,
-                       quick: bool = False) -> SweepSpec:
-    """Validate a parsed spec (see the module docstring); every member's RunSpec is built."""
+                       quick: bool = False, scenario_run=None) -> SweepSpec:
+    """Validate a parsed spec (see the module docstring); every member's RunSpec is built.
+
+    ``scenario_run(scenario, run_id) -> mapping of run keys`` reads a base that names a scenario's
+    run (scenarios live in a layer above: :func:`pipesim.study.scenarios.scenario_run_keys`)."""
     check_mapping(data, "sweep spec")
     name = data.get("name", "")
     check_str(name, "sweep spec: key 'name'", non_empty=True)
@@ -433,7 +433,7 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
                            positive=True)
     tol_alpha = check_number(oraw.get("alpha_tolerance", 0.05), f"sweep {name!r}, outcome: key 'alpha_tolerance'",
                              positive=True)
-    base = _base_run(name, data.get("base", {}), quick, quick_keys)
+    base = _base_run(name, data.get("base", {}), quick, quick_keys, scenario_run)
     members = _members(name, base, axes, samples, seed)
     return SweepSpec(name=name, title=str(data.get("title", name)), description=str(data.get("description", "")),
                      seed=seed, samples=samples, batch_size=batch, base=base, axes=axes, phi_tolerance=tol_phi,
@@ -442,8 +442,9 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
                      members=members)
 
 
-def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False) -> SweepSpec:
-    """A shipped spec by name or a TOML file, validated with all its members."""
+def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario_run=None) -> SweepSpec:
+    """A shipped spec by name or a TOML file, validated with all its members (``scenario_run``:
+    see :func:`sweep_from_mapping`; ``pipesim sweep`` passes the scenario reader)."""
     from pipesim.inputfiles import read_text
 
     s = str(name_or_file)
@@ -459,4 +460,4 @@ def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False) -> Sweep
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"sweep spec {source}: not valid TOML ({exc})") from None
-    return sweep_from_mapping(data, source=source, text=text, quick=quick)
+    return sweep_from_mapping(data, source=source, text=text, quick=quick, scenario_run=scenario_run)
