@@ -116,20 +116,26 @@ def test_batch_member_matches_its_single_run(tmp_path):
 
 
 def test_kill_9_then_resume_recomputes_nothing_and_loses_nothing(tmp_path):
-    # one member per task (batch_size 1) and a longer horizon, so the kill lands mid-sweep
-    text = SMALL.replace("batch_size = 2", "batch_size = 1").replace("t_end = 0.1", "t_end = 1.0")
+    # one member per task (batch_size 1); the three LQR members fail within milliseconds, the three
+    # SMC ones take ~1 s each: killed once four are on disk, two SMC members are left to run
+    text = (SMALL.replace("batch_size = 2", "batch_size = 1").replace("t_end = 0.1", "t_end = 1.5")
+            .replace('values = [{ name = "smc", controller = "smc" }, { name = "lqr2", controller = "lqr", '
+                     'controller_options = { gains = "table2" } }]',
+                     'values = [{ name = "lqr2", controller = "lqr", controller_options = { gains = "table2" } }, '
+                     '{ name = "smc", controller = "smc" }]'))
+    assert "batch_size = 1" in text and text.index('"lqr2"') < text.index('"smc"')
     spec_file = _spec(tmp_path, text)
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "pipesim", "sweep", str(spec_file), "--out", str(out),
                              "--workers", "1", "--no-progress"], env=env, start_new_session=True)
     deadline = time.time() + 60
-    while time.time() < deadline and len(list((out / "members").glob("*.json"))) < 2:
+    while time.time() < deadline and len(list((out / "members").glob("*.json"))) < 4:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     before = {p.name: p.read_bytes() for p in (out / "members").glob("*.json")}
-    assert 2 <= len(before) < 6, "the kill must land mid-sweep"
+    assert 4 <= len(before) < 6, f"the kill must land mid-sweep, found {len(before)} members on disk"
     spec = load_sweep(spec_file)
     res = run_sweep(spec, out, workers=1, resume=True)
     assert res.complete and res.computed == 6 - len(before)
