@@ -167,3 +167,15 @@ def test_failing_batch_member_leaves_the_others_intact():
         if r.status != "ok":
             assert m.failure_time == pytest.approx(r.failure_time, abs=1e-12)
             assert np.isnan(b.x[b.member_rows[i]:, i]).all()
+
+
+def test_doa_extent_is_contiguous_from_the_origin():
+    from pipesim.sweeps.doa import _extent
+
+    v = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    assert _extent(v, np.array([True, True, True, True, True])) == np.inf
+    assert _extent(v, np.array([False, True, True, True, False])) == 1.0
+    # attracted again at -2 beyond a failure at -1: the domain ends at the failure, and its
+    # smaller side decides
+    assert _extent(v, np.array([True, False, True, True, True])) == 0.0
+    assert _extent(v, np.array([True, True, False, True, True])) == 0.0

@@ -70,6 +70,11 @@ def _cmd_sweep(args) -> int:
     state = "complete" if res.complete else ("INTERRUPTED" if res.interrupted else "incomplete")
     print(f"{spec.name}: {res.done}/{res.total} runs finished ({res.computed} now, {res.failed} failed; {outcomes}); "
           f"{state}, {res.wall_time:.3g} s -> {res.out / 'summary.csv'}")
+    if res.complete:
+        from pipesim.sweeps.doa import draw_doa, is_doa
+
+        if is_doa(spec):
+            print(f"domains of attraction -> {draw_doa(spec, res.out / 'summary.csv', res.out)}")
     if res.interrupted:
         print("pipesim: interrupted; the finished runs are kept, --resume finishes the rest", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -314,6 +314,24 @@ def _initial_state(run: RunSpec) -> np.ndarray:
     return np.array([r[0], r[1], r[3], r[4]], dtype=float)
 
 
+def _check_horizon(run: RunSpec, where: str, seen: dict[tuple, str]) -> None:
+    """The reference must stay clear of the singular margin over the member's horizon (once per
+    reference, horizon and margin)."""
+    if run.reference == "none":
+        return
+    k = (run.reference, run.t_end, run.alpha_margin)
+    if k not in seen:
+        from pipesim.references import make_reference
+
+        try:
+            make_reference(run.reference).check_horizon(run.t_end, margin=run.alpha_margin)
+            seen[k] = ""
+        except PipesimError as exc:
+            seen[k] = " ".join(str(exc).split())
+    if seen[k]:
+        raise ConfigError(f"{where}: {seen[k]}")
+
+
 def _plain(v: Any) -> Any:
     return v.item() if isinstance(v, np.generic) else v
 
@@ -356,6 +374,7 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
     variants = next((a.args["tables"] for a in axes if a.key == "variant"), None)
     out = []
     alpha_limit = math.pi / 2 - 1e-3
+    horizons: dict[tuple, str] = {}
     for idx, combo in enumerate(itertools.product(*(a.values for a in grids), *( [range(samples)] if rnd else []))):
         inputs = {a.key: _plain(v) for a, v in zip(grids, combo)}
         if rnd:
@@ -373,6 +392,7 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
         if run.x0 is not None and abs(run.x0[2]) >= alpha_limit:
             raise ConfigError(f"{where}: initial alpha {run.x0[2]!r} rad is at or beyond the screw's singular "
                               f"limit |alpha| < {alpha_limit:.4f} rad")
+        _check_horizon(run, where, horizons)
         out.append(Member(index=idx, inputs=inputs, run=run))
     return tuple(out)
 
