@@ -133,3 +133,49 @@ def test_leg_travel_is_the_slide_joint_range():
             j = m.joint(f"{kind}_leg_{k}_slide")
             assert j.limited[0] == 1
             np.testing.assert_allclose(j.range, [-P.leg_travel, P.leg_travel])
+
+
+def test_events_and_stop_on_deposit_contact():
+    """The run stops (status ok) at the end of the first interval with a deposit contact; the
+    manifest lists it as an event with the wheel, the deposit's index in the file and a peak
+    force; an unknown kind or a kind the pipe cannot produce is refused."""
+    w, a = 5.0, 0.4
+    t_c = 0.3
+    zd, ad = P.ring_spacing + R * math.tan(a) * w * t_c, w * t_c
+    pipe = {"inclination": "vertical",
+            "deposits": [{"z": 0.8, "angle": 0.0, "height": 0.001, "length": 0.01, "width": 0.1},
+                         {"z": zd, "angle": ad, "height": 0.002, "length": 0.02, "width": 0.02 / R}]}
+    pl = MujocoPlant(P, pipe=pipe, stop_on=["deposit_contact"])
+    smc = make_controller("smc", model=make_model("corrected", P))
+    res = simulate(pl, smc, PolynomialReference(phi=(w, 0.0), alpha=(a,)), t_end=0.5, x0=np.array([0, w, a, 0]))
+    assert res.ok and res.t[-1] < t_c
+    assert res.manifest["stopped_on"]["kind"] == "deposit_contact"
+    ev = [e for e in res.manifest["events"] if e["kind"] == "deposit_contact"]
+    assert len(ev) == 1 and ev[0]["wheel"] == "rotor_0" and ev[0]["deposit"] == 1 and ev[0]["peak_force"] > 0
+    assert ev[0]["t"] == pytest.approx(res.t[-1])
+    with pytest.raises(ConfigError, match=r"stop_on=.*among deposit_contact, bead_contact, leg_travel, got 'stuck'"):
+        MujocoPlant(P, pipe=pipe, stop_on=["stuck"])
+    with pytest.raises(ConfigError, match=r"the pipe has no weld beads"):
+        MujocoPlant(P, pipe=pipe, stop_on="bead_contact")
+
+
+def test_leg_travel_reached_and_reported():
+    """Legs compressed 9 mm by a narrow pipe (travel 10 mm) and a 0.95 mm cap on rotor wheel 0's
+    path (below the 1 mm left, so the pipe is accepted): climbing it drives that leg's slide to
+    within 0.1 mm of its limit (the limit is reached: the wheel also sinks ~0.05 mm into the soft
+    wall). The run reports leg_travel for rotor_0 while it is on the cap, and
+    stop_on="leg_travel" ends it there with status ok."""
+    w, a, t_c = 5.0, 0.4, 0.3
+    rho = R - 0.009
+    zd, ad = P.ring_spacing + rho * math.tan(a) * w * t_c, w * t_c
+    pipe = {"inclination": "vertical", "radius": rho,
+            "deposits": [{"z": zd, "angle": ad, "height": 0.00095, "length": 0.02, "width": 0.02 / rho}]}
+    pl = MujocoPlant(P, pipe=pipe, stop_on="leg_travel", check_failures=False)
+    smc = make_controller("smc", model=make_model("corrected", pl.seated))
+    res = simulate(pl, smc, PolynomialReference(phi=(w, 0.0), alpha=(a,)), t_end=0.5, x0=np.array([0.0, w, a, 0.0]))
+    assert res.ok, res.failure_message
+    assert res.manifest["stopped_on"]["kind"] == "leg_travel"
+    ev = [e for e in res.manifest["events"] if e["kind"] == "leg_travel"]
+    assert ev and ev[0]["wheel"] == "rotor_0", res.manifest["events"]
+    assert ev[0]["t"] == pytest.approx(res.t[-1])
+    assert res.channels["obstacle_force_rotor_0"][-1] > 0

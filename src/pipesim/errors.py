@@ -2,7 +2,7 @@
 
 __all__ = [
     "PipesimError", "ParameterError", "ReferenceError_", "ConfigError", "SimulationFailure",
-    "MissingDependency", "OutputError",
+    "MissingDependency", "OutputError", "RunStopped",
 ]
 
 
@@ -29,6 +29,15 @@ class SimulationFailure(PipesimError, RuntimeError):
         super().__init__(message)
         self.time = time
         self.cause = cause
+
+
+class RunStopped(SimulationFailure):
+    """A plant reached an event the user asked the run to stop on (``stop_on``): the run ends
+    there with status ok, the rows so far kept and the event in the manifest (``stopped_on``)."""
+
+    def __init__(self, message: str, *, time: float | None = None, kind: str = ""):
+        super().__init__(message, time=time, cause=f"stop_on {kind}")
+        self.kind = kind
 
 
 class MissingDependency(PipesimError, ImportError):

@@ -35,7 +35,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from pipesim.checks import check_number, check_vector, found
-from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.errors import ConfigError, RunStopped, SimulationFailure
 from pipesim.plants.base import Plant
 from pipesim.references import DEFAULT_ALPHA_MARGIN, Reference
 from pipesim.results.provenance import git_revision, package_versions
@@ -336,6 +336,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     x_extend, u_extend, ud_extend = X.extend, U.extend, UD.extend
     z_append, zd_append, fd_append = Z.append, ZD.append, FD.append
     status, f_time, f_cause, f_msg = "ok", None, "", ""
+    stopped = None
     isfinite = math.isfinite
     tk = t0
     wall0 = time.perf_counter()
@@ -369,6 +370,18 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
                 f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
                 break
             advance(ua)
+    except RunStopped as exc:   # the plant reached what the user asked to stop on: an ok run, shorter
+        stopped = {"kind": exc.kind, "t": exc.time, "message": str(exc)}
+        # the row at the end of the interval that reached it (so the channels hold the event)
+        tk = t_rows[k + 1]
+        x, z, zd, fd = sample()
+        x_extend(x)
+        z_append(z)
+        zd_append(zd)
+        fd_append(fd)
+        ud = ctrl(tk, x, ref_rows[k + 1])
+        ud_extend(ud)
+        u_extend((min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1])) if lim is not None else ud)
     except SimulationFailure as exc:
         status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
     except KeyboardInterrupt:
@@ -406,6 +419,10 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "step_budget": None if step_budget is None else int(step_budget),
         "plant_work": getattr(plant, "work", None),
     }
+    if hasattr(plant, "events") and m:
+        manifest["events"] = plant.events(ts[:m], channels)
+    if stopped is not None:
+        manifest["stopped_on"] = stopped
     params = getattr(plant, "params", None) or getattr(getattr(plant, "model", None), "params", None)
     if params is not None and hasattr(params, "as_dict"):
         manifest["parameters"] = params.as_dict()

@@ -66,6 +66,9 @@ PLANTS = Registry.of("plant", [
                "1e4 holds a robot still: creep < 0.04 mm/s at alpha <= 1.2)"),
         Option("whirl_amplitude", "positive", None, "stator offset-and-tilt amplitude [m] beyond which a "
                "growing whirl is the cause 'unstable' (default 4 % of F_N / k)"),
+        Option("stop_on", "value", [], "event kinds that end the run where first reached: deposit_contact, "
+               "bead_contact, leg_travel (list, or comma-separated)", flag="--stop-on"),
+        Option("wall_tilt", "bool", True, "tilt the wall planes by the radius profile's cone angle"),
     )),
 ])
 PLANT_NAMES = PLANTS.names

@@ -72,7 +72,7 @@ from pipesim.checks import check_bool, check_instance, check_number, check_vecto
 from pipesim.loads.laws import Load, check_loads
 from pipesim.multibody.applied_loads import LoadApplier
 from pipesim.dynamics.corrected import CorrectedModel
-from pipesim.errors import ConfigError, SimulationFailure
+from pipesim.errors import ConfigError, RunStopped, SimulationFailure
 from pipesim.multibody.mjcf import (
     DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, leg_slide_offset, model_pipe_radius,
     model_radius_profile, rolling_qvel, wall_poses,
@@ -81,10 +81,12 @@ from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
 from pipesim.plants.base import Plant
 from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
+from pipesim.plants.mujoco_events import ONLINE_KINDS, TRAVEL_TOLERANCE
 
 __all__ = ["MujocoPlant"]
 
 _WALL_UPDATES = ("auto", "native", "step", "interval")
+
 _LOAD_UPDATES = ("interval", "step")
 _SQRT_HALF = math.sqrt(0.5)
 _QPERM = np.array([1, 0, 3, 2])            # q * (0, 1, 0, 0) = (-x, w, z, -y)
@@ -141,6 +143,12 @@ class MujocoPlant(Plant):
         omega_f)`` law): from MuJoCo's soft-constraint creep ``v = T (1 - d) tc / (2 I)``,
         ``d = 1 - 2 I omega_f / (T_f tc)`` with ``I = 1 / (M^-1)_rotor``. For like-for-like
         comparisons with the analytic plant near zero rotor speed.
+    stop_on : sequence of str
+        Event kinds (``deposit_contact``, ``bead_contact``, ``leg_travel``) that end the run where
+        one first happens, checked after every control interval: :class:`~pipesim.errors.RunStopped`,
+        which :func:`~pipesim.simulate.simulate` turns into an ok, shorter run with ``stopped_on``
+        in the manifest. Every run's manifest lists its ``events``
+        (:mod:`pipesim.plants.mujoco_events`).
     wall_tilt : bool
         In a radius profile, tilt each wall plane by the local cone angle ``atan(d rho / dz)``
         (default) or keep it normal to the leg at the local radius. The tilt is the true wall,
@@ -176,6 +184,7 @@ class MujocoPlant(Plant):
         settle_time: float = 0.03,
         axle_friction_law: str = "dry",
         wall_tilt: bool = True,
+        stop_on: Sequence[str] | str = (),
     ):
         check_instance(params, "MujocoPlant(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
         timestep = check_number(DEFAULT_TIMESTEP if timestep is None else timestep, "MujocoPlant(timestep=...)",
@@ -237,6 +246,17 @@ class MujocoPlant(Plant):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
         self.axle_friction_law = axle_friction_law
         self.wall_tilt = check_bool(wall_tilt, "MujocoPlant(wall_tilt=...)")
+
+
+        stop_on = [k.strip() for k in stop_on.split(",") if k.strip()] if isinstance(stop_on, str) else list(stop_on)
+        for kind in stop_on:
+            if kind not in ONLINE_KINDS:
+                raise ConfigError(f"MujocoPlant(stop_on=...) must list event kinds among {', '.join(ONLINE_KINDS)}, "
+                                  f"got {kind!r}")
+        if ("deposit_contact" in stop_on and not pipe.deposits) or ("bead_contact" in stop_on and not pipe.weld_beads):
+            raise ConfigError(f"MujocoPlant(stop_on={stop_on!r}): the pipe has no "
+                              f"{'deposits' if 'deposit_contact' in stop_on and not pipe.deposits else 'weld beads'}")
+        self.stop_on = tuple(stop_on)
         self._regularized = axle_friction_law == "regularized"
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
@@ -323,6 +343,8 @@ class MujocoPlant(Plant):
         if self.pipe.deposits or self.pipe.weld_beads:
             b0 = int(self.model.sensor("rotor_wheel_0_obstacle").adr[0])
             self._fn_obs = self._sd[b0 + 1: b0 + 1 + 42: 7]
+            self._obs_adr = b0
+        self._slide_qpos = np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos]).astype(np.intp)
 
     def _configure_native(self) -> None:
         """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
@@ -615,6 +637,38 @@ class MujocoPlant(Plant):
         self._stale = True
         if self.check_failures:
             self._check(t_start)
+        if self.stop_on:
+            self._check_stop()
+
+    def _check_stop(self) -> None:
+        """Raise :class:`~pipesim.errors.RunStopped` at the first ``stop_on`` event (sensors of the
+        last physics step)."""
+        for kind in self.stop_on:
+            if kind == "leg_travel":
+                q = self.data.qpos[self._slide_qpos]
+                hit = np.nonzero(np.abs(q) >= self.params.leg_travel - TRAVEL_TOLERANCE)[0]
+            else:
+                ix = self._obstacle_index(deposit=kind == "deposit_contact")
+                hit = np.nonzero(ix >= 0)[0]
+            if hit.size:
+                from pipesim.plants.mujoco_channels import WHEELS
+
+                t = float(self.data.time)
+                self._failed = RunStopped(f"t = {t:.4f} s: {kind} of wheel {WHEELS[int(hit[0])]} (stop_on)",
+                                          time=t, kind=kind)
+                raise self._failed
+
+    def _obstacle_index(self, *, deposit: bool) -> np.ndarray:
+        """(6,) index of the deposit (or bead) each wheel touches now, -1 if none."""
+        from pipesim.plants.mujoco_channels import identify_obstacles
+
+        b0 = self._obs_adr
+        blk = self._sd[b0: b0 + 42].reshape(6, 7)
+        found = np.where(blk[:, 1] > 0, blk[:, 0], 0.0)
+        if not found.any():
+            return np.full(6, -1.0)
+        dep, bead = identify_obstacles(self.pipe, self.params, blk[:, 4:7], found)
+        return dep if deposit else bead
 
     def _replace_walls(self) -> None:
         """Put the planes back on the wheels of the current state after an ``mj_forward`` outside
@@ -787,6 +841,15 @@ class MujocoPlant(Plant):
         out.update(current_channels(self))
         return out
 
+    def events(self, t: np.ndarray, channels) -> list[dict]:
+        """The run's events (:func:`pipesim.plants.mujoco_events.detect_events`) from its channels."""
+        from pipesim.plants.mujoco_events import detect_events
+
+        ix = self.idx
+        spring = self.model.qpos_spring[np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos])]
+        lim = float(self.model.actuator_forcerange[0, 1]) if self.model.actuator_forcelimited[0] else None
+        return detect_events(self.pipe, self.params, t, channels, slide_spring=spring, motor_limit=lim)
+
     def recorder(self):
         """A :class:`~pipesim.plants.mujoco_channels.MujocoChannelRecorder` of this plant."""
         return MujocoChannelRecorder(self)
@@ -805,7 +868,7 @@ class MujocoPlant(Plant):
                                    "slip_rel": self.slip_rel, "slip_time": self.slip_time,
                                    "whirl_amplitude": self.whirl_amplitude},
             "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
-            "wall_tilt": self.wall_tilt,
+            "wall_tilt": self.wall_tilt, "stop_on": list(self.stop_on),
             "loads": self.plugin.describe()["loads"],
             "params": self.params.name,
         }

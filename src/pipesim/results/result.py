@@ -100,6 +100,9 @@ class Result:
         for nm in ("T_m", "T_s"):
             sat = self.channels.get(f"{nm}_saturated")
             out[f"{nm}_saturated_samples"] = int(np.sum(sat)) if sat is not None else 0
+        for ev in self.manifest.get("events") or ():   # pipe-world events (MuJoCo): counts per kind
+            key = f"events_{ev['kind']}"
+            out[key] = out.get(key, 0) + 1
         return out
 
     def summary_line(self) -> str:
@@ -111,7 +114,14 @@ class Result:
         nsat = s["T_m_saturated_samples"] + s["T_s_saturated_samples"]
         if nsat:
             line += f" | saturated samples T_m {s['T_m_saturated_samples']}, T_s {s['T_s_saturated_samples']}"
-        if self.ok:
+        events = {k[len("events_"):]: v for k, v in s.items() if k.startswith("events_")}
+        if events:
+            line += " | events: " + ", ".join(f"{v} {k}" for k, v in events.items())
+        stopped = self.manifest.get("stopped_on")
+        if self.ok and stopped:
+            line += (f" | ok, stopped on {stopped['kind']} at t = {self.t[-1]:.4g} s, simulated in "
+                     f"{self.wall_time:.3g} s")
+        elif self.ok:
             line += f" | ok, {self.t[-1]:.4g} s simulated in {self.wall_time:.3g} s"
         elif self.interrupted:
             reached = f"{self.t[-1]:.6g}" if len(self.t) else "none"

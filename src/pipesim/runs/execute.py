@@ -118,7 +118,10 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_st
     elif spec.controller == "none":
         controller = make_controller("none", inputs=spec.inputs, **opts)
     else:
-        cmodel = make_model(spec.controller_model, params, pipe=pipe, gravity=spec.gravity)
+        # the controller's model knows the robot, not the pipe's deposits, beads or profile: it
+        # sees the uniform pipe of the rotor ring's starting radius
+        cpipe = pipe.at(params, params.ring_spacing) if pipe.features() else pipe
+        cmodel = make_model(spec.controller_model, params, pipe=cpipe, gravity=spec.gravity)
         controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate,
                                      params=params, control_dt=spec.control_dt, **opts)
     kwargs = {"t_end": spec.t_end, "x0": x0, "torque_limits": spec.torque_limits,
