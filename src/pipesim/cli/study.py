@@ -124,8 +124,16 @@ def _cmd_reproduce(args) -> int:
 def _cmd_video(args) -> int:
     from pathlib import Path
 
-    from pipesim.study.video import NoGLBackend, render_scenario
+    from pipesim.study.video import NoGLBackend, render_saved, render_scenario
 
+    if (args.run_dir is None) == (args.scenario is None):
+        raise ConfigError("pipesim video needs a saved run folder (pipesim video RUN_DIR) or --scenario NAME|FILE, "
+                          "not both" if args.run_dir else "pipesim video needs a saved run folder (pipesim video "
+                          "RUN_DIR) or --scenario NAME|FILE")
+    if args.out is None:
+        if args.run_dir is None:
+            raise ConfigError("--out FILE.mp4 is required with --scenario")
+        args.out = str(Path(args.run_dir) / "video.mp4")
     out = Path(args.out)
     if out.suffix.lower() != ".mp4":
         raise ConfigError(f"--out must name an .mp4 file, got {args.out!r}")
@@ -145,6 +153,19 @@ def _cmd_video(args) -> int:
             raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}") from None
         if not (math.isfinite(t_end) and t_end > 0):
             raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}")
+    if args.run_dir is not None:
+        for flag, v in (("--run", args.run), ("--t-end", args.t_end), ("--quick", args.quick or None)):
+            if v is not None:
+                raise ConfigError(f"{flag} applies with --scenario only; a saved run is filmed as it ran")
+        try:
+            info, how = render_saved(args.run_dir, out, fps=_fps(args.fps), width=_positive_int(args.width, "--width"),
+                                     height=_positive_int(args.height, "--height"), camera=args.camera,
+                                     progress=not args.no_progress)
+        except NoGLBackend as exc:
+            print(f"pipesim: error: {' '.join(str(exc).split())}", file=sys.stderr)
+            return 3
+        print(f"pipesim video: {info.frames} frames at {info.fps:g} fps, {info.width}x{info.height} -> {out}; {how}")
+        return 0
     try:
         info = render_scenario(args.scenario, out, run=run, quick=args.quick, fps=_fps(args.fps),
                                width=_positive_int(args.width, "--width"), height=_positive_int(args.height, "--height"),
@@ -186,9 +207,12 @@ def register(subparsers) -> None:
                         "as stopped and no claim is judged on it")
     p.set_defaults(func=_cmd_reproduce)
 
-    p = subparsers.add_parser("video", help="render one MuJoCo run of a scenario to an MP4 (offscreen EGL)")
-    p.add_argument("--scenario", required=True, help="scenario NAME or FILE")
-    p.add_argument("--out", required=True, help="output FILE.mp4")
+    p = subparsers.add_parser("video", help="render a saved MuJoCo run, or one run of a scenario, to an MP4 (offscreen)")
+    p.add_argument("run_dir", nargs="?", default=None, metavar="RUN_DIR",
+                   help="a saved run folder (pipesim run --out): its recorded inputs replayed on MuJoCo rebuilt from "
+                        "its manifest")
+    p.add_argument("--scenario", default=None, help="scenario NAME or FILE (instead of RUN_DIR): the run is simulated")
+    p.add_argument("--out", default=None, help="output FILE.mp4 (default RUN_DIR/video.mp4; required with --scenario)")
     p.add_argument("--run", default=None, help="run index or id (default the scenario's video run)")
     p.add_argument("--fps", default="30", help="frames per second of simulated time (default 30)")
     p.add_argument("--width", default="640", help="frame width [px], even (default 640)")

@@ -83,6 +83,15 @@ def build_loads(spec: RunSpec, params) -> list:
     return [ld for ld in loads if ld.name != "none"]
 
 
+def build_plant(spec: RunSpec, params=None):
+    """The run's plant (with its loads) from ``spec``; ``params`` defaults to :func:`build_params`."""
+    from pipesim.plants import make_plant
+
+    params = build_params(spec) if params is None else params
+    return make_plant(spec.plant, params, model=spec.model, pipe=spec.pipe, loads=build_loads(spec, params),
+                      control_dt=spec.control_dt, gravity=spec.gravity, **dict(spec.plant_options))
+
+
 def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_steps: int = MAX_STEPS) -> BuiltRun:
     """Plant, controller and reference of ``spec`` from the registries' factories.
 

@@ -33,11 +33,17 @@ import numpy as np  # noqa: E402
 from pipesim.errors import ConfigError, PipesimError  # noqa: E402
 from pipesim.extras import require  # noqa: E402
 
-__all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_scenario", "check_gl", "check_packages",
+__all__ = ["NoGLBackend", "VideoInfo", "render_run", "render_saved", "render_scenario", "check_gl", "check_packages",
            "expected_frames"]
 
-STRIP_FRACTION = 0.16  # height of the text strip relative to the image
-CUTAWAY_DISTANCE_PER_RADIUS = 6.0  # distance of the "cutaway" camera from the stator, in pipe radii
+STRIP_FRACTION = 0.24  # height of the text strip relative to the image
+#: Wall marks drawn into each frame (visual only, never in the model): a ring every RING_SPACING
+#: [m] within RING_SPAN [m] of the stator, every fifth darker, and an axial line every 30 degrees,
+#: on the half of the wall the cut-away shell keeps, so motion along the pipe is visible.
+RING_SPACING, RING_SPAN = 0.01, 0.3
+#: Fewest frames a video of a short (failed) run gets: below it, one frame per control interval.
+MIN_FRAMES = 12
+CUTAWAY_DISTANCE_PER_RADIUS = 4.0  # distance of the "cutaway" camera from the stator, in pipe radii
 
 
 class NoGLBackend(PipesimError):
@@ -143,9 +149,12 @@ def _strip(width: int, height: int, lines: list[str]) -> np.ndarray:
 class _Filmer:
     """Observer of :func:`~pipesim.simulate.simulate` that renders a frame at every ``1/fps`` s of simulated time."""
 
-    def __init__(self, plant, reference, *, fps: float, width: int, height: int, camera: str, sink, progress=None):
+    def __init__(self, plant, reference, *, fps: float, width: int, height: int, camera: str, sink, progress=None,
+                 label: str = "", marks: bool = True):
         self._plant = plant
         self._reference = reference
+        self._label = label
+        self._marks = marks
         self._fps = float(fps)
         self._w, self._h = int(width), int(height)
         self._camera = camera
@@ -169,7 +178,9 @@ class _Filmer:
         cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         cam.trackbodyid = int(self._plant.model.body("stator").id)
         cam.distance = CUTAWAY_DISTANCE_PER_RADIUS * model_pipe_radius(self._plant.model)
-        cam.azimuth = 225.0      # camera on the cut-away side (azimuth 45 deg), looking at the axis
+        # looking along azimuth 135 deg, i.e. from azimuth -45 deg, the middle of the half the shell
+        # leaves out: the kept half is the backdrop, the robot in front of it, inside the pipe
+        cam.azimuth = 135.0
         cam.elevation = -12.0
         cam.lookat[:] = self._plant.data.xpos[cam.trackbodyid]
         return cam
@@ -179,13 +190,19 @@ class _Filmer:
         if self._camobj is None:
             self._camobj = self._cam()
         self._renderer.update_scene(p.data, camera=self._camobj)
+        if self._marks:
+            _wall_marks(self._renderer.scene, p)
         img = self._renderer.render()
         x = p.state
         t = p.t
-        lines = [f"t = {t:6.3f} s   phi = {x[0]:7.3f} rad   alpha = {x[2]:6.3f} rad"]
+        lines = [self._label] if self._label else []
+        lines.append(f"t = {t:6.3f} s   z = {p.z:+.4f} m   phi = {x[0]:7.3f} rad   alpha = {x[2]:6.3f} rad")
         if self._reference is not None:
             r = self._reference.sample(t)
-            lines.append(f"e_phi = {x[0] - r[0]:+.2e} rad   e_alpha = {x[2] - r[3]:+.2e} rad")
+            if math.isfinite(r[0]):
+                lines.append(f"error  phi {x[0] - r[0]:+.2e} rad   alpha {x[2] - r[3]:+.2e} rad")
+        u = p.data.ctrl
+        lines.append(f"T_m = {u[0]:+.3f} N m   T_s = {u[1]:+.2e} N m")
         frame = np.concatenate([img, _strip(self._w, self._strip_h, lines)], axis=0)
         self._sink(np.ascontiguousarray(frame))
         self.frames += 1
@@ -202,6 +219,38 @@ class _Filmer:
 
     def close(self):
         self._renderer.close()
+
+
+def _wall_marks(scene, plant) -> None:
+    """Rings and axial lines on the pipe wall near the stator, added to the rendered ``scene`` only."""
+    import mujoco
+
+    from pipesim.multibody.mjcf import model_pipe_radius
+
+    rho = model_pipe_radius(plant.model) + 0.0008        # just inside the shell's inner face (R + 1 mm)
+    zc = float(plant.data.xpos[plant.model.body("stator").id][2])
+    az = np.linspace(np.pi / 4 + 0.15, 5 * np.pi / 4 - 0.15, 13)   # the half the shell keeps, centred on 3 pi/4
+    pts = np.stack([rho * np.cos(az), rho * np.sin(az)], axis=1)
+    k0 = math.ceil((zc - RING_SPAN) / RING_SPACING)
+    k1 = math.floor((zc + RING_SPAN) / RING_SPACING)
+
+    def segment(a, b, width, rgba):
+        if scene.ngeom >= scene.maxgeom:
+            return
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.zeros(9), rgba)
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_LINE, width, a, b)   # lines: width in pixels
+        scene.ngeom += 1
+
+    for k in range(k0, k1 + 1):
+        z = k * RING_SPACING
+        major = k % 5 == 0
+        rgba = np.array([0.15, 0.15, 0.2, 1.0] if major else [0.45, 0.45, 0.5, 1.0], dtype=np.float32)
+        for j in range(len(pts) - 1):
+            segment(np.array([*pts[j], z]), np.array([*pts[j + 1], z]), 2.0 if major else 1.0, rgba)
+    for j in range(0, len(pts), 2):
+        segment(np.array([*pts[j], k0 * RING_SPACING]), np.array([*pts[j], k1 * RING_SPACING]), 1.0,
+                np.array([0.3, 0.3, 0.55, 1.0], dtype=np.float32))
 
 
 def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 640, height: int = 480,
@@ -230,7 +279,6 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
     (or is interrupted) the partial MP4 is removed.
     """
     from pipesim.runs import build_run
-    from pipesim.simulate import simulate
 
     check_packages()
     if spec.plant != "mujoco":
@@ -246,10 +294,28 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
         spec = spec.replace(t_end=t_end)
     _ensure_backend()                  # an unusable MUJOCO_GL is refused before the run is built
     built = build_run(spec)
-    cameras = camera_names(built.plant.model)
+    return _film(built.plant, built.controller, built.reference, built.simulate_kwargs, out, fps=fps,
+                 frame_fps=fps, width=width, height=height, camera=camera, progress=progress,
+                 label=_label(spec, built.params.name), name=spec.id, t_end=spec.t_end)
+
+
+def _label(spec, params_name: str) -> str:
+    """``controller[model] on plant, parameter set`` for the overlay."""
+    ctrl = spec.short().split(" on ")[0]
+    return f"{spec.label}: {ctrl} on {spec.plant}, {params_name}" if spec.label != spec.id else \
+        f"{ctrl} on {spec.plant}, {params_name}"
+
+
+def _film(plant, controller, reference, simulate_kwargs, out, *, fps, frame_fps, width, height, camera, progress,
+          label, name, t_end, overlay_reference=None) -> VideoInfo:
+    """Simulate with a :class:`_Filmer` observer taking a frame every ``1 / frame_fps`` s of simulated
+    time; write them at ``fps`` into ``out`` (MP4, None: return them)."""
+    from pipesim.simulate import simulate
+
+    cameras = camera_names(plant.model)
     if camera not in cameras:
         raise ConfigError(f"camera must be one of {', '.join(cameras)}, got {camera!r}")
-    n_expected = expected_frames(spec.t_end, fps)
+    n_expected = expected_frames(t_end, frame_fps)
     images: list | None = [] if out is None else None
     writer = None                      # opened at the first frame: a run that renders nothing writes no file
     tmp: Path | None = None
@@ -277,12 +343,12 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
 
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=n_expected, disable=not progress, unit="frame", desc=f"video {spec.id}", dynamic_ncols=True)
+    bar = tqdm(total=n_expected, disable=not progress, unit="frame", desc=f"video {name}", dynamic_ncols=True)
     filmer = None
     try:
-        filmer = _Filmer(built.plant, built.reference, fps=fps, width=width, height=height, camera=camera,
-                         sink=sink, progress=bar)
-        res = simulate(built.plant, built.controller, built.reference, observers=(filmer,), **built.simulate_kwargs)
+        filmer = _Filmer(plant, overlay_reference or reference, fps=frame_fps, width=width, height=height,
+                         camera=camera, sink=sink, progress=bar, label=label)
+        res = simulate(plant, controller, reference, observers=(filmer,), **simulate_kwargs)
         if res.interrupted:
             raise KeyboardInterrupt
         if writer is not None:
@@ -303,6 +369,87 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
             tmp.unlink(missing_ok=True)   # no MP4 that looks complete is left by a failed video
     return VideoInfo(path=out, frames=filmer.frames, fps=float(fps), width=width, height=height, result=res,
                      images=images)
+
+
+class _RecordedReference:
+    """The reference rows a run recorded, sampled at control instants (for the overlay's errors)."""
+
+    def __init__(self, t, ref):
+        self._t0, self._ref = float(t[0]), np.asarray(ref, dtype=float)
+        self._dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+
+    def sample(self, t):
+        k = min(max(int(round((t - self._t0) / self._dt)), 0), len(self._ref) - 1)
+        return self._ref[k]
+
+
+def render_saved(run_dir: str | Path, out: str | Path | None, *, fps: float = 30.0, width: int = 640,
+                 height: int = 480, camera: str = "cutaway", progress: bool = True) -> tuple[VideoInfo, str]:
+    """Film a saved MuJoCo run from its folder (``results.csv``/``.mat`` and ``manifest.json``).
+
+    The run folder holds the recorded inputs and states but not MuJoCo's full configuration (legs,
+    wheels, stator pose), so the plant is rebuilt from the manifest's resolved description
+    (``run``: parameters, pipe, loads, control interval, plant options) and the recorded inputs
+    are replayed from the recorded initial state under the same zero-order hold: the controller is
+    not needed (nor its file), and MuJoCo being deterministic, the replay retraces the run. The
+    second value returned says how it went (how far the replayed states are from the recorded
+    ones, and whether the video is in slow motion). A run shorter than :data:`MIN_FRAMES` frames at
+    ``fps`` gets that many frames (at most one per control interval: a run that failed at 2 ms gets
+    each of its instants), played at ``fps``.
+    """
+    from pipesim.controllers.openloop import OpenLoopReplay
+    from pipesim.results import load_result
+    from pipesim.runs import RunSpec
+    from pipesim.runs.execute import build_params, build_plant
+
+    check_packages()
+    _check_video_size(fps, width, height)
+    res = load_result(run_dir)
+    man = res.manifest
+    if "run" not in man:
+        raise ConfigError(f"{run_dir}: the manifest has no 'run' description (saved by an older pipesim or by hand); "
+                          "film it with pipesim video --scenario, or run it again")
+    spec = RunSpec.from_mapping(man["run"], where=f"{run_dir}/manifest.json: run")
+    if spec.plant != "mujoco":
+        raise ConfigError(f"a video needs a run on the MuJoCo plant; {run_dir} ran on plant {spec.plant!r}")
+    n = len(res.t)
+    if n < 1:
+        raise ConfigError(f"{run_dir} recorded no instant; nothing to film")
+    _ensure_backend()
+    params = build_params(spec)
+    plant = build_plant(spec, params)
+    t = np.asarray(res.t, dtype=float)
+    replay = OpenLoopReplay(t, res.u[:, 0], res.u[:, 1], interpolation="zoh", source=f"the inputs of {run_dir}")
+    t_span = float(t[-1] - t[0])
+    frame_fps = fps
+    slow = ""
+    if expected_frames(t_span, fps) < MIN_FRAMES:
+        frame_fps = min(1.0 / spec.control_dt, MIN_FRAMES / max(t_span, spec.control_dt))
+        every = "every control interval is a frame" if frame_fps * spec.control_dt > 0.999 else \
+            f"{frame_fps:.4g} frames per simulated second"
+        slow = f"; the run lasted {t_span + spec.control_dt:.3g} s, so {every} (slow motion)"
+    kwargs = {"t_end": t_span if n > 1 else spec.control_dt, "x0": np.asarray(res.x[0], dtype=float),
+              "t0": float(t[0]), "torque_limits": None, "alpha_margin": spec.alpha_margin, "hold": "zoh"}
+    if n == 1:
+        kwargs["t_end"] = spec.control_dt
+    label = _label(spec, params.name)
+    info = _film(plant, replay, None, kwargs, out, fps=fps, frame_fps=frame_fps, width=width, height=height,
+                 camera=camera, progress=progress, label=label, name=spec.id, t_end=kwargs["t_end"],
+                 overlay_reference=_RecordedReference(t, res.ref))
+    m = min(len(info.result.t), n)
+    dev = float(np.max(np.abs(info.result.x[:m] - res.x[:m]))) if m else float("nan")
+    status = "" if res.ok else f"; the run itself failed at t = {res.failure_time:.4g} s ({res.failure_cause})"
+    how = (f"replayed the {n} recorded inputs on MuJoCo rebuilt from the manifest (the folder does not record "
+           f"MuJoCo's full state); largest difference from the recorded states {dev:.2g}{status}{slow}")
+    return info, how
+
+
+def _check_video_size(fps, width, height) -> None:
+    for nm, v in (("width", width), ("height", height)):
+        if not isinstance(v, int) or v < 32 or v % 2:
+            raise ConfigError(f"video {nm} must be an even integer >= 32 pixels, got {v!r}")
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
+        raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
 
 
 def render_scenario(name_or_file: str, out: str | Path | None, *, run: int | str | None = None, quick: bool = False,

@@ -1,0 +1,50 @@
+"""pipesim video RUN_DIR: a saved MuJoCo run filmed from its folder (inputs replayed on the rebuilt plant)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("imageio_ffmpeg")
+
+from pipesim.cli.main import main  # noqa: E402
+from pipesim.study.video import render_saved  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    out = tmp_path_factory.mktemp("saved") / "smc"
+    assert main(["run", "--params", "table3", "--plant", "mujoco", "--reference", "eq61", "--t-end", "0.2",
+                 "--out", str(out)]) == 0
+    return out
+
+
+def test_frames_of_a_saved_run_change_and_the_replay_retraces_it(saved):
+    info, how = render_saved(saved, None, fps=60, width=160, height=128, progress=False)
+    assert info.frames == 13                               # 0.2 s at 60 fps, both ends
+    assert "largest difference from the recorded states 0;" in how or how.endswith("states 0")
+    assert "replayed the 201 recorded inputs" in how
+    first, last = (np.asarray(im, dtype=float) for im in (info.images[0], info.images[-1]))
+    assert first.shape == (128, 160, 3)
+    assert np.abs(first - last).mean() > 0.5               # the robot moved, the overlay changed
+
+
+def test_a_run_that_failed_at_2_ms_gives_its_frames_and_says_so(tmp_path, capsys):
+    out = tmp_path / "paper"
+    # the paper-model SMC loses the wall on MuJoCo in its second control interval
+    assert main(["run", "--params", "table3", "--plant", "mujoco", "--controller-model", "paper", "--reference",
+                 "eq61", "--t-end", "0.1", "--out", str(out)]) == 1
+    capsys.readouterr()
+    status = main(["video", str(out), "--width", "160", "--height", "128", "--no-progress"])
+    stdout = capsys.readouterr().out
+    assert status == 0 and (out / "video.mp4").stat().st_size > 0
+    assert "the run itself failed at t = 0.002 s" in stdout and "every control interval is a frame" in stdout
+
+
+def test_an_analytic_run_is_refused_in_one_line(tmp_path, capsys):
+    out = tmp_path / "an"
+    assert main(["run", "--t-end", "0.01", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["video", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a run on the MuJoCo plant" in err
