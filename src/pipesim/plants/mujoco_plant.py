@@ -287,9 +287,9 @@ class MujocoPlant(Plant):
         self._stale = True        # data.xpos etc. older than qpos (true after mj_step)
         self._slip_since = None
         self._failed: SimulationFailure | None = None
-        # whirl samples every 5 ms (cost ~2 us each; the slowest whirl worth naming grows in 0.1 s)
+        # whirl samples every 5 ms (2.5 us each, 0.5 us per 1 ms interval; the fastest whirl of the
+        # envelope, 40 1/s at 40 rad/s and alpha 0.8, takes 5 samples to e-fold)
         self._whirl_every = max(1, int(round(0.005 / control_dt)))
-        self._ring_spacing = float(params.ring_spacing)
         self._reset_warnings = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                                 int(mujoco.mjtWarning.mjWARN_BADQACC))
         self._act_limited = bool(m.actuator_forcelimited.any())
