@@ -7,7 +7,8 @@ off, see the README) and, for comparison, with the tilt. Along the pipe:
 
 * each wheel's normal force against the spring's ``F_N0 + k (R - rho(z_wheel))``;
 * the motor torque against the corrected model seated at the rotor ring's local radius (Eq. 13's
-  friction follows ``F_N``; steady ``T_m = h_phi(phi_dot, alpha, 0)``);
+  friction follows ``F_N``; steady ``T_m = h_phi(phi_dot, alpha, 0)``) and against the analytic
+  plant run through the same profile with the same loop;
 * the climbing limit: the steering angle at which the rotor wheels' wall friction can no longer
   carry the weight, ``acos(W / (3 mu_wall F_N))`` (Coulomb; W the robot's weight), from the
   spring force along the pipe.
@@ -32,6 +33,7 @@ from pipesim.controllers import make_controller  # noqa: E402
 from pipesim.dynamics import make_model  # noqa: E402
 from pipesim.params import load_params  # noqa: E402
 from pipesim.pipe import Pipe  # noqa: E402
+from pipesim.plants import make_plant  # noqa: E402
 from pipesim.plants.mujoco_plant import MujocoPlant  # noqa: E402
 from pipesim.references import PolynomialReference  # noqa: E402
 from pipesim.simulate import simulate  # noqa: E402
@@ -89,6 +91,14 @@ def main() -> None:
     tm = c["motor_torque"]
     ax[1].plot(zr, tm, "C0", lw=0.8, label="MuJoCo T_m (SMC)")
     ax[1].plot(zr[::20], steady, "k--", lw=1.2, label="corrected model, seated at rho(z): steady T_m")
+    ana = simulate(make_plant("analytic", p, pipe=pipe), make_controller("smc", model=make_model("corrected", p)),
+                   PolynomialReference(phi=(W_RATE, 0.0), alpha=(ALPHA,)), t_end=t_end,
+                   x0=np.array([0.0, W_RATE, ALPHA, 0.0]))
+    print(f"analytic plant (corrected, re-seated along the profile): {ana.summary_line()}")
+    za = ana.channels["z"] + p.ring_spacing
+    ax[1].plot(za, ana.u[:, 0], "C1", lw=0.8, ls="-.", label="analytic plant in the profile, T_m (SMC)")
+    n = min(len(tm), len(ana.u))
+    print(f"T_m analytic plant vs MuJoCo: max rel. difference {100 * np.max(np.abs(ana.u[10:n, 0] / tm[10:n] - 1)):.2f} %")
     ax[1].set_ylabel("T_m [N m]")
     ax[1].legend(fontsize=7)
     fn_pred = fn0 + k * (R - rho)

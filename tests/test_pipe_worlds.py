@@ -179,3 +179,29 @@ def test_leg_travel_reached_and_reported():
     assert ev and ev[0]["wheel"] == "rotor_0", res.manifest["events"]
     assert ev[0]["t"] == pytest.approx(res.t[-1])
     assert res.channels["obstacle_force_rotor_0"][-1] > 0
+
+
+def test_analytic_plant_follows_the_radius_profile_and_refuses_deposits():
+    """The corrected analytic plant seated at the rotor ring's local radius, through the same
+    reducer and loop as the MuJoCo climb: its motor torque follows MuJoCo's within 2 % along the
+    way (the quasi-static seating leaves out the cone's axial push and the legs' motion; the
+    torque rises 15 % from its start, so a model that ignored the profile would fail); z
+    within 1 %. Deposits are refused, naming them."""
+    from pipesim.plants import make_plant
+
+    smc = make_controller("smc", model=make_model("corrected", P))
+    ref = PolynomialReference(phi=(5.0, 0.0), alpha=(0.4,))
+    x0 = np.array([0.0, 5.0, 0.4, 0.0])
+    res_a = simulate(make_plant("analytic", P, pipe=REDUCER), smc, ref, t_end=1.0, x0=x0)
+    res_m = simulate(MujocoPlant(P, pipe=REDUCER, wall_tilt=False), smc, ref, t_end=1.0, x0=x0)
+    assert res_a.ok and res_m.ok
+    tm_a, tm_m = res_a.u[10:, 0], res_m.u[10:, 0]
+    assert tm_a[-1] > 1.1 * tm_a[0]
+    np.testing.assert_allclose(tm_a, tm_m, rtol=0.02)
+    np.testing.assert_allclose(res_a.channels["z"][-1], res_m.channels["z"][-1], rtol=0.01)
+    dep = {"deposits": [{"z": 0.3, "angle": 0.0, "height": 0.002, "length": 0.02, "width": 0.2}]}
+    with pytest.raises(ConfigError, match=r"^the analytic models represent a straight pipe of one radius; got 1 deposit$"):
+        make_plant("analytic", P, pipe=dep)
+    with pytest.raises(ConfigError, match=r"^the analytic plant represents a straight pipe or a radius profile "
+                                          r"\(no wall geometry\); got 1 deposit$"):
+        make_plant("analytic", P, pipe={**REDUCER, **dep})

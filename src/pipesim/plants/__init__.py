@@ -23,6 +23,9 @@ __all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANTS", "PLANT_NAMES", "PLA
 def _analytic(params, *, model, pipe, loads, control_dt, gravity, **options):
     from pipesim.dynamics import make_model
 
+    if pipe.radius_profile:
+        return AnalyticPlant.in_profile(model, params, pipe, gravity=gravity, loads=loads, control_dt=control_dt,
+                                        **options)
     return AnalyticPlant(make_model(model, params, pipe=pipe, gravity=gravity), loads=loads,
                          control_dt=control_dt, **options)
 

@@ -25,6 +25,14 @@ poorly (the hold cannot cancel a 20 kHz mode). With :meth:`AnalyticPlant.step_fe
 (continuous feedback, ``simulate(..., hold="continuous")``) a controller built on the same
 model cancels the coupling at every stage and either integrator is fast.
 
+Radius profile (:meth:`AnalyticPlant.in_profile`, single runs): the model is the robot seated at
+the local radius ``rho`` of the rotor ring, ``z + ring_spacing``, re-seated at the start of every
+control interval in which that radius changed (``R -> rho`` in the kinematics and inertias,
+``F_N -> F_N + k (R_nominal - rho)`` in Eq. 13's friction, so the friction follows the spring).
+Quasi-static in ``rho``: the terms of ``d rho / dt`` (the legs' radial motion, the axial push
+of the cone on the wheels) are not in the equations; deposits, weld beads and friction zones,
+which need wall geometry, are refused.
+
 The run fails (:class:`~pipesim.errors.SimulationFailure`) when the state stops being finite or
 ``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity). In a
 batch such a member is frozen at its last state and reported by :meth:`AnalyticPlant.take_faults`;
@@ -109,6 +117,7 @@ class AnalyticPlant(Plant):
         self._sload = scalar_load_fn(self.loads, model)
         self._aload = array_load_fn(self.loads, model)
         self._load_fns = {math: self._sload, np: self._aload} if self._sload is not None else None
+        self._profile = None       # (pipe, seat(rho) -> model, cache) in a radius profile
         self._yb: list[np.ndarray] = []
         self._y: list[float] | np.ndarray = [0.0] * 5
         self._batch = False
@@ -120,6 +129,40 @@ class AnalyticPlant(Plant):
         #: right-hand-side evaluations since reset: the deterministic measure of the work done, for
         #: the step budget of simulate(); RK4 makes 4 per substep, solve_ivp reports its own
         self.work = 0
+
+    @classmethod
+    def in_profile(cls, model_name: str, params, pipe, *, gravity: bool = True, **kwargs) -> "AnalyticPlant":
+        """The plant of ``model_name`` in a ``pipe`` with a radius profile (module docstring)."""
+        from pipesim.dynamics import make_model
+
+        pipe.refuse_features("the analytic plant", "a straight pipe or a radius profile (no wall geometry)",
+                             allowed=("radius_profile",))
+        pipe.check_for(params)
+
+        def seated(rho: float):
+            return make_model(model_name, params, pipe=type(pipe)(inclination=pipe.inclination, radius=rho),
+                              gravity=gravity)
+
+        plant = cls(seated(pipe.radius_at(params, params.ring_spacing)), **kwargs)
+        plant.pipe = pipe
+        plant._profile = (pipe, seated, {})
+        return plant
+
+    def _follow_profile(self) -> None:
+        """Re-seat the model at the rotor ring's local radius (models cached by radius, 1e-7 m)."""
+        pipe, seated, cache = self._profile
+        rho = round(pipe.radius_at(self.params, self._y[4] + self.params.ring_spacing), 7)
+        if rho == round(self._R, 7):
+            return
+        model = cache.get(rho)
+        if model is None:
+            model = cache[rho] = seated(rho)
+        self.model = model
+        self._R = model.params.pipe_radius
+        self._model_terms = model._terms
+        self._m_alpha = float(model.mass(np.zeros(4))[1])
+        self._sload = scalar_load_fn(self.loads, model)
+        self._load_fns = {math: self._sload, np: self._aload} if self._sload is not None else None
 
     # -- interface ------------------------------------------------------------------------------
     def reset(self, x0, *, z0=0.0, t0: float = 0.0) -> None:
@@ -141,6 +184,8 @@ class AnalyticPlant(Plant):
             self._faults = []
         else:
             self._y = [*map(float, x0), float(z0)]
+            if self._profile is not None:
+                self._follow_profile()
         self._t0 = float(t0)
         self._k = 0
         self.work = 0
@@ -192,9 +237,13 @@ class AnalyticPlant(Plant):
 
     def step(self, u) -> None:
         if self._batch:
+            if self._profile is not None:
+                raise ConfigError("the analytic plant runs a radius profile as single runs only, not as a batch")
             self._step_batch(u)
             return
         else:
+            if self._profile is not None:
+                self._follow_profile()
             u0, u1 = float(u[0]), float(u[1])
 
             def integrate(t0):
@@ -251,6 +300,8 @@ class AnalyticPlant(Plant):
         offered beside the zero-order hold of :meth:`step` to separate sampling effects from
         model effects. Single runs only.
         """
+        if self._profile is not None:
+            self._follow_profile()
         if self._batch:
             raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
 
