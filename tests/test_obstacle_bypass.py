@@ -62,7 +62,8 @@ def test_a_deposit_on_a_stator_line_is_climbed_not_avoided(bypass):
     b = out["bypass_stator_planned_smc"].manifest["bypass"]
     assert b["recorded_clearance_rotor"] >= 0.5 * b["planned_clearance_rotor"] > 0
     assert [(o["wheel"], o["deposit"]) for o in b["overlaps"]] == [("stator_1", 5)]
-    assert {(c["wheel"], c["deposit"]) for c in b["contact_list"]} == {("stator_1", 5)}   # the leg climbs it
+    assert {(c["wheel"], c["deposit"]) for c in b["contact_list"]} == {("stator_1", 5)}
+    assert b["climbs"] >= 1                                                               # the leg climbs it
     assert out["bypass_stator_planned_smc"].manifest["reference_plan"]["climbs"][0]["deposit"] == 5
 
 
