@@ -345,3 +345,13 @@ def test_a_gain_option_changes_the_result_and_the_manifest(tmp_path, capsys, con
     # the inputs differ by more than rounding: the gain reached the law
     ub, ut = load_result(base).u, load_result(tuned).u
     assert abs(ub - ut).max() > 1e-6 * abs(ub).max()
+
+
+def test_view_without_a_display_says_so_in_one_line(capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    status = main(["view", "--params", "table3", "--reference", "eq61"])
+    err = capsys.readouterr().err
+    assert status == 3 and err.count("\n") == 1 and "needs a display" in err
+    assert main(["view", "--plant", "analytic"]) == 2       # the viewer shows the MuJoCo plant only
+    assert "shows the MuJoCo plant" in capsys.readouterr().err

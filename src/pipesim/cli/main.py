@@ -146,14 +146,8 @@ def _registry_epilog() -> str:
     return "\n".join(lines)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
-    run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json",
-                         description="One closed-loop run. Every flag typed replaces the default (or, with "
-                                     "--scenario, the scenario's value), even when equal to it.",
-                         epilog=_registry_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
-    a = run.add_argument
+def add_spec_arguments(a) -> None:
+    """The flags that describe a run (``a``: a parser's ``add_argument``), shared by ``run`` and ``view``."""
     for flag, _key, _parse, help_ in _run_flags():
         a(flag, dest=_dest(flag), default=None, help=help_)
         if flag == "--params":
@@ -172,6 +166,21 @@ def build_parser() -> argparse.ArgumentParser:
         a(f"--{kind}-option", dest=f"{kind}_option", action="append", default=None, metavar="KEY=VALUE",
           help=f"any option of the chosen {kind} (repeatable; its registry entry lists them, e.g. "
                f"{_generic_example(kind)})")
+    a("--scenario", default=None,
+      help="start from a scenario's run (NAME or FILE.toml; see pipesim scenarios); typed flags replace its keys")
+    a("--run", default=None, help="with --scenario: index or id of the scenario's run (default 0)")
+    a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json",
+                         description="One closed-loop run. Every flag typed replaces the default (or, with "
+                                     "--scenario, the scenario's value), even when equal to it.",
+                         epilog=_registry_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    a = run.add_argument
+    add_spec_arguments(a)
     a("--out", default=None, help="output folder (default runs/run-YYYYmmdd-HHMMSS, -2, -3, ... if taken)")
     a("--force", action="store_true", help="replace an existing run folder (a folder holding only a run's files)")
     a("--max-steps", default=None, help="refuse runs of more control intervals than this (default 2000000, "
@@ -180,16 +189,15 @@ def build_parser() -> argparse.ArgumentParser:
       help="stop the run after this much wall time (kept and saved as failed, exit 1)")
     a("--progress", action=argparse.BooleanOptionalAction, default=None,
       help="progress bar over simulated time, shown once a run has taken 1 s (default: on a terminal)")
-    a("--scenario", default=None,
-      help="start from a scenario's run (NAME or FILE.toml; see pipesim scenarios); typed flags replace its keys")
-    a("--run", default=None, help="with --scenario: index or id of the scenario's run (default 0)")
-    a("--quick", action="store_true", help="with --scenario: the scenario's quick form")
     from pipesim.cli import plan as cli_plan, stability as cli_stability, study as cli_study, sweep as cli_sweep
 
     cli_study.register(sub)
     cli_stability.register(sub)
     cli_plan.register(sub)
     cli_sweep.register(sub)
+    from pipesim.cli import view as cli_view
+
+    cli_view.register(sub)
     return parser
 
 
