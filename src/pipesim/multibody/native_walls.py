@@ -21,7 +21,9 @@ axis by ``(rate + timestep * rate_dot) * timestep`` (rotor wheels ``phi_dot + om
 wheels ``omega_z``; the semi-implicit integrator moves positions with the new velocity, and
 ``qacc`` still holds the last step's acceleration when the callback runs), as the Python
 per-step update (``wall_normal="leg"``) places it after ``mj_kinematics``, up to the change of
-the acceleration within one step.
+the acceleration within one step. An ``mj_forward`` outside ``mj_step`` runs the callback too and
+so leaves the planes one step ahead of the next step's collision; the plant compares the call
+counter with its value after the last step and puts the planes back on the wheels first.
 
 :func:`install` returns False (and the plant falls back to the Python update) if no compiler is
 found or compilation fails; set ``PIPESIM_NO_NATIVE=1`` to refuse it. The library is kept in a

@@ -14,7 +14,8 @@ substeps the plant
 ``wall_update`` chooses how the planes follow the wheels:
 
 * ``"native"``: a C ``mjcb_control`` callback (:mod:`pipesim.multibody.native_walls`) moves them inside
-  ``mj_step``, so the substeps run as one ``mj_step(m, d, n)`` call;
+  ``mj_step``, so the substeps run as one ``mj_step(m, d, n)`` call (an ``mj_forward`` between
+  steps, which runs the callback too, is detected by its call counter and undone);
 * ``"step"``: Python, vectorised numpy after ``mj_kinematics``, before each ``mj_step``;
 * ``"auto"`` (default): ``"native"`` where a C compiler is available, else ``"step"``;
 * ``"interval"``: Python, once per control interval at each wheel's azimuth predicted for the
