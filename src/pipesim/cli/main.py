@@ -400,11 +400,34 @@ def _run(args, argv: Sequence[str]) -> int:
         print(f"pipesim: run interrupted at t = {result.failure_time:.6g} s; the rows computed up to then are "
               f"saved in {out} (status interrupted)", file=sys.stderr)
         return EXIT_INTERRUPTED
+    hint = run_hint(spec, result)
     if not result.ok:
         print(f"pipesim: run failed at t = {result.failure_time:.6g} s ({result.failure_cause}); "
               f"partial results up to t = {result.t[-1]:.6g} s saved in {out}", file=sys.stderr)
+        if hint:
+            print(f"pipesim: {hint}", file=sys.stderr)
         return 1
+    if hint:
+        print(f"pipesim: {hint}", file=sys.stderr)
     return 0
+
+
+#: Wall seconds per simulated second beyond which a paper-model run under ZOH "crawls".
+CRAWL_RATIO = 10.0
+
+
+def run_hint(spec, result) -> str:
+    """One line on why a run failed or crawled, where the cause is known ('' otherwise)."""
+    t_sim = float(result.t[-1] - result.t[0]) if len(result.t) > 1 else 0.0
+    crawled = t_sim > 0 and result.wall_time / t_sim > CRAWL_RATIO
+    if spec.plant == "analytic" and spec.model == "paper" and spec.hold == "zoh" and (not result.ok or crawled):
+        how = "failed" if not result.ok else f"crawled ({result.wall_time / t_sim:.0f} s per simulated second)"
+        return (f"the run {how}: the paper's model is too stiff for a zero-order hold at the control rate "
+                "(alpha'' of 2e6-7e7 rad/s^2); run it with --hold continuous, as the paper's Simulink loop did")
+    if spec.controller == "none" and not result.ok and result.failure_cause == "alpha reached the singular limit":
+        return ("the cause is open loop: alpha ran away (the steering equation is open-loop unstable, the wheels' "
+                "gyroscopic torque pushes alpha away from 0); hold alpha with --controller steer, or close the loop")
+    return ""
 
 
 _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)

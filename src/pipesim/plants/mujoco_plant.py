@@ -86,6 +86,22 @@ from pipesim.plants.mujoco_events import ONLINE_KINDS, TRAVEL_TOLERANCE
 
 __all__ = ["MujocoPlant"]
 
+#: MuJoCo's own warning texts (mju_warning), newest last, at most _MAX_WARNINGS: collected here
+#: and written into each run's manifest (``plant.mujoco_warnings``) instead of MuJoCo's default of
+#: printing them and appending to MUJOCO_LOG.TXT in the current folder.
+_WARNINGS: list[str] = []
+_MAX_WARNINGS = 1000
+
+
+def _collect_warning(msg) -> None:
+    text = msg.decode(errors="replace") if isinstance(msg, bytes) else str(msg)
+    if len(_WARNINGS) >= _MAX_WARNINGS:
+        del _WARNINGS[: len(_WARNINGS) - _MAX_WARNINGS + 1]
+    _WARNINGS.append(" ".join(text.split()))
+
+
+mujoco.set_mju_user_warning(_collect_warning)
+
 _WALL_UPDATES = ("auto", "native", "step", "interval")
 
 _LOAD_UPDATES = ("interval", "step")
@@ -399,6 +415,8 @@ class MujocoPlant(Plant):
         ``-(R/r) phi_dot / cos(alpha)``, stator wheel spins ``z_dot / r_s``), gravity is restored
         and the clock is set to ``t0``.
         """
+        if not _settle_only:
+            self._warnings_from = len(_WARNINGS)     # the run's own MuJoCo warnings start here
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
         if x0.shape != (4,):
             raise ConfigError(f"x0 must have shape (4,), got {x0.shape}")
@@ -872,4 +890,5 @@ class MujocoPlant(Plant):
             "wall_tilt": self.wall_tilt, "stop_on": list(self.stop_on),
             "loads": self.plugin.describe()["loads"],
             "params": self.params.name,
+            "mujoco_warnings": _WARNINGS[getattr(self, "_warnings_from", 0):],
         }

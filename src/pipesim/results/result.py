@@ -108,8 +108,13 @@ class Result:
     def summary_line(self) -> str:
         """One line: RMS/max errors of phi and alpha, max |T_m|, |T_s|, status."""
         s = self.summary()
-        line = (f"phi err rms {s['phi_err_rms']:.3e} max {s['phi_err_max']:.3e} rad | "
-                f"alpha err rms {s['alpha_err_rms']:.3e} max {s['alpha_err_max']:.3e} rad | "
+
+        def err(nm):
+            rms, mx = s[f"{nm}_err_rms"], s[f"{nm}_err_max"]
+            if not (np.isfinite(rms) and np.isfinite(mx)):
+                return f"{nm} err n/a (no reference)"
+            return f"{nm} err rms {rms:.3e} max {mx:.3e} rad"
+        line = (f"{err('phi')} | {err('alpha')} | "
                 f"max|T_m| {s['T_m_max']:.4g} N m | max|T_s| {s['T_s_max']:.4g} N m")
         nsat = s["T_m_saturated_samples"] + s["T_s_saturated_samples"]
         if nsat:
@@ -179,7 +184,7 @@ class Result:
         if not isinstance(directory, (str, os.PathLike)):
             raise ConfigError(f"Result.save(directory=...) must be a path, got {found(directory)}")
         overwrite = check_bool(overwrite, "Result.save(overwrite=...)")   # "no" must not mean yes
-        d = prepare_output(directory, force=overwrite)
+        d = prepare_output(directory, force=overwrite, force_name="Result.save(..., overwrite=True)")
         return write_run_folder(d, self.write_files, overwrite=overwrite)
 
 

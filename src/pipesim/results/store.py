@@ -49,10 +49,10 @@ def _foreign_entries(folder: Path) -> list[str]:
     return sorted(e.name for e in os.scandir(folder) if e.name not in RUN_FILES)
 
 
-def _check_target(p: Path, force: bool, what: str) -> None:
+def _check_target(p: Path, force: bool, what: str, force_name: str = "--force") -> None:
     if p.is_symlink():
         if not force:
-            raise ConfigError(f"{what} {str(p)!r} is a symbolic link; use --force to replace the link "
+            raise ConfigError(f"{what} {str(p)!r} is a symbolic link; use {force_name} to replace the link "
                               "(what it points to is left alone)")
         return
     if not p.exists():
@@ -62,24 +62,26 @@ def _check_target(p: Path, force: bool, what: str) -> None:
     if not any(p.iterdir()):
         return
     if not force:
-        raise ConfigError(f"{what} {str(p)!r} exists and is not empty; use --force to overwrite it")
+        raise ConfigError(f"{what} {str(p)!r} exists and is not empty; use {force_name} to overwrite it")
     foreign = _foreign_entries(p)
     if foreign:
         shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
         raise ConfigError(f"{what} {str(p)!r} holds files that are not a run's ({shown}); "
-                          f"--force replaces only a run folder ({', '.join(RUN_FILES)})")
+                          f"{force_name} replaces only a run folder ({', '.join(RUN_FILES)})")
 
 
-def prepare_output(path: str | Path, *, force: bool = False, what: str = "output folder") -> Path:
+def prepare_output(path: str | Path, *, force: bool = False, what: str = "output folder",
+                   force_name: str = "--force") -> Path:
     """Check, before a run starts, that a run folder can be saved at ``path``; returns it.
 
     Refused (:class:`~pipesim.errors.ConfigError`): an existing non-empty folder without
     ``force``; with ``force``, a folder holding files other than :data:`RUN_FILES`; a path that is
     a file; a parent that cannot be created or written (read-only, under a file). Creates the
     missing parent folders; the target itself is created only when the results are saved.
+    ``force_name`` is how the caller spells ``force`` in messages (``overwrite=True`` in Python).
     """
     p = Path(path)
-    _check_target(p, force, what)
+    _check_target(p, force, what, force_name)
     parent = p.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
