@@ -164,3 +164,14 @@ def test_cli_lists_scenarios(capsys):
         assert name in out
     assert main(["reproduce"]) == 2
     assert "required: --out" in capsys.readouterr().err
+
+
+def test_two_workers_give_the_one_worker_study(tmp_path):
+    # the same runs on the process pool: every saved series and every claim row identical
+    one = reproduce(tmp_path / "one", quick=True, progress=False, scenarios=["fluid_vs_empty"])
+    two = reproduce(tmp_path / "two", quick=True, progress=False, scenarios=["fluid_vs_empty"], workers=2)
+    assert one["claims"] == two["claims"]
+    same = lambda rs: [(r.run_id, r.status, r.summary.split(" simulated in")[0]) for r in rs]  # noqa: E731 - no wall time
+    assert same(one["records"]) == same(two["records"])
+    csvs = sorted(p.relative_to(tmp_path / "one") for p in (tmp_path / "one").rglob("results.csv"))
+    assert csvs and all((tmp_path / "one" / p).read_bytes() == (tmp_path / "two" / p).read_bytes() for p in csvs)

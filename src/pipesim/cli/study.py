@@ -88,6 +88,7 @@ def _cmd_scenarios(args) -> int:
 
 def _cmd_reproduce(args) -> int:
     from pipesim.study.reproduce import STUDY_SCENARIOS, reproduce
+    from pipesim.sweeps.executors import check_scheduler
 
     scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
     vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
@@ -99,7 +100,8 @@ def _cmd_reproduce(args) -> int:
     try:
         out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
                         scenarios=scen, force=args.force, video_options=vopts, resume=args.resume,
-                        step_budget=budget, wall_limit=wall_limit)
+                        step_budget=budget, wall_limit=wall_limit, workers=_count(args.workers, "--workers"),
+                        scheduler=check_scheduler(args.scheduler))
     except KeyboardInterrupt:
         print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
               f"them); 'pipesim reproduce --resume --out {args.out}' with the same options runs the rest",

@@ -147,9 +147,99 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
     return results, records
 
 
+def _jobs(loaded, paths, out: Path, wall_limit, resume: bool, step_budget: int) -> list[dict]:
+    """Every run, sweep run and validation step of the study, in the order one worker runs them."""
+    jobs = []
+    for name, sc in loaded.items():
+        for spec in sc.runs:
+            jobs.append({"kind": "run", "scenario": name, "spec": spec, "out": paths[name, spec.id],
+                         "wall_limit": wall_limit, "resume": resume, "step_budget": step_budget})
+        for sw in sc.sweeps:
+            for base, off, spec in sw.runs(sc):
+                jobs.append({"kind": "sweep", "scenario": name, "sweep": sw.id, "base": base, "offset": off,
+                             "spec": spec, "out": paths[name, "sweeps", spec.id],
+                             "wall_limit": None if wall_limit is None else wall_limit / 2.0, "resume": resume,
+                             "step_budget": step_budget // 2})
+        for vspec in sc.validation:
+            jobs.append({"kind": "step", "scenario": name, "sc": sc, "vspec": vspec, "out": out / name / "validation",
+                         "wall_limit": wall_limit, "resume": resume, "step_budget": step_budget})
+    return jobs
+
+
+def _job(job: dict, sources: dict | None = None, rerun: set | None = None) -> tuple:
+    """Run one job (in any process): ``(result or results, [records])``."""
+    if job["kind"] == "step":
+        res, recs = _run_step(job["scenario"], job["sc"], job["vspec"], job["out"], job["wall_limit"],
+                              job["resume"], step_budget=job["step_budget"])
+        return res, recs
+    rerun = set() if rerun is None else set(rerun)
+    res, rec = _run_one(job["scenario"], job["spec"], sources or {}, job["out"], job["wall_limit"], job["resume"],
+                        rerun, step_budget=job["step_budget"])
+    return res, [rec], job["spec"].id in rerun
+
+
+def _job_task(args) -> tuple:
+    return _job(*args)
+
+
+def _run_jobs(jobs: list[dict], done: dict, bar, workers: int, scheduler: str | None) -> None:
+    """Run ``jobs`` into ``done[index] = (result, records)``: one by one in this process, or on the
+    sweep executor in waves (a replay waits for its source, which it receives with its job)."""
+    rerun: dict[str, set] = {}
+    by_id = {(j["scenario"], j["spec"].id): i for i, j in enumerate(jobs) if j["kind"] == "run"}
+
+    def ready(i):
+        j = jobs[i]
+        src = j["spec"].inputs_from if j["kind"] != "step" else ""
+        return not src or by_id.get((j["scenario"], src)) in done or (j["scenario"], src) not in by_id
+
+    def args(i):
+        j = jobs[i]
+        src = j["spec"].inputs_from if j["kind"] != "step" else ""
+        sources = {}
+        if src and (j["scenario"], src) in by_id:
+            r = done[by_id[j["scenario"], src]][0]
+            if r is not None:
+                sources[src] = r
+        return (j, sources, rerun.get(j["scenario"], set()))
+
+    def record(i, out):
+        j = jobs[i]
+        if j["kind"] == "step":
+            done[i] = out
+        else:
+            res, recs, was_rerun = out
+            done[i] = (res, recs)
+            if was_rerun:
+                rerun.setdefault(j["scenario"], set()).add(j["spec"].id)
+        bar.update(1)
+
+    pending = list(range(len(jobs)))
+    if workers <= 1 and scheduler is None:
+        for i in pending:
+            j = jobs[i]
+            bar.set_postfix_str(f"{j['scenario']}/{j['spec'].id if j['kind'] != 'step' else j['vspec'].id}")
+            record(i, _job(*args(i)))
+        return
+    from pipesim.sweeps.executors import open_executor
+
+    with open_executor(workers, scheduler) as ex:
+        while pending:
+            wave = [i for i in pending if ready(i)]
+            if not wave:
+                raise ConfigError("runs replay each other's inputs in a cycle: "
+                                  + ", ".join(jobs[i]["spec"].id for i in pending))
+            argl = [args(i) for i in wave]
+            index = {id(a): i for i, a in zip(wave, argl)}
+            for a, out in ex.map_unordered(_job_task, argl):
+                record(index[id(a)], out)
+            pending = [i for i in pending if i not in done]
+
+
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
               scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
-              video_options: dict | None = None, resume: bool = False, step_budget: int | None = None) -> dict:
+              video_options: dict | None = None, resume: bool = False, step_budget: int | None = None,
+              workers: int = 1, scheduler: str | None = None) -> dict:
     """Run ``scenarios`` (default: the paper's three), write everything into ``out_dir``.
 
     Parameters
@@ -172,6 +262,11 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
     resume : bool
         Keep the finished runs of a previous call into ``out_dir`` (module docstring), run the rest.
+    workers, scheduler : int, str or None
+        ``workers`` > 1 or a ``scheduler`` (``"local"``, ``"tcp://HOST:PORT"``): the runs, sweep
+        runs and validation steps go through the executor of :mod:`pipesim.sweeps.executors`,
+        replays (``inputs_from``) after their sources; results and report are the same as with
+        one worker (each run is computed alone, whichever process runs it).
 
     Returns
     -------
@@ -214,44 +309,13 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             child_path(out, name, "validation", vspec.id, what="validation step id")
     total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) + len(sc.validation)
                 for sc in loaded.values())
-    results: dict[str, dict] = {}
-    sweeps: dict[str, dict] = {}
-    records: list[RunRecord] = []
+    jobs = _jobs(loaded, paths, out, wall_limit, resume, step_budget)
     bar = _progress(total, progress)
+    done: dict[int, tuple] = {}
     try:
-        for name, sc in loaded.items():
-            res_s: dict = {}
-            rerun: set = set()
-            for spec in sc.runs:
-                bar.set_postfix_str(f"{name}/{spec.id}")
-                res, rec = _run_one(name, spec, res_s, paths[name, spec.id], wall_limit, resume, rerun,
-                                    step_budget=step_budget)
-                if res is not None:
-                    res_s[spec.id] = res
-                records.append(rec)
-                bar.update(1)
-            results[name] = res_s
-            sw_out: dict = {}
-            for sw in sc.sweeps:
-                items = []
-                for base, off, spec in sw.runs(sc):
-                    bar.set_postfix_str(f"{name}/{spec.id}")
-                    res, rec = _run_one(name, spec, res_s, paths[name, "sweeps", spec.id],
-                                        None if wall_limit is None else wall_limit / 2.0, resume, rerun,
-                                        step_budget=step_budget // 2)
-                    items.append((base, off, res))
-                    records.append(rec)
-                    bar.update(1)
-                sw_out[sw.id] = items
-            sweeps[name] = sw_out
-            for vspec in sc.validation:
-                bar.set_postfix_str(f"{name}/validation/{vspec.id}")
-                step_res, recs = _run_step(name, sc, vspec, out / name / "validation", wall_limit, resume,
-                                           step_budget=step_budget)
-                res_s.update(step_res)
-                records.extend(recs)
-                bar.update(1)
+        _run_jobs(jobs, done, bar, workers, scheduler)
     except (_Interrupted, KeyboardInterrupt) as exc:
+        records = [r for i in sorted(done) for r in done[i][1]]
         if isinstance(exc, _Interrupted):
             got = exc.args[0]
             records.extend(got if isinstance(got, list) else [got])
@@ -259,6 +323,19 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         raise KeyboardInterrupt from None
     finally:
         bar.close()
+    results: dict[str, dict] = {name: {} for name in loaded}
+    sweeps: dict[str, dict] = {name: {sw.id: [] for sw in sc.sweeps} for name, sc in loaded.items()}
+    records: list[RunRecord] = []
+    for i, job in enumerate(jobs):        # in the order of the scenarios, as one worker runs them
+        res, recs = done[i]
+        records.extend(recs)
+        if job["kind"] == "run":
+            if res is not None:
+                results[job["scenario"]][job["spec"].id] = res
+        elif job["kind"] == "sweep":
+            sweeps[job["scenario"]][job["sweep"]].append((job["base"], job["offset"], res))
+        else:
+            results[job["scenario"]].update(res)
 
     figures: dict[str, dict] = {}
     from pipesim.study.figure_registry import figure_function
