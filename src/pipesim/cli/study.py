@@ -39,6 +39,16 @@ def _positive_int(text: str, name: str) -> int:
     return v
 
 
+def _workers(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise ConfigError(f"--workers expects an integer >= 1, got {text!r}")
+    return v
+
+
 def _count(text: str, name: str) -> int:
     try:
         v = int(float(text)) if float(text).is_integer() else 0
@@ -100,7 +110,7 @@ def _cmd_reproduce(args) -> int:
     try:
         out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
                         scenarios=scen, force=args.force, video_options=vopts, resume=args.resume,
-                        step_budget=budget, wall_limit=wall_limit, workers=_count(args.workers, "--workers"),
+                        step_budget=budget, wall_limit=wall_limit, workers=_workers(args.workers),
                         scheduler=check_scheduler(args.scheduler))
     except KeyboardInterrupt:
         print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
@@ -207,6 +217,10 @@ def register(subparsers) -> None:
     p.add_argument("--wall-limit", default=None, metavar="SECONDS",
                    help="safety net: stop a run after this much wall time (default none); a run it stops is listed "
                         "as stopped and no claim is judged on it")
+    p.add_argument("--workers", default="1",
+                   help="worker processes for the runs (default 1: in this process; the same results with any number)")
+    p.add_argument("--scheduler", default=None,
+                   help="'local' (a Dask LocalCluster of --workers processes) or tcp://HOST:PORT (a Dask scheduler)")
     p.set_defaults(func=_cmd_reproduce)
 
     p = subparsers.add_parser("video", help="render a saved MuJoCo run, or one run of a scenario, to an MP4 (offscreen)")
