@@ -100,6 +100,12 @@ def test_deposit_contact_where_and_when_the_kinematics_say():
         assert not (c[f"obstacle_force_{wn}"][first] > 0).any()
     # the leg gives way: compression rises above its rest value while on the cap
     assert c["leg_compression_rotor_0"][hit].max() > c["leg_compression_rotor_0"][0] + 3e-4
+    # the events: this contact (wheel, deposit, peak force) and the climb onto the cap, whose
+    # footprint the flat cap's first contact already has the wheel centre over
+    ev = res.manifest["events"]
+    dc = [e for e in ev if e["kind"] == "deposit_contact" and e["wheel"] == "rotor_0"]
+    assert dc[0]["deposit"] == 1 and dc[0]["t"] == res.t[hit[0]] and dc[0]["peak_force"] == pytest.approx(f[hit].max())
+    assert any(e["kind"] == "climb" and e["wheel"] == "rotor_0" and e["deposit"] == 1 for e in ev)
 
 
 def test_weld_bead_is_hit_by_every_wheel_ring():
