@@ -211,3 +211,22 @@ def test_analytic_plant_follows_the_radius_profile_and_refuses_deposits():
     with pytest.raises(ConfigError, match=r"^the analytic plant represents a straight pipe or a radius profile "
                                           r"\(no wall geometry\); got 1 deposit$"):
         make_plant("analytic", P, pipe={**REDUCER, **dep})
+
+
+def test_a_deposit_on_a_stator_line_blocks_the_robot_stuck_is_reported():
+    """An 8 mm box across stator wheel 0's line (angle 0) 3 cm ahead: steering cannot avoid it,
+    the straight stator wheel runs into its face and stops there; with T_m limited to 2 N m
+    (the actuator's limit) the robot is stuck: |z_dot| < 1 mm/s for 0.5 s with T_m at its limit."""
+    pipe = {"inclination": "vertical",
+            "deposits": [{"z": 0.04, "angle": 0.0, "height": 0.008, "length": 0.02, "width": 0.4, "shape": "box"}]}
+    pl = MujocoPlant(P, pipe=pipe, actuator_limits=(2.0, 0.05), check_failures=False)
+    smc = make_controller("smc", model=make_model("corrected", P))
+    res = simulate(pl, smc, PolynomialReference(phi=(5.0, 0.0), alpha=(0.4,)), t_end=1.0, x0=np.array([0, 5.0, 0.4, 0]))
+    ev = res.manifest["events"]
+    dc = [e for e in ev if e["kind"] == "deposit_contact"]
+    assert [(e["wheel"], e["deposit"]) for e in dc] == [("stator_0", 0)]
+    stuck = [e for e in ev if e["kind"] == "stuck"]
+    assert len(stuck) == 1 and stuck[0]["wheel"] is None and stuck[0]["t_end"] - stuck[0]["t"] >= 0.5
+    assert stuck[0]["t"] >= dc[0]["t"]
+    assert not any(e["kind"] == "climb" for e in ev)
+    assert res.channels["z"][-1] < 0.04 - 0.01   # held at the box's near face
