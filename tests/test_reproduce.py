@@ -175,3 +175,22 @@ def test_two_workers_give_the_one_worker_study(tmp_path):
     assert same(one["records"]) == same(two["records"])
     csvs = sorted(p.relative_to(tmp_path / "one") for p in (tmp_path / "one").rglob("results.csv"))
     assert csvs and all((tmp_path / "one" / p).read_bytes() == (tmp_path / "two" / p).read_bytes() for p in csvs)
+
+
+def test_html_report_has_contents_and_coloured_verdicts(quick):
+    out, info = quick
+    html = (out / "report.html").read_text()
+    assert "<nav><b>Contents</b>" in html and "href='#figures'" in html and "id='figures'" in html
+    verdicts = {r.verdict for r in info["claims"]}
+    for v in verdicts:
+        assert f"class='v-{v.replace(' ', '-')} v-smoke'" in html      # a quick report: smoke-check cells
+
+
+def test_a_custom_study_is_titled_for_itself_without_the_papers_claims(tmp_path):
+    sc = tmp_path / "mine.toml"
+    sc.write_text('name = "mine"\ntitle = "My PD study"\n[defaults]\nparams = "table1"\nt_end = 0.05\n'
+                  '[[runs]]\nid = "a"\ncontroller = "smc"\n')
+    info = reproduce(tmp_path / "o", quick=False, progress=False, scenarios=[str(sc)])
+    md = (tmp_path / "o" / "report.md").read_text()
+    assert md.startswith("# pipesim: My PD study") and "## Claims" not in md and info["claims"] == []
+    assert "not checkable" not in md

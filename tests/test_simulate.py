@@ -181,7 +181,7 @@ def test_result_files(tmp_path):
         assert man["versions"][key]
     assert "git_revision" in man and man["wall_time_s"] > 0
     assert man["controller"]["switching"] == "tanh" and man["plant"]["integrator"] == "rk4"
-    with pytest.raises(ConfigError, match="exists and is not empty; use --force"):
+    with pytest.raises(ConfigError, match=r"exists and is not empty; use Result.save\(\.\.\., overwrite=True\)"):
         r.save(tmp_path / "out")
     r.save(tmp_path / "out", overwrite=True)
 

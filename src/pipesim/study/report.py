@@ -16,7 +16,10 @@ from typing import Mapping, Sequence
 from pipesim.study.claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
 from pipesim.study.figure_registry import FIGURES, paper_reference
 
-__all__ = ["write_report", "claims_markdown", "RunRecord"]
+__all__ = ["write_report", "claims_markdown", "RunRecord", "PAPER_SCENARIOS"]
+
+#: The scenarios the paper's claims read; a study with none of them gets its own title and no claims table.
+PAPER_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
 
 
 class RunRecord:
@@ -71,21 +74,25 @@ def _verdict_counts(rows: Sequence[ClaimRow]) -> str:
 
 def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], records: Sequence[RunRecord],
               out_dir: Path, *, wall_time: float, embed: bool) -> tuple[str, list[ClaimRow]]:
-    rows = evaluate_claims(study)
+    paper = any(name in PAPER_SCENARIOS for name in study.scenarios)
+    rows = evaluate_claims(study) if paper else []
     failed = [r for r in records if r.status != "ok"]
+    titles = [getattr(sc, "title", "") or name for name, sc in study.scenarios.items()]
     parts = [
-        "# pipesim: reproduction of Tourajzadeh et al. (2020)",
+        "# pipesim: reproduction of Tourajzadeh et al. (2020)" if paper else f"# pipesim: {'; '.join(titles)}",
         "",
         f"Generated {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by `pipesim reproduce`"
         f"{' --quick (short horizons: the numbers are a smoke test, not the study)' if study.quick else ''}; "
-        f"wall time {wall_time:.1f} s. Every value below comes from the runs listed at the end; "
-        "the paper's values are quoted from its text, and where the text gives none the row says so.",
-        "",
-        "Columns: *paper model* = analytic plant on Eqs. 14-16 as printed, controllers on the same equations; "
-        "*corrected model* = analytic plant and controllers on the corrected equations (docs/errata.md); "
-        "*MuJoCo plant* = MuJoCo with controllers on the corrected model (paper-model controllers where stated).",
+        f"wall time {wall_time:.1f} s. Every value below comes from the runs listed at the end"
+        + ("; the paper's values are quoted from its text, and where the text gives none the row says so."
+           if paper else "."),
         "",
     ]
+    if paper:
+        parts += ["Columns: *paper model* = analytic plant on Eqs. 14-16 as printed, controllers on the same equations; "
+                  "*corrected model* = analytic plant and controllers on the corrected equations (docs/errata.md); "
+                  "*MuJoCo plant* = MuJoCo with controllers on the corrected model (paper-model controllers where "
+                  "stated).", ""]
     stopped = [r for r in failed if r.status.startswith("failed: wall-time limit")]
     failed = [r for r in failed if r not in stopped]
     if failed:
@@ -98,12 +105,16 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
     claims_head = (["## Claims (smoke check)", "", "This is `--quick`: short horizons check that every run, claim "
                     "and figure works; the verdicts below are not the study's (run without `--quick` for them).", ""]
                    if study.quick else ["## Claims", ""])
-    parts += [*claims_head, f"Verdicts: {_verdict_counts(rows)}.", "", claims_markdown(rows, smoke=study.quick), "",
-              "## The open question: FL's error on the ADAMS plant, drag or model?", "",
-              "FL on MuJoCo (Table 3, Eq. 61) with and without the Eq. 60 drag, for each internal model. The share of "
-              "the drag is (RMS with drag - RMS without) / RMS with drag; the rest is what the internal model gets "
-              "wrong about the plant (with the corrected model: the MuJoCo plant's contact compliance and the terms "
-              "the 4-state model omits; with the paper model: its errata).", "", _open_question_md(study), ""]
+    if paper:
+        parts += [*claims_head, f"Verdicts: {_verdict_counts(rows)}.", "", claims_markdown(rows, smoke=study.quick),
+                  "", "## The open question: FL's error on the ADAMS plant, drag or model?", "",
+                  "FL on MuJoCo (Table 3, Eq. 61) with and without the Eq. 60 drag, for each internal model. The share "
+                  "of the drag is (RMS with drag - RMS without) / RMS with drag; the rest is what the internal model "
+                  "gets wrong about the plant (with the corrected model: the MuJoCo plant's contact compliance and the "
+                  "terms the 4-state model omits; with the paper model: its errata).", "", _open_question_md(study), ""]
+    else:
+        parts += ["This study runs none of the paper's scenarios, so the paper's claims table does not apply; its "
+                  "runs are summarised under *Runs* and drawn under *Figures*.", ""]
     parts += ["## Figures", ""]
     for scen, figs in figures.items():
         sc = study.scenarios.get(scen)
@@ -137,11 +148,26 @@ def _md_to_html(md: str) -> str:
     """A small markdown-to-HTML converter for this report's constructs (headings, tables, images, paragraphs)."""
     import re
 
-    out = ["<!doctype html><html><head><meta charset='utf-8'><title>pipesim reproduction</title><style>",
-           "body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em;font-size:14px}",
-           "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #bbb;padding:3px 5px;"
-           "vertical-align:top}th{background:#eee}img{max-width:100%}",
+    title = next((ln.lstrip("#").strip() for ln in md.split("\n") if ln.startswith("# ")), "pipesim report")
+    out = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>",
+           "body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;font-size:14px}",
+           "table{border-collapse:collapse;font-size:12px;width:100%;table-layout:auto}"
+           "td,th{border:1px solid #bbb;padding:3px 5px;vertical-align:top;overflow-wrap:anywhere}"
+           "th{background:#eee;position:sticky;top:0}img{max-width:100%}",
+           "td.v-reproduced{background:#d8f0d8}td.v-not-reproduced{background:#f6d2d2}"
+           "td.v-not-checkable{background:#eee;color:#555}td.v-smoke{font-style:italic}",
+           "nav{border:1px solid #ccc;padding:.3em 1em;margin:1em 0;background:#fafafa}nav li{margin:.1em 0}",
            "</style></head><body>"]
+    heads = [(len(ln) - len(ln.lstrip("#")), ln.lstrip("#").strip()) for ln in md.split("\n")
+             if ln.startswith("## ") or ln.startswith("### ")]
+    anchors: dict[str, str] = {}
+    toc = ["<nav><b>Contents</b><ul>"]
+    for level, text in heads:
+        anchor = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+        anchors.setdefault(text, anchor)
+        toc.append(f"<li style='margin-left:{(level - 2) * 1.5}em'><a href='#{anchor}'>{html.escape(text)}</a></li>")
+    toc.append("</ul></nav>")
+    toc_done = False
 
     def inline(t: str) -> str:
         t = html.escape(t, quote=False)
@@ -156,7 +182,12 @@ def _md_to_html(md: str) -> str:
         ln = lines[i]
         if ln.startswith("#"):
             level = len(ln) - len(ln.lstrip("#"))
-            out.append(f"<h{level}>{inline(ln[level:].strip())}</h{level}>")
+            text = ln[level:].strip()
+            if level >= 2 and not toc_done:
+                out.extend(toc)               # the contents, before the first section
+                toc_done = True
+            ident = f" id='{anchors[text]}'" if text in anchors else ""
+            out.append(f"<h{level}{ident}>{inline(text)}</h{level}>")
         elif ln.startswith("!["):
             m = re.match(r"!\[(.*?)\]\((.*)\)", ln)
             if m:
@@ -168,10 +199,19 @@ def _md_to_html(md: str) -> str:
                 i += 1
             cells = [re.split(r"(?<!\\)\|", r.strip()[1:-1]) for r in rows if not re.match(r"^\|(-+\|)+$", r)]
             out.append("<table>")
+            head = [c.strip() for c in cells[0]] if cells else []
+            vcol = next((j for j, h in enumerate(head) if h.endswith("verdict")), None)
             for k, row in enumerate(cells):
                 tag = "th" if k == 0 else "td"
-                out.append("<tr>" + "".join(f"<{tag}>{inline(c.strip().replace(chr(92) + '|', '|'))}</{tag}>"
-                                            for c in row) + "</tr>")
+                tds = []
+                for j, c in enumerate(row):
+                    c = c.strip().replace(chr(92) + '|', '|')
+                    cls = ""
+                    if tag == "td" and j == vcol:
+                        v = re.sub(r"[*()]|, smoke check", "", c).strip()
+                        cls = f" class='v-{v.replace(' ', '-')}{' v-smoke' if 'smoke check' in c else ''}'"
+                    tds.append(f"<{tag}{cls}>{inline(c)}</{tag}>")
+                out.append("<tr>" + "".join(tds) + "</tr>")
             out.append("</table>")
             continue
         elif ln.strip():
