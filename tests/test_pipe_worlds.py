@@ -230,3 +230,20 @@ def test_a_deposit_on_a_stator_line_blocks_the_robot_stuck_is_reported():
     assert stuck[0]["t"] >= dc[0]["t"]
     assert not any(e["kind"] == "climb" for e in ev)
     assert res.channels["z"][-1] < 0.04 - 0.01   # held at the box's near face
+
+
+def test_transition_rounds_the_profile_corners():
+    """transition = 0.04 m: each corner becomes a parabola tangent to both segments (8 chords):
+    at the corner the radius is r_i + (s1 - s0) h / 4 (h = half the transition), the slope changes
+    by at most |s1 - s0| / 8 from chord to chord, and the ends of the rounding meet the straight
+    segments. A transition longer than a neighbouring segment is refused."""
+    pipe = Pipe.parse({**REDUCER, "transition": 0.04})
+    zs, rs = pipe.radius_profile_table(P)
+    h, s1 = 0.02, -0.04
+    assert pipe.radius_at(P, 0.2) == pytest.approx(R + s1 * h / 4, abs=1e-12)
+    assert pipe.radius_at(P, 0.2 - h) == pytest.approx(R) and pipe.radius_at(P, 0.2 + h) == pytest.approx(R + s1 * h)
+    slopes = np.diff(rs) / np.diff(zs)
+    assert np.abs(np.diff(slopes)).max() <= abs(s1) / 8 + 1e-12
+    assert Pipe.parse(pipe.as_dict()) == pipe
+    with pytest.raises(ConfigError, match=r"transition 0.5 m is longer than a segment next to radius_profile point 1"):
+        Pipe.parse({**REDUCER, "transition": 0.5})

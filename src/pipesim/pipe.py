@@ -20,6 +20,7 @@ file holding a ``[pipe]`` table, or a :class:`Pipe`. The ``[pipe]`` table::
     inclination = "vertical"                 # or "horizontal" or rad in [-pi/2, pi/2]
     radius = 0.109                           # inner radius [m]; absent: the robot's R = b + r
     radius_profile = [[0.0, 0.11], [0.05, 0.109]]   # [axial position, inner radius] [m]
+    transition = 0.01                        # corners of the profile rounded over this length [m]
     [[pipe.deposits]]                        # z, angle, height, length, width, shape
     [[pipe.weld_beads]]                      # z, height, width
     [[pipe.friction_zones]]                  # z, length, wall_friction (angle, width optional)
@@ -42,7 +43,9 @@ __all__ = [
 #: Named inclinations [rad] above the horizontal.
 PIPE_INCLINATIONS = {"vertical": math.pi / 2, "horizontal": 0.0}
 #: Keys of a ``[pipe]`` table.
-PIPE_KEYS = ("inclination", "radius", "radius_profile", "deposits", "weld_beads", "friction_zones")
+PIPE_KEYS = ("inclination", "radius", "radius_profile", "deposits", "weld_beads", "friction_zones", "transition")
+#: Linear pieces that approximate each rounded corner of a radius profile (``transition > 0``).
+TRANSITION_PIECES = 8
 #: Shapes of a wall deposit.
 DEPOSIT_SHAPES = ("cap", "box", "ellipsoid")
 
@@ -171,6 +174,10 @@ class Pipe:
     radius_profile : tuple of (z, radius)
         Piecewise-linear inner radius along the axis [m], z strictly increasing; empty: none.
         Exclusive with ``radius``.
+    transition : float
+        Length [m] over which each interior corner of ``radius_profile`` is rounded (a parabola
+        tangent to both segments, so the cone angle changes continuously); 0: sharp corners.
+        At most the shorter neighbouring segment.
     deposits, weld_beads, friction_zones : tuples of :class:`Deposit`, :class:`WeldBead`, :class:`FrictionZone`
     source : str
         The file it was read from, named in refusals ("pipe (FILE.toml): ..."); ignored by ``==``.
@@ -182,6 +189,7 @@ class Pipe:
     deposits: tuple[Deposit, ...] = ()
     weld_beads: tuple[WeldBead, ...] = ()
     friction_zones: tuple[FrictionZone, ...] = ()
+    transition: float = 0.0
     #: Where the pipe was read from (a file path), for messages; not part of the description.
     source: str = dataclasses.field(default="", compare=False)
 
@@ -211,6 +219,15 @@ class Pipe:
         if prof and r is not None:
             raise ConfigError("pipe: give 'radius' or 'radius_profile', not both")
         object.__setattr__(self, "radius_profile", tuple((float(z), float(rr)) for z, rr in prof))
+        tr = self.transition
+        if isinstance(tr, bool) or not isinstance(tr, numbers.Real) or not (math.isfinite(tr) and tr >= 0):
+            raise ConfigError(f"pipe transition must be a finite number >= 0 m, got {tr!r}")
+        object.__setattr__(self, "transition", float(tr))
+        for i in range(1, len(prof) - 1):
+            seg = min(prof[i][0] - prof[i - 1][0], prof[i + 1][0] - prof[i][0])
+            if tr > seg:
+                raise ConfigError(f"pipe transition {tr:g} m is longer than a segment next to radius_profile "
+                                  f"point {i} (z = {prof[i][0]:g} m, shorter segment {seg:g} m)")
         for attr, kind in (("deposits", Deposit), ("weld_beads", WeldBead), ("friction_zones", FrictionZone)):
             items = tuple(getattr(self, attr))
             for i, item in enumerate(items):
@@ -278,8 +295,33 @@ class Pipe:
 
         if self.radius_profile:
             pts = np.array(self.radius_profile, dtype=float)
+            if self.transition > 0 and len(pts) > 2:
+                return self._rounded(pts)
             return pts[:, 0].copy(), pts[:, 1].copy()
         return np.zeros(1), np.array([self.radius_for(params)], dtype=float)
+
+    def _rounded(self, pts):
+        """The profile with each interior corner replaced by the parabola tangent to both segments
+        over ``transition`` (centred on the corner), sampled as :data:`TRANSITION_PIECES` chords."""
+        import numpy as np
+
+        h = 0.5 * self.transition
+        zs, rs = [pts[0, 0]], [pts[0, 1]]
+        for i in range(1, len(pts) - 1):
+            s0 = (pts[i, 1] - pts[i - 1, 1]) / (pts[i, 0] - pts[i - 1, 0])
+            s1 = (pts[i + 1, 1] - pts[i, 1]) / (pts[i + 1, 0] - pts[i, 0])
+            z0, r0 = pts[i, 0] - h, pts[i, 1] - s0 * h
+            u = np.linspace(0.0, 2.0 * h, TRANSITION_PIECES + 1)
+            # r(u) = r0 + s0 u + (s1 - s0) u^2 / (4 h): slope s0 at u = 0, s1 at u = 2h
+            r = r0 + s0 * u + (s1 - s0) * u * u / (4.0 * h)
+            for zu, ru in zip(z0 + u, r):
+                if zu > zs[-1] + 1e-12:
+                    zs.append(zu)
+                    rs.append(ru)
+        if pts[-1, 0] > zs[-1] + 1e-12:
+            zs.append(pts[-1, 0])
+            rs.append(pts[-1, 1])
+        return np.array(zs), np.array(rs)
 
     def radius_at(self, params, z):
         """Inner radius ``rho(z)`` [m] at axial position(s) ``z`` [m] (piecewise linear, constant
@@ -373,6 +415,7 @@ class Pipe:
             "deposits": [dataclasses.asdict(d) for d in self.deposits],
             "weld_beads": [dataclasses.asdict(b) for b in self.weld_beads],
             "friction_zones": [dataclasses.asdict(f) for f in self.friction_zones],
+            "transition": self.transition,
         }
 
     # ---- parsing -----------------------------------------------------------------------------
@@ -439,6 +482,8 @@ class Pipe:
                 raise ConfigError(f"{where}: key 'radius_profile' must be a list of [z, radius] pairs [m], "
                                   f"got {prof!r}")
             kw["radius_profile"] = prof
+        if "transition" in data:
+            kw["transition"] = _number(where, "transition", data["transition"], unit="m")
         for key, kind in (("deposits", Deposit), ("weld_beads", WeldBead), ("friction_zones", FrictionZone)):
             if key in data:
                 items = data[key]
