@@ -11,11 +11,11 @@ Exit status: 0 planned and written; 1 no reference exists (the blocking deposits
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
 from pipesim.errors import ConfigError
+from pipesim.cli.args import number, params_from_args
 
 __all__ = ["register"]
 
@@ -54,37 +54,20 @@ def register(sub) -> None:
     p.set_defaults(func=_cmd_plan)
 
 
-def _number(text: str, name: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"{name} expects a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise ConfigError(f"{name} expects a finite number, got {text!r}")
-    return v
 
 
 def _cmd_plan(args) -> int:
-    from pipesim.params import load_params, with_overrides
     from pipesim.pipe import Pipe
     from pipesim.planning.planner import PlanInfeasible, describe_deposit, plan_pitch
 
-    params = load_params(args.params)
-    if args.overrides:
-        kv = {}
-        for item in args.overrides:
-            if "=" not in item:
-                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-            k, v = item.split("=", 1)
-            kv[k.strip()] = v.strip()
-        params = with_overrides(params, kv)
+    params = params_from_args(args.params, args.overrides)
     pipe = Pipe.parse(args.pipe, where="--pipe")
-    z0, z1 = _number(args.z_from, "--from"), _number(args.z_to, "--to")
+    z0, z1 = number(args.z_from, "--from"), number(args.z_to, "--to")
     opts = {"stator": args.stator}
     for flag, key, _, _ in _BOUNDS:
         val = getattr(args, key)
         if val is not None:
-            opts[key] = _number(val, flag)
+            opts[key] = number(val, flag)
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise ConfigError(f"--out must be a .csv file, got {args.out!r}")

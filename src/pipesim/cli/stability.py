@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from pipesim.errors import ConfigError
+from pipesim.cli.args import number, params_from_args
 
 __all__ = ["register", "parse_sweep"]
 
@@ -36,14 +37,6 @@ def parse_sweep(text: str) -> list[float]:
     return [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
-def _number(text: str, name: str, positive: bool = False) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"{name} expects a number, got {text!r}") from None
-    if not math.isfinite(v) or (positive and not v > 0):
-        raise ConfigError(f"{name} expects a finite number{' > 0' if positive else ''}, got {text!r}")
-    return v
 
 
 def register(sub) -> None:
@@ -68,28 +61,19 @@ def register(sub) -> None:
 
 
 def _cmd_stability(args) -> int:
-    from pipesim.params import load_params, with_overrides
     from pipesim.stability.analysis import PLANTS, stability, sweep_speed
 
-    params = load_params(args.params)
-    if args.overrides:
-        kv = {}
-        for item in args.overrides:
-            if "=" not in item:
-                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-            k, v = item.split("=", 1)
-            kv[k.strip()] = v.strip()
-        params = with_overrides(params, kv)
-    alpha = _number(args.alpha, "--alpha")
-    horizon = _number(args.horizon, "--horizon", positive=True)
+    params = params_from_args(args.params, args.overrides)
+    alpha = number(args.alpha, "--alpha")
+    horizon = number(args.horizon, "--horizon", positive=True)
     if args.plant not in PLANTS:
         raise ConfigError(f"--plant expects one of {', '.join(PLANTS)}, got {args.plant!r}")
     creep = None
     if args.creep is not None:
-        creep = "mujoco" if args.creep == "mujoco" else _number(args.creep, "--creep", positive=True)
+        creep = "mujoco" if args.creep == "mujoco" else number(args.creep, "--creep", positive=True)
     common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
     if args.sweep_speed is None:
-        speed = _number(args.speed, "--speed", positive=True)
+        speed = number(args.speed, "--speed", positive=True)
         try:
             r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant == "model" else None,
                           **common)
