@@ -1,4 +1,4 @@
-"""MuJoCo plant against the corrected and the paper model: numbers and a figure (issue 3).
+"""MuJoCo plant against the corrected and the paper model: numbers and a figure.
 
 Replays the dynamics scenario of :func:`pipesim.study.validation.dynamics_comparison` (T_m
 steps, alpha 0.3 -> 0.6 rad, 2 s) on Tables 1 and 3, zero gravity and vertical climbing, against

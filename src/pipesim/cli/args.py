@@ -7,7 +7,7 @@ from typing import Iterable
 
 from pipesim.errors import ConfigError
 
-__all__ = ["number", "key_values", "params_from_args"]
+__all__ = ["number", "integer", "floats", "key_values", "params_from_args"]
 
 
 def number(text: str, name: str, *, positive: bool = False) -> float:
@@ -20,6 +20,29 @@ def number(text: str, name: str, *, positive: bool = False) -> float:
     if not math.isfinite(v) or (positive and not v > 0):
         raise ConfigError(f"{name} expects a finite number{' > 0' if positive else ''}, got {text!r}")
     return v
+
+
+def integer(text: str, name: str) -> int:
+    """``text`` as an integer >= 1; ``name`` is the flag in the message."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise ConfigError(f"{name} expects an integer >= 1, got {text!r}")
+    return v
+
+
+def floats(text: str, n: int, name: str) -> tuple[float, ...]:
+    """``text`` as ``n`` comma-separated finite floats."""
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        vals = ()
+    if len(vals) != n or not all(math.isfinite(v) for v in vals):
+        raise ConfigError(f"{name} expects {n} comma-separated finite numbers, got {text!r}")
+    return vals
 
 
 def key_values(items: Iterable[str], flag: str = "--set") -> dict[str, str]:

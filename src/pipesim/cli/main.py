@@ -18,12 +18,12 @@ left); 130 interrupted (Ctrl-C / SIGINT: the rows computed so far are saved, mar
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from pipesim.cli.args import floats, integer, number
 from pipesim.errors import ConfigError, OutputError, PipesimError
 
 #: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
@@ -40,35 +40,10 @@ class _Parser(argparse.ArgumentParser):
         raise ConfigError(message)
 
 
-def _floats(text: str, n: int, name: str) -> tuple[float, ...]:
-    parts = [p.strip() for p in text.split(",")]
-    try:
-        vals = tuple(float(p) for p in parts)
-    except ValueError:
-        vals = ()
-    if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise ConfigError(f"{name} expects {n} comma-separated finite numbers, got {text!r}")
-    return vals
 
 
-def _positive(text: str, name: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"{name} expects a number > 0, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{name} expects a finite number > 0, got {text!r}")
-    return v
 
 
-def _positive_int(text: str, name: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise ConfigError(f"{name} expects an integer >= 1, got {text!r}")
-    return v
 
 
 def _run_flags():
@@ -94,23 +69,23 @@ def _run_flags():
          "--controller none)"),
         ("--inputs", "inputs", same, "CSV t,T_m,T_s replayed by --controller none"),
         ("--drag", "drag", same, f"{DRAGS.choices_help()} (default {D['drag']})"),
-        ("--flow-speed", "flow_speed", lambda t: _floats(t, 1, "--flow-speed")[0],
+        ("--flow-speed", "flow_speed", lambda t: floats(t, 1, "--flow-speed")[0],
          "downward fluid speed V [m/s] of the drag (default: the parameter set's)"),
         ("--disturbance", "disturbance", same,
          f"{DISTURBANCES.choices_help()} (sin: Eq. 59, d(t) = sin t on phi'') (default {D['disturbance']})"),
         ("--pipe", "pipe", same, "vertical | horizontal | RAD (inclination) | FILE.toml with a [pipe] table "
                                  "(default vertical)"),
-        ("--x0", "x0", lambda t: _floats(t, 4, "--x0"),
+        ("--x0", "x0", lambda t: floats(t, 4, "--x0"),
          "PHI,PHIDOT,ALPHA,ALPHADOT initial state (default: reference at t=0, zeros in open loop)"),
-        ("--t-end", "t_end", lambda t: _positive(t, "--t-end"), f"horizon [s] (default {D['t_end']})"),
-        ("--control-dt", "control_dt", lambda t: _positive(t, "--control-dt"),
+        ("--t-end", "t_end", lambda t: number(t, positive=True, name="--t-end"), f"horizon [s] (default {D['t_end']})"),
+        ("--control-dt", "control_dt", lambda t: number(t, positive=True, name="--control-dt"),
          f"control interval [s] (default {D['control_dt']})"),
         ("--hold", "hold", same, "zoh: controller at the control rate, output held (default); continuous: "
                                  "controller evaluated at every integrator stage (analytic plant; the paper's "
                                  "continuous-time loop)"),
-        ("--torque-limit", "torque_limits", lambda t: _floats(t, 2, "--torque-limit"),
+        ("--torque-limit", "torque_limits", lambda t: floats(t, 2, "--torque-limit"),
          "TM,TS actuator limits |T_m|, |T_s| [N m]; saturation is recorded"),
-        ("--alpha-margin", "alpha_margin", lambda t: _positive(t, "--alpha-margin"),
+        ("--alpha-margin", "alpha_margin", lambda t: number(t, positive=True, name="--alpha-margin"),
          f"refuse references reaching |alpha| >= this [rad] (default {D['alpha_margin']})"),
     ]
 
@@ -370,8 +345,8 @@ def _run(args, argv: Sequence[str]) -> int:
     from pipesim.runs.execute import MAX_STEPS, check_run_size
 
     spec, typed = spec_from_args(args)
-    max_steps = MAX_STEPS if args.max_steps is None else _positive_int(args.max_steps, "--max-steps")
-    wall_limit = None if args.wall_limit is None else _positive(args.wall_limit, "--wall-limit")
+    max_steps = MAX_STEPS if args.max_steps is None else integer(args.max_steps, "--max-steps")
+    wall_limit = None if args.wall_limit is None else number(args.wall_limit, positive=True, name="--wall-limit")
     check_run_size(spec, max_steps)
     from pipesim.results import prepare_output, reserve_default_dir
 

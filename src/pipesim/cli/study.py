@@ -19,6 +19,7 @@ import math
 import sys
 from typing import Sequence
 
+from pipesim.cli.args import integer
 from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["register", "main", "build_parser"]
@@ -39,14 +40,6 @@ def _positive_int(text: str, name: str) -> int:
     return v
 
 
-def _workers(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise ConfigError(f"--workers expects an integer >= 1, got {text!r}")
-    return v
 
 
 def _count(text: str, name: str) -> int:
@@ -110,7 +103,7 @@ def _cmd_reproduce(args) -> int:
     try:
         out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
                         scenarios=scen, force=args.force, video_options=vopts, resume=args.resume,
-                        step_budget=budget, wall_limit=wall_limit, workers=_workers(args.workers),
+                        step_budget=budget, wall_limit=wall_limit, workers=integer(args.workers, "--workers"),
                         scheduler=check_scheduler(args.scheduler))
     except KeyboardInterrupt:
         print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
