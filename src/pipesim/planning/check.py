@@ -73,23 +73,8 @@ def wheel_clearance(layout: WheelLayout, deposits, z, phi, *, stator_roll=None) 
     zr, thr = layout.rotor_paths(z, phi + roll)
     zs, ths = layout.stator_paths(z)
     ths = ths + roll[:, None]
-    D = len(deposits)
-    per = np.full((2 * N_WHEELS, D), math.inf)
-    idx = np.zeros((2 * N_WHEELS, D), dtype=int)
-    for (zz, th, rw, off) in ((zr, thr, layout.wheel_radius, 0), (zs, ths, layout.stator_wheel_radius, N_WHEELS)):
-        if D and z.size:
-            c = clearance(deposits, zz, th, layout.radius, rw)      # (D, n, 3)
-            am = c.argmin(axis=1)                                    # (D, 3)
-            for d in range(D):
-                for k in range(N_WHEELS):
-                    per[off + k, d] = c[d, am[d, k], k]
-                    idx[off + k, d] = am[d, k]
-    if D:
-        w, d = np.unravel_index(int(np.argmin(per)), per.shape)
-        minimum, wheel, dep = float(per[w, d]), WHEEL_NAMES[w], int(d)
-    else:
-        minimum, wheel, dep = math.inf, "", -1
-    return WheelClearance(per, idx, minimum, wheel, dep, {"rotor": (zr, thr), "stator": (zs, ths)})
+    zs, ths = np.broadcast_to(zs, zr.shape), np.broadcast_to(ths, thr.shape)
+    return paths_clearance(layout, deposits, np.concatenate([zr, zs], axis=1), np.concatenate([thr, ths], axis=1))
 
 
 @dataclass
