@@ -140,7 +140,7 @@ def test_plants_take_a_pipe_like_its_old_spelling(plant_name):
     assert runs[0][2]["pipe"] == runs[1][2]["pipe"] == Pipe(inclination=0.0).as_dict()
 
 
-# ---- features no plant represents yet -----------------------------------------------------
+# ---- features a plant or model may not represent -----------------------------------------------------
 FEATURES = [
     ({"radius_profile": [[0.0, 0.11], [0.05, 0.11], [0.07, 0.109]]}, "a radius profile of 3 points"),
     ({"deposits": [DEPOSIT, dict(DEPOSIT, z=0.2)]}, "2 deposits"),
@@ -160,14 +160,12 @@ def test_analytic_models_refuse_what_they_cannot_represent(table, got, model):
         make_plant("analytic", T3, model=model, pipe=table)
 
 
-@pytest.mark.parametrize("table, got", FEATURES[3:])
-def test_mujoco_plant_refuses_what_it_cannot_represent(table, got):
+@pytest.mark.parametrize("table, got", FEATURES)
+def test_mujoco_scene_represents_every_feature(table, got):
     from pipesim.multibody.mjcf import build_spec
 
-    with pytest.raises(ConfigError, match=rf"^the MuJoCo plant represents a straight pipe with .*; got {got}$"):
-        make_plant("mujoco", T3, pipe=table)
-    with pytest.raises(ConfigError, match=rf"the MuJoCo plant .* got {got}$"):
-        build_spec(T3, pipe=table)
+    assert Pipe.parse(table).features() == [got]
+    build_spec(T3, pipe=table).compile()
 
 
 def test_every_feature_is_listed_in_the_refusal():

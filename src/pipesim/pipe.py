@@ -23,7 +23,7 @@ file holding a ``[pipe]`` table, or a :class:`Pipe`. The ``[pipe]`` table::
     transition = 0.01                        # corners of the profile rounded over this length [m]
     [[pipe.deposits]]                        # z, angle, height, length, width, shape
     [[pipe.weld_beads]]                      # z, height, width
-    [[pipe.friction_zones]]                  # z, length, wall_friction (angle, width optional)
+    [[pipe.friction_zones]]                  # z, length, wall_friction (angle, width, edge optional)
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from pipesim.errors import ConfigError
 
 __all__ = [
     "Pipe", "Deposit", "WeldBead", "FrictionZone", "PIPE_INCLINATIONS", "PIPE_KEYS", "DEPOSIT_SHAPES",
+    "zone_friction",
 ]
 
 #: Named inclinations [rad] above the horizontal.
@@ -126,10 +127,16 @@ class WeldBead:
 
 @dataclass(frozen=True)
 class FrictionZone:
-    """A patch of the wall with its own friction coefficient.
+    """A patch of the wall with its own friction coefficient (e.g. a wet patch).
 
-    ``z`` centre [m], ``length`` axial extent [m] (> 0), ``wall_friction`` (>= 0), ``angle``
-    centre [rad] and ``width`` angular extent [rad] (default the whole circumference).
+    ``z`` centre [m] and ``length`` axial extent [m] (> 0): the zone covers
+    ``|z' - z| <= length / 2``; ``wall_friction`` its Coulomb coefficient (>= 0; the wall
+    elsewhere has the robot's ``wall_friction``); ``angle`` centre [rad] (same frame as ``phi``
+    and a deposit's angle) and ``width`` angular extent [rad] (0 < width <= 2 pi, default the
+    whole circumference). ``edge`` [m] (default 0: a sharp border): the coefficient changes
+    linearly from the wall's to the zone's over this distance inside each border (axial borders
+    by ``edge`` along the axis, angular ones over the same arc length on the wall), at most
+    half the length (and half the arc of the width, checked against the robot's radius).
     """
 
     z: float
@@ -137,8 +144,9 @@ class FrictionZone:
     wall_friction: float
     angle: float = 0.0
     width: float = 2.0 * math.pi
+    edge: float = 0.0
 
-    KEYS = ("z", "length", "wall_friction", "angle", "width")
+    KEYS = ("z", "length", "wall_friction", "angle", "width", "edge")
 
     @classmethod
     def from_mapping(cls, data: Any, *, where: str) -> "FrictionZone":
@@ -146,10 +154,50 @@ class FrictionZone:
         mu = _number(where, "wall_friction", d["wall_friction"])
         if mu < 0:
             raise ConfigError(f"{where}: key 'wall_friction' must be >= 0, got {mu!r}")
-        return cls(z=_number(where, "z", d["z"], unit="m"),
-                   length=_number(where, "length", d["length"], positive=True, unit="m"), wall_friction=mu,
-                   angle=_number(where, "angle", d.get("angle", 0.0), unit="rad"),
-                   width=_number(where, "width", d.get("width", 2.0 * math.pi), positive=True, unit="rad"))
+        length = _number(where, "length", d["length"], positive=True, unit="m")
+        width = _number(where, "width", d.get("width", 2.0 * math.pi), positive=True, unit="rad")
+        if width > 2.0 * math.pi + 1e-12:
+            raise ConfigError(f"{where}: key 'width' must be at most 2 pi = {2.0 * math.pi:.6g} rad (the whole "
+                              f"circumference), got {width!r}")
+        edge = _number(where, "edge", d.get("edge", 0.0), unit="m")
+        if not 0.0 <= edge <= 0.5 * length:
+            raise ConfigError(f"{where}: key 'edge' must lie in [0, length / 2 = {0.5 * length:g}] m, got {edge!r}")
+        return cls(z=_number(where, "z", d["z"], unit="m"), length=length, wall_friction=mu,
+                   angle=_number(where, "angle", d.get("angle", 0.0), unit="rad"), width=min(width, 2.0 * math.pi),
+                   edge=edge)
+
+    @property
+    def full_circle(self) -> bool:
+        """True if the zone covers the whole circumference."""
+        return self.width >= 2.0 * math.pi - 1e-12
+
+    def as_row(self) -> list[float]:
+        """``[z, length / 2, angle, width / 2 (>= pi: whole circumference), wall_friction, edge]``:
+        the numbers the plants' friction look-ups use (the native wall callback's layout)."""
+        return [self.z, 0.5 * self.length, self.angle, math.pi if self.full_circle else 0.5 * self.width,
+                self.wall_friction, self.edge]
+
+
+def zone_friction(rows, base: float, z, angle, radius):
+    """Wall friction coefficient at axial position(s) ``z`` [m], azimuth(s) ``angle`` [rad] on a
+    wall of radius ``radius`` [m] (arrays broadcast): ``base`` outside every zone, the zone's
+    coefficient inside, blended linearly over each zone's ``edge``. ``rows``: the zones'
+    :meth:`FrictionZone.as_row` (zones do not overlap, so at most one applies)."""
+    import numpy as np
+
+    z = np.asarray(z, dtype=float)
+    angle = np.asarray(angle, dtype=float)
+    out = np.full(np.broadcast(z, angle).shape, float(base))
+    for zc, hl, ac, hw, mu, edge in rows:
+        dz = hl - np.abs(z - zc)                                    # >= 0 inside axially [m]
+        if hw >= math.pi:
+            da = np.full_like(dz, np.inf)
+        else:
+            da = (hw - np.abs(np.remainder(angle - ac + math.pi, 2.0 * math.pi) - math.pi)) * radius   # arc [m]
+        inside = np.minimum(dz, da)
+        w = (inside >= 0).astype(float) if edge <= 0 else np.clip(inside / edge, 0.0, 1.0)
+        out = np.where(w >= 1, mu, np.where(w > 0, base + w * (mu - base), out))
+    return float(out) if out.ndim == 0 else out
 
 
 _FEATURES = (  # (attribute, singular, plural) of the features beyond a straight uniform pipe
@@ -234,6 +282,19 @@ class Pipe:
                 if not isinstance(item, kind):
                     raise ConfigError(f"pipe {attr}[{i}] must be a {kind.__name__}, got {item!r}")
             object.__setattr__(self, attr, items)
+        zones = self.friction_zones
+        for i in range(len(zones)):
+            for j in range(i + 1, len(zones)):
+                a, b = zones[i], zones[j]
+                dang = abs(math.remainder(a.angle - b.angle, 2.0 * math.pi))
+                if abs(a.z - b.z) < 0.5 * (a.length + b.length) and (
+                        a.full_circle or b.full_circle or dang < 0.5 * (a.width + b.width)):
+                    raise ConfigError(
+                        f"pipe friction_zones[{i}] (z = {a.z:g} m, length {a.length:g} m) and friction_zones[{j}] "
+                        f"(z = {b.z:g} m, length {b.length:g} m) overlap: axial gap {abs(a.z - b.z):.4g} m < "
+                        f"{0.5 * (a.length + b.length):.4g} m"
+                        + ("" if a.full_circle or b.full_circle else
+                           f" and angular gap {dang:.4g} rad < {0.5 * (a.width + b.width):.4g} rad"))
 
     # ---- reading -----------------------------------------------------------------------------
     @property
@@ -347,6 +408,17 @@ class Pipe:
             out = np.where((z_arr < zs[0]) | (z_arr >= zs[-1]), 0.0, seg[i])
         return float(out) if np.ndim(out) == 0 else out
 
+    def wall_friction_at(self, params, z, angle):
+        """The wall's friction coefficient at axial position(s) ``z`` [m] and azimuth(s) ``angle``
+        [rad]: the robot's ``wall_friction``, or a friction zone's (:func:`zone_friction`)."""
+        if not self.friction_zones:
+            import numpy as np
+
+            out = np.full(np.broadcast(np.asarray(z), np.asarray(angle)).shape, float(params.wall_friction))
+            return float(out) if out.ndim == 0 else out
+        return zone_friction([zn.as_row() for zn in self.friction_zones], params.wall_friction, z, angle,
+                             self.radius_at(params, z))
+
     def at(self, params, z: float) -> "Pipe":
         """The uniform pipe of this one's inclination and local radius ``rho(z)`` (no other feature)."""
         return Pipe(inclination=self.inclination, radius=self.radius_at(params, z), source=self.source)
@@ -369,6 +441,12 @@ class Pipe:
                         f"{where}: {attr}[{i}] at z = {item.z:g} m is {1e3 * item.height:.4g} mm high, the legs have "
                         f"{1e3 * left:.4g} mm of travel left there (leg_travel {1e3 * params.leg_travel:.4g} mm); "
                         "the wheels could not climb it")
+        for i, zone in enumerate(self.friction_zones):
+            rho = self.radius_at(params, zone.z)
+            if not zone.full_circle and zone.edge > 0.5 * zone.width * rho:
+                raise ConfigError(
+                    f"{where}: friction_zones[{i}] edge {zone.edge:g} m is longer than half its arc "
+                    f"({0.5 * zone.width:g} rad x {rho:g} m = {0.5 * zone.width * rho:.4g} m)")
         deps = self.deposits
         for i in range(len(deps)):
             for j in range(i + 1, len(deps)):

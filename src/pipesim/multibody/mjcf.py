@@ -252,7 +252,7 @@ def _set_body(spec: mujoco.MjSpec, name: str, mass: float, inertia, pos=None) ->
 
 
 #: What the MuJoCo scenes can represent (other pipe features are refused).
-MUJOCO_PIPE_SCOPE = "a straight pipe with a radius profile, deposits and weld beads (no friction zones yet)"
+MUJOCO_PIPE_SCOPE = "a straight pipe with a radius profile, deposits, weld beads and friction zones"
 #: Obstacle contact sensor: data ``found force pos`` (bits of mjtConDataField), reduce ``maxforce``.
 OBSTACLE_SENSOR_DATA = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (
     1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)) | (1 << int(mujoco.mjtConDataField.mjCONDATA_POS))
@@ -365,7 +365,7 @@ def build_spec(
             )
     pipe = Pipe.parse(pipe)
     pipe.refuse_features("the MuJoCo plant", MUJOCO_PIPE_SCOPE,
-                         allowed=("radius_profile", "deposits", "weld_beads"))
+                         allowed=("radius_profile", "deposits", "weld_beads", "friction_zones"))
     pipe.seated_params(params)   # refuses a radius the legs cannot reach, with the numbers
     pipe.check_for(params)       # ... and a profile, deposit or bead they cannot absorb
     incl = pipe.inclination
@@ -387,10 +387,11 @@ def build_spec(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = float(contact.impratio)
     spec.option.noslip_iterations = int(contact.noslip_iterations)
-    from pipesim.multibody.native_walls import NUSERDATA
+    from pipesim.multibody.native_walls import NUSERDATA, zone_block_size
     prof_z, prof_r = pipe.radius_profile_table(params)
-    # configuration of the optional native wall callback, then the radius profile (z..., rho...)
-    spec.nuserdata = NUSERDATA + 2 * len(prof_z)
+    # configuration of the optional native wall callback, the radius profile (z..., rho...), then
+    # the friction zones
+    spec.nuserdata = NUSERDATA + 2 * len(prof_z) + zone_block_size(len(pipe.friction_zones))
 
     # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------
     rh = _STATOR_HULL_RADIUS_FRACTION * p.leg_length
@@ -435,6 +436,9 @@ def build_spec(
             vis.size = [rad, vis.size[1], 0.0]
             wall = spec.geom(f"wall_{kind}_{k}_plane")
             wall.friction = [p.wall_friction, 0.0, 0.0]
+            # the plane's contact parameters win over the wheel's (same values but the friction,
+            # which a friction zone sets on the plane at every step: MuJoCo would take the larger)
+            wall.priority = 1
             wall.solref = [contact.timeconst, contact.dampratio]
             wall.solimp = list(contact.solimp)
         rod = spec.geom(f"rotor_leg_{k}_rod")

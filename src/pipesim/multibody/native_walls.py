@@ -15,6 +15,15 @@ enabled, leg_body x6, wheel_body x6, mocap_id x6, call_counter, n, z_1..z_n, rho
 (piecewise linear, constant beyond the ends) and is tilted by the cone angle ``atan(d rho / dz)``
 about the tangential axis ``e_z x n``, as the Python update does (``-n``: not tilted).
 
+Friction zones follow the profile (at ``b = NUSERDATA + 2 |n|``, :func:`zone_block_size`):
+``[n_zones, base mu, plane geom x6, mu x6 (written), then per zone z, length / 2, angle,
+width / 2 (>= pi: the whole circumference), mu, edge]``. With ``n_zones > 0`` the callback writes
+each plane's ``geom_friction`` (sliding) from the zone under the plane's anchor point (the point
+where the leg axis meets the wall, i.e. the wheel's contact) for the next step's collision, as
+:func:`pipesim.pipe.zone_friction` computes it, and copies the six values to the ``mu`` slots
+(the recorded channels). The model is written through a cast of MuJoCo's ``const mjModel*``:
+the plant owns its model, and collision reads ``geom_friction`` afresh at every step.
+
 Inside ``mj_forward`` the callback sees the kinematics of the current state; the planes it
 writes serve the next step's collision, so each is placed at its leg axis turned about the pipe
 axis by ``(rate + timestep * rate_dot) * timestep`` (rotor wheels ``phi_dot + omega_z``, stator
@@ -43,16 +52,27 @@ import mujoco
 
 from pipesim.multibody.native_cache import NativeBuild, load_library
 
-__all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS"]
+__all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS", "ZONE_HEADER", "ZONE_ROW", "zone_block_size"]
 
 MAGIC = 731415.9265
 NUSERDATA = 25
 OFFSETS = {"magic": 0, "radius": 1, "rotor_dof": 2, "wz_dof": 3, "enabled": 4, "legs": 5, "wheels": 11,
            "mocap": 17, "counter": 23, "profile_n": 24, "profile": 25}
+#: Friction-zone block: n_zones, base mu, plane geoms (6), mu written (6); then ZONE_ROW per zone.
+ZONE_HEADER = 14
+ZONE_ROW = 6
+
+
+def zone_block_size(n_zones: int) -> int:
+    """Numbers of ``userdata`` the friction-zone block takes (0 without zones)."""
+    return ZONE_HEADER + ZONE_ROW * n_zones if n_zones else 0
 
 _SOURCE = r"""
 #include <math.h>
 #include <mujoco/mujoco.h>
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 
 #define MAGIC %(magic)r
 #define NUSER %(nuser)d
@@ -73,6 +93,28 @@ static void local_radius(const mjtNum* u, int nu, mjtNum z, mjtNum R, mjtNum* rh
   if (tilt) *slope = sl;
 }
 
+/* friction coefficient at axial position z, azimuth a on a wall of radius rho (zone block zb) */
+static mjtNum zone_mu(const mjtNum* zb, mjtNum z, mjtNum a, mjtNum rho) {
+  int nz = (int)zb[0];
+  mjtNum base = zb[1];
+  for (int j = 0; j < nz; j++) {
+    const mjtNum* r = zb + 14 + 6 * j;
+    mjtNum in = r[1] - fabs(z - r[0]);
+    if (r[3] < M_PI) {
+      mjtNum da = fmod(a - r[2] + M_PI, 2.0 * M_PI);
+      if (da < 0) da += 2.0 * M_PI;
+      mjtNum ia = (r[3] - fabs(da - M_PI)) * rho;
+      if (ia < in) in = ia;
+    }
+    mjtNum w;
+    if (r[5] <= 0) w = in >= 0 ? 1.0 : 0.0;
+    else w = in <= 0 ? 0.0 : (in >= r[5] ? 1.0 : in / r[5]);
+    if (w >= 1) return r[4];
+    if (w > 0) return base + w * (r[4] - base);
+  }
+  return base;
+}
+
 void pipesim_wall_callback(const mjModel* m, mjData* d) {
   if (m->nuserdata < NUSER) return;
   mjtNum* u = d->userdata;
@@ -80,6 +122,8 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
   mjtNum R = u[1];
   mjtNum dt = m->opt.timestep;
   int rd = (int)u[2], wd = (int)u[3];
+  int np_ = (int)u[24]; if (np_ < 0) np_ = -np_;
+  mjtNum* zb = (NUSER + 2 * np_ + 14 <= m->nuserdata && u[NUSER + 2 * np_] > 0) ? u + NUSER + 2 * np_ : 0;
   /* semi-implicit Euler advances positions with the NEW velocity, v + dt a; qacc still holds
      the previous step's acceleration here (it is recomputed after the control callback) */
   mjtNum wz = d->qvel[wd] + dt * d->qacc[wd];
@@ -111,6 +155,11 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
       o[1] = cb * x0 + ax * w0 + ay * z0;
       o[2] = cb * y0 + ay * w0 - ax * z0;
       o[3] = cb * z0 + ax * y0 - ay * x0;
+    }
+    if (zb) {   /* the wall's friction under the anchor point p, for the next step's collision */
+      mjtNum mu = zone_mu(zb, p[2], atan2(p[1], p[0]), rho);
+      ((mjModel*)m)->geom_friction[3 * (int)zb[2 + k]] = mu;
+      zb[8 + k] = mu;
     }
   }
   u[23] += 1.0;

@@ -33,6 +33,14 @@ In a pipe with deposits or weld beads, also (per wheel, from its strongest obsta
 ``bead_<wheel>``            1       index of the weld bead touched, -1 if none
 ==========================  ======  ==================================================================
 
+In a pipe with friction zones, also:
+
+==========================  ======  ==================================================================
+``wall_friction_<wheel>``   1       friction coefficient of the wheel's wall contact (the zone under
+                                    the plane's anchor point; the robot's ``wall_friction`` elsewhere),
+                                    as set for the next physics step
+==========================  ======  ==================================================================
+
 The wheel positions and forces come from sensors, which after ``mj_step`` describe the state
 one physics step before the control instant (as the normal forces always did).
 """
@@ -53,9 +61,9 @@ _CONTACT_BLOCK = 7     # found (1), force (3: normal first), linvel (3: normal f
 _OBSTACLE_BLOCK = 7    # found (1), force (3: normal first), pos (3: world) per wheel
 
 
-def channel_units(obstacles: bool = False) -> dict[str, str]:
+def channel_units(obstacles: bool = False, zones: bool = False) -> dict[str, str]:
     """Every channel of the MuJoCo plant beyond the standard ones, in column order, with its unit
-    (``obstacles``: a pipe with deposits or weld beads)."""
+    (``obstacles``: a pipe with deposits or weld beads; ``zones``: with friction zones)."""
     u: dict[str, str] = {}
     u.update({f"normal_force_{w}": "N" for w in WHEELS})
     u.update({f"slip_speed_{w}": "m/s" for w in WHEELS})
@@ -69,14 +77,21 @@ def channel_units(obstacles: bool = False) -> dict[str, str]:
         u.update({f"obstacle_force_{w}": "N" for w in WHEELS})
         u.update({f"deposit_{w}": "1" for w in WHEELS})
         u.update({f"bead_{w}": "1" for w in WHEELS})
+    if zones:
+        u.update({f"wall_friction_{w}": "1" for w in WHEELS})
     return u
 
 
 def _views(plant):
-    """Live memoryviews of the raw values: ``qpos`` and the contiguous contact-sensor blocks."""
+    """Live memoryviews of the raw values: ``qpos``, the contiguous contact-sensor blocks and, in a
+    pipe with friction zones, the six wall coefficients (in ``userdata``)."""
     ix = plant.idx
     a0 = int(ix.sensor_contact[0])
-    return memoryview(plant.data.qpos), memoryview(plant.data.sensordata[a0:])
+    views = [memoryview(plant.data.qpos), memoryview(plant.data.sensordata[a0:])]
+    adr = getattr(plant, "_zone_mu_adr", None)
+    if adr is not None:
+        views.append(memoryview(plant.data.userdata[adr: adr + 6]))
+    return views
 
 
 class _Layout:
@@ -100,6 +115,7 @@ class _Layout:
         self.obstacles = plant.pipe.deposits or plant.pipe.weld_beads
         self.obs0 = int(model.sensor("rotor_wheel_0_obstacle").adr[0]) - a0 if self.obstacles else -1
         self.pipe, self.params = plant.pipe, plant.params
+        self.zones = getattr(plant, "_zone_mu_adr", None) is not None
 
 
 def identify_obstacles(pipe, params, pos: np.ndarray, found: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +165,7 @@ def derive_channels(plant, raw: np.ndarray, x: np.ndarray, z_dot: np.ndarray, u:
     lay = _layout(plant)
     m = raw.shape[0]
     q = raw[:, :lay.nq]
-    sens = raw[:, lay.nq:]
+    sens = raw[:, lay.nq: raw.shape[1] - 6 if lay.zones else raw.shape[1]]
     s = sens[:, :6 * _CONTACT_BLOCK].reshape(m, len(WHEELS), _CONTACT_BLOCK)
     wpos = sens[:, lay.pos0: lay.pos0 + 18].reshape(m, len(WHEELS), 3)
     normal = s[:, :, 1].copy()
@@ -188,13 +204,15 @@ def derive_channels(plant, raw: np.ndarray, x: np.ndarray, z_dot: np.ndarray, u:
             out[f"deposit_{w}"] = dep[:, j]
         for j, w in enumerate(WHEELS):
             out[f"bead_{w}"] = bead[:, j]
+    if lay.zones:
+        for j, w in enumerate(WHEELS):
+            out[f"wall_friction_{w}"] = raw[:, raw.shape[1] - 6 + j].copy()
     return out
 
 
 def current_channels(plant) -> dict[str, float]:
     """The channels of :func:`channel_units` now (one row of :func:`derive_channels`)."""
-    qv, sv = _views(plant)
-    raw = np.frombuffer(qv.tobytes() + sv.tobytes(), dtype=np.float64)[None, :]
+    raw = np.frombuffer(b"".join(v.tobytes() for v in _views(plant)), dtype=np.float64)[None, :]
     x = np.array([plant.state_tuple()])
     zd = np.array([plant.data.qvel[plant.idx.stator_dof + 2]])
     u = plant.data.ctrl[None, :2]
@@ -206,17 +224,28 @@ class MujocoChannelRecorder(ChannelRecorder):
 
     def __init__(self, plant):
         self._plant = plant
-        self.units = channel_units(bool(plant.pipe.deposits or plant.pipe.weld_beads))
-        qv, sv = _views(plant)
-        self._row = qv.nbytes + sv.nbytes
+        self.units = channel_units(bool(plant.pipe.deposits or plant.pipe.weld_beads),
+                                   getattr(plant, "_zone_mu_adr", None) is not None)
+        views = _views(plant)
+        self._row = sum(v.nbytes for v in views)
         self._buf = bytearray()
         append = self._buf.__iadd__      # appends a buffer's bytes in place
         plant_sample = plant.sample
+        if len(views) == 2:
+            qv, sv = views
 
-        def sample():
-            append(qv)
-            append(sv)
-            return plant_sample()
+            def sample():
+                append(qv)
+                append(sv)
+                return plant_sample()
+        else:
+            qv, sv, fv = views
+
+            def sample():
+                append(qv)
+                append(sv)
+                append(fv)
+                return plant_sample()
 
         self.sample = sample
 

@@ -23,6 +23,11 @@ substeps the plant
   leftover plane tilt disturbs the tiny steering inertia (alpha RMS error 117 % in the dynamics
   scenario, against 0.01 % per step).
 
+In a pipe with friction zones each plane's sliding friction (``geom_friction``; the planes have
+contact priority over the wheels) is set, wherever the plane is placed, from the zone under its
+anchor point (:func:`pipesim.pipe.zone_friction`): by the Python update after placing it, by the
+native callback for the next step's collision; the channel ``wall_friction_<wheel>`` records it.
+
 ``wall_normal="leg"`` (default) makes each plane normal to its leg axis (the contact stays on the
 steering axis, as the corrected model assumes); ``"pipe"`` uses the exact tangent plane of the
 cylinder at the wheel centre (Python updates only). ``load_update`` (default ``"interval"``)
@@ -79,7 +84,7 @@ from pipesim.multibody.mjcf import (
     model_radius_profile, rolling_qvel, wall_poses,
 )
 from pipesim.params import RobotParams
-from pipesim.pipe import Pipe
+from pipesim.pipe import Pipe, zone_friction
 from pipesim.plants.base import Plant
 from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
 from pipesim.plants.mujoco_events import ONLINE_KINDS, TRAVEL_TOLERANCE
@@ -311,6 +316,10 @@ class MujocoPlant(Plant):
                                 int(mujoco.mjtWarning.mjWARN_BADQACC))
         self._act_limited = bool(m.actuator_forcelimited.any())
         self._cache_views()
+        # friction zones: each plane's sliding friction from the zone under its anchor point
+        self._zones = [zn.as_row() for zn in pipe.friction_zones]
+        self._wall_geoms = np.array([m.geom(f"wall_{kind}_{k}_plane").id for kind in ("rotor", "stator")
+                                     for k in range(3)], dtype=np.intp)
         self._configure_native()
         self._calibrate_springs()
         self.reset(np.zeros(4))
@@ -365,7 +374,7 @@ class MujocoPlant(Plant):
 
     def _configure_native(self) -> None:
         """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
-        from pipesim.multibody.native_walls import MAGIC, NUSERDATA, OFFSETS
+        from pipesim.multibody.native_walls import MAGIC, NUSERDATA, OFFSETS, ZONE_HEADER
 
         if self.model.nuserdata < NUSERDATA:
             raise ConfigError(f"model has nuserdata = {self.model.nuserdata}, the wall callback needs {NUSERDATA}")
@@ -384,6 +393,15 @@ class MujocoPlant(Plant):
         ud[OFFSETS["legs"]: OFFSETS["legs"] + 6] = self._leg_bodies
         ud[OFFSETS["wheels"]: OFFSETS["wheels"] + 6] = self._wheel_bodies
         ud[OFFSETS["mocap"]: OFFSETS["mocap"] + 6] = self.idx.mocap_ids
+        zb = NUSERDATA + 2 * (pz.size if pz.size >= 2 else 0)
+        self._zone_mu_adr = None
+        if self._zones:
+            ud[zb], ud[zb + 1] = len(self._zones), self.params.wall_friction
+            ud[zb + 2: zb + 8] = self._wall_geoms
+            ud[zb + 8: zb + 14] = self.params.wall_friction
+            rows = np.array(self._zones, dtype=float).ravel()
+            ud[zb + ZONE_HEADER: zb + ZONE_HEADER + rows.size] = rows
+            self._zone_mu_adr = zb + 8      # the six coefficients last written (recorded)
         self._ud_config = ud         # written into data.userdata by reset (mj_resetData clears it)
         self._ud = memoryview(self.data.userdata)
         self._counter = OFFSETS["counter"]
@@ -544,6 +562,19 @@ class MujocoPlant(Plant):
             if self._profile is not None:
                 self._mpos[:, 2] = np.take(self._xpos[:, 2], self._wheel_bodies)
                 self._profile_walls()
+        if self._zones:
+            self._zone_friction()
+
+    def _zone_friction(self) -> None:
+        """Each wall plane's sliding friction from the friction zone under its anchor point (where
+        the leg axis meets the wall: the wheel's contact), for the next collision; the native
+        callback does the same (:mod:`pipesim.multibody.native_walls`)."""
+        p = self._mpos
+        zw = np.take(self._xpos[:, 2], self._wheel_bodies)
+        rho = np.interp(zw, self._profile[0], self._profile[1]) if self._profile is not None else self._R
+        mu = zone_friction(self._zones, self.params.wall_friction, p[:, 2], np.arctan2(p[:, 1], p[:, 0]), rho)
+        self.model.geom_friction[self._wall_geoms, 0] = mu
+        self.data.userdata[self._zone_mu_adr: self._zone_mu_adr + 6] = mu
 
     def _profile_walls(self) -> None:
         """Put the planes placed at radius ``R`` at the local radius ``rho(z_wheel)`` of the profile

@@ -1,0 +1,174 @@
+"""Wall friction by zone: the MuJoCo plant's wall contacts take the coefficient of the zone under
+each wheel (Python and native wall updates alike), the recorded channels show it, and a robot
+climbing into a wet patch slips where and when the kinematics say its rotor wheels enter it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pipesim.controllers import make_controller
+from pipesim.dynamics import make_model
+from pipesim.errors import ConfigError
+from pipesim.params import load_params
+from pipesim.pipe import Pipe
+from pipesim.plants.mujoco_plant import MujocoPlant
+from pipesim.references import PolynomialReference
+from pipesim.simulate import simulate
+
+P = load_params("table3")
+R = P.pipe_radius
+W, A = 5.0, 0.4                                   # phi_dot [rad/s], alpha [rad] of the climb
+ZDOT = R * math.tan(A) * W                        # Eq. 1: 0.2325 m/s
+T_ENTER = 0.3                                     # the rotor wheels reach the zone's lower border then
+Z_BORDER = P.ring_spacing + ZDOT * T_ENTER        # rotor ring starts at z = ring_spacing
+# Coulomb need of each rotor wheel climbing steadily: W_robot / (3 F_N cos(alpha)) = 0.534
+MU_NEED = P.translating_mass * P.gravity / (3 * P.normal_force * math.cos(A))
+GRIP = 3 * P.normal_force * math.cos(A) / P.translating_mass   # axial grip per unit mu [m/s^2]
+
+
+def _wet(mu, edge=0.0, **kw):
+    zone = {"z": Z_BORDER + 0.05, "length": 0.1, "wall_friction": mu, "edge": edge, **kw}
+    return {"inclination": "vertical", "friction_zones": [zone]}
+
+
+def _climb(pipe, wall_update="auto", t_end=0.4, **kw):
+    pl = MujocoPlant(P, pipe=pipe, check_failures=False, wall_update=wall_update, **kw)
+    smc = make_controller("smc", model=make_model("corrected", P))
+    return simulate(pl, smc, PolynomialReference(phi=(W, 0.0), alpha=(A,)), t_end=t_end, x0=np.array([0, W, A, 0]))
+
+
+def _onset(res, level=0.005):
+    k = np.nonzero(np.abs(res.channels["screw_slip"]) > level)[0]
+    return res.t[k[0]] if k.size else None
+
+
+@pytest.mark.parametrize("wall_update", ["native", "step"])
+def test_climbing_into_a_wet_patch_slips_where_the_rotor_wheels_enter_it(wall_update):
+    """mu = 0.3 from Z_BORDER up (below the 0.534 the climb needs). The kinematics put the rotor
+    wheels on the border at T_ENTER (z_wheel = ring_spacing + R tan(alpha) phi_dot t); from there
+    the robot falls behind at GRIP (0.534 - 0.3) = 4.3 m/s^2, so the screw slip (0.15 mm/s before)
+    reaches 5 mm/s 1.2 ms later. The recorded slip passes 5 mm/s at the first control instant
+    after that, within 1.5 ms (1 ms control interval, 0.5 ms physics step at which the coefficient
+    switches). The recorded coefficient switches from 1.5 to 0.3 on the rotor wheels within 1.5 ms
+    of T_ENTER and stays 1.5 on the stator wheels (still below)."""
+    res = _climb(_wet(0.3), wall_update)
+    assert res.ok
+    c = res.channels
+    t_on = _onset(res)
+    t_pred = T_ENTER + 0.005 / (GRIP * (MU_NEED - 0.3))
+    assert t_on is not None and t_on == pytest.approx(t_pred, abs=1.5e-3)
+    assert np.abs(c["screw_slip"][res.t < T_ENTER - 0.01]).max() < 1e-3
+    for k in range(3):
+        mu = c[f"wall_friction_rotor_{k}"]
+        first = res.t[np.nonzero(mu < P.wall_friction)[0][0]]
+        assert first == pytest.approx(T_ENTER, abs=1.5e-3)
+        assert set(np.round(mu, 12)) <= {P.wall_friction, 0.3}
+        np.testing.assert_array_equal(c[f"wall_friction_stator_{k}"], P.wall_friction)
+        # the recorded coefficient is the zone's at the wheel's recorded position (1 interval of lag)
+        zw = c[f"wheel_z_rotor_{k}"]
+        inside = (zw > Z_BORDER + 2e-4) & (zw < Z_BORDER + 0.1 - 2e-4)
+        outside = (zw < Z_BORDER - 2e-4)
+        assert (mu[inside] == 0.3).all() and (mu[outside] == P.wall_friction).all()
+    # the robot slides back below the border, grips, climbs in again: it does not get through
+    assert c["z"].max() < Z_BORDER - P.ring_spacing + 0.01
+
+
+def test_python_and_native_updates_give_the_same_run_through_a_zone():
+    """The same coefficients to the last bit and the same trajectory within 5 % of the slip (the
+    native callback places the planes for the next step by prediction, the Python update after
+    the kinematics: the same difference as without zones)."""
+    a, b = _climb(_wet(0.3), "native"), _climb(_wet(0.3), "step")
+    np.testing.assert_allclose(a.channels["z"], b.channels["z"], atol=2e-3)
+    da, db = _onset(a), _onset(b)
+    assert abs(da - db) <= 1e-3 + 1e-9          # one control interval
+
+
+def test_a_patch_wet_enough_to_hold_leaves_the_climb_alone():
+    """mu = 0.6 > 0.534: no slip anywhere (below 0.2 mm/s), although the coefficient recorded
+    on the rotor wheels is 0.6 from T_ENTER on."""
+    res = _climb(_wet(0.6))
+    assert MU_NEED < 0.6
+    assert np.abs(res.channels["screw_slip"]).max() < 2e-4
+    assert res.channels["wall_friction_rotor_0"][-1] == 0.6
+
+
+def test_an_edge_ramps_the_coefficient_and_moves_the_slip_to_where_it_falls_below_the_need():
+    """edge = 5 mm: mu falls linearly from 1.5 to 0.3 over the first 5 mm inside the border; it
+    crosses the climb's Coulomb need 0.534 (1.5 - 0.534) / 1.2 x 5 mm = 4.0 mm in, 17 ms after
+    T_ENTER. From there the deficit grows at GRIP x (1.2 / 5 mm) x z_dot, so the slip grows as
+    t^2 and reaches 5 mm/s 3.1 ms later; the recorded onset within 1.5 ms of that (as above)."""
+    edge = 0.005
+    res = _climb(_wet(0.3, edge=edge))
+    depth = (P.wall_friction - MU_NEED) / (P.wall_friction - 0.3) * edge
+    rate = GRIP * (P.wall_friction - 0.3) / edge * ZDOT           # d(deficit)/dt [m/s^3]
+    t_pred = T_ENTER + depth / ZDOT + math.sqrt(2 * 0.005 / rate)
+    assert _onset(res) == pytest.approx(t_pred, abs=1.5e-3)
+    mu = res.channels["wall_friction_rotor_0"]
+    ramp = (mu > 0.3 + 1e-9) & (mu < P.wall_friction - 1e-9)
+    assert ramp.sum() >= 10     # intermediate values recorded along the ramp (~21 ms)
+
+
+def test_a_zone_over_one_angle_touches_only_the_wheel_that_rolls_over_it():
+    """A patch of 0.6 rad around rotor wheel 0's azimuth at T_ENTER + 50 ms (the wheels turn at
+    5 rad/s: it stays on it for 0.12 s); rotor wheels 1 and 2 (2 pi / 3 away) and the stator
+    wheels keep 1.5; the patch's coefficient (0.6, enough to hold) shows on rotor wheel 0 only."""
+    ang = W * (T_ENTER + 0.05)
+    zone = {"z": Z_BORDER + 0.05, "length": 0.1, "wall_friction": 0.6, "angle": ang, "width": 0.6}
+    res = _climb({"inclination": "vertical", "friction_zones": [zone]})
+    c = res.channels
+    on = c["wall_friction_rotor_0"] == 0.6
+    assert on.any()
+    assert res.t[on][0] == pytest.approx(T_ENTER, abs=2e-3)      # inside the angle when it enters
+    da = np.remainder(c["wheel_angle_rotor_0"][on] - ang + math.pi, 2 * math.pi) - math.pi
+    assert np.abs(da).max() < 0.3 + 0.01
+    for w in ("rotor_1", "rotor_2", "stator_0", "stator_1", "stator_2"):
+        np.testing.assert_array_equal(c[f"wall_friction_{w}"], P.wall_friction)
+
+
+def test_no_zone_no_friction_channels_and_the_describe_lists_the_zone():
+    res = _climb({"inclination": "vertical"}, t_end=0.01)
+    assert "wall_friction_rotor_0" not in res.channels
+    res = _climb(_wet(0.3), t_end=0.01)
+    assert res.manifest["plant"]["pipe"]["friction_zones"][0]["wall_friction"] == 0.3
+    assert res.channel_units["wall_friction_rotor_0"] == "1"
+
+
+@pytest.mark.parametrize("zones, message", [
+    ([{"z": 0.3, "length": 0.1, "wall_friction": 0.3}, {"z": 0.35, "length": 0.1, "wall_friction": 0.5}],
+     r"friction_zones\[0\] \(z = 0.3 m, length 0.1 m\) and friction_zones\[1\] \(z = 0.35 m, length 0.1 m\) "
+     r"overlap: axial gap 0.05 m < 0.1 m$"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "angle": 0.0, "width": 1.0},
+      {"z": 0.35, "length": 0.1, "wall_friction": 0.5, "angle": 0.8, "width": 1.0}],
+     r"overlap: axial gap 0.05 m < 0.1 m and angular gap 0.8 rad < 1 rad$"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": -0.1}], r"friction_zones\[0\]: key 'wall_friction' must be >= 0"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": float("nan")}],
+     r"friction_zones\[0\]: key 'wall_friction' must be a finite number"),
+    ([{"z": 0.3, "length": 0.0, "wall_friction": 0.3}], r"key 'length' must be a finite number > 0 m"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "width": 7.0}],
+     r"key 'width' must be at most 2 pi = 6.28319 rad \(the whole circumference\), got 7.0"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "edge": 0.06}],
+     r"key 'edge' must lie in \[0, length / 2 = 0.05\] m, got 0.06"),
+    ([{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "mu": 0.3}], r"key 'mu' is unknown; keys are: z, length"),
+])
+def test_bad_zones_are_refused_in_one_line(zones, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        Pipe.parse({"friction_zones": zones}, where="--pipe")
+    assert "\n" not in str(err.value)
+
+
+def test_an_edge_longer_than_half_the_zones_arc_is_refused_with_the_robot():
+    pipe = {"friction_zones": [{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "width": 0.1, "edge": 0.01}]}
+    with pytest.raises(ConfigError, match=r"friction_zones\[0\] edge 0.01 m is longer than half its arc "
+                                          r"\(0.05 rad x 0.11 m = 0.0055 m\)$"):
+        MujocoPlant(P, pipe=pipe)
+
+
+def test_zone_friction_lookup():
+    pipe = Pipe.parse({"friction_zones": [{"z": 0.3, "length": 0.1, "wall_friction": 0.3, "edge": 0.01},
+                                          {"z": 0.5, "length": 0.1, "wall_friction": 0.1, "angle": 1.0,
+                                           "width": 1.0}]})
+    z = np.array([0.2, 0.25, 0.255, 0.26, 0.3, 0.5, 0.5, 0.5])
+    ang = np.array([0, 0, 0, 0, 0, 1.0, 2.0, 1.0 + 2 * math.pi])
+    np.testing.assert_allclose(pipe.wall_friction_at(P, z, ang), [1.5, 1.5, 0.9, 0.3, 0.3, 0.1, 1.5, 0.1])
+    assert pipe.wall_friction_at(P, 0.3, 0.0) == 0.3
