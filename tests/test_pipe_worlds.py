@@ -159,8 +159,9 @@ def test_events_and_stop_on_deposit_contact():
     ev = [e for e in res.manifest["events"] if e["kind"] == "deposit_contact"]
     assert len(ev) == 1 and ev[0]["wheel"] == "rotor_0" and ev[0]["deposit"] == 1 and ev[0]["peak_force"] > 0
     assert ev[0]["t"] == pytest.approx(res.t[-1])
-    with pytest.raises(ConfigError, match=r"stop_on=.*among deposit_contact, bead_contact, leg_travel, got 'stuck'"):
-        MujocoPlant(P, pipe=pipe, stop_on=["stuck"])
+    with pytest.raises(ConfigError, match=r"stop_on=.*among deposit_contact, bead_contact, leg_travel, stuck, "
+                                          r"got 'slip'"):
+        MujocoPlant(P, pipe=pipe, stop_on=["slip"])
     with pytest.raises(ConfigError, match=r"the pipe has no weld beads"):
         MujocoPlant(P, pipe=pipe, stop_on="bead_contact")
 
@@ -247,3 +248,60 @@ def test_transition_rounds_the_profile_corners():
     assert Pipe.parse(pipe.as_dict()) == pipe
     with pytest.raises(ConfigError, match=r"transition 0.5 m is longer than a segment next to radius_profile point 1"):
         Pipe.parse({**REDUCER, "transition": 0.5})
+
+
+def _held_climb(stop_on=(), torque_limits=(1.2, 1.0), t_end=1.0, plant="mujoco", **kw):
+    """Table 3 climbing at 5 rad/s, alpha 0.4 (T_m 1.43 N m needed) with T_m limited to 1.2 N m."""
+    from pipesim.plants import make_plant
+
+    pl = (MujocoPlant(P, check_failures=False, stop_on=list(stop_on), **kw) if plant == "mujoco"
+          else make_plant("analytic", P))
+    smc = make_controller("smc", model=make_model("corrected", P))
+    return simulate(pl, smc, PolynomialReference(phi=(5.0, 0.0), alpha=(0.4,)), t_end=t_end,
+                    x0=np.array([0.0, 5.0, 0.4, 0.0]), torque_limits=torque_limits)
+
+
+def test_stuck_when_the_motor_limit_is_below_what_the_climb_needs():
+    """T_m limited (the run's torque_limits) to 1.2 N m, below the 1.43 N m the climb needs
+    (gravity's 1.03 N m through the screw, Eq. 13's axle friction 0.35 N m, damping) and above
+    the 0.68 N m below which gravity would turn the rotor back against that friction: the robot
+    slows down and the rotor's dry friction holds it. The corrected model under the same limit
+    puts |z_dot| below 1 mm/s at t_a (0.136 s); the stuck event starts within 2 ms of it (the
+    two plants' z_dot differ by 0.2 mm/s while decelerating at 1.9 m/s^2, and rows are 1 ms
+    apart) and lasts to the end, with the limit recorded; the summary has the time stuck."""
+    ana = _held_climb(plant="analytic")
+    t_a = ana.t[np.nonzero(np.abs(ana.channels["z_dot"]) < 1e-3)[0][0]]
+    res = _held_climb()
+    assert res.ok
+    stuck = [e for e in res.manifest["events"] if e["kind"] == "stuck"]
+    assert len(stuck) == 1 and stuck[0]["torque_limit"] == 1.2 and stuck[0]["t_end"] == res.t[-1]
+    assert stuck[0]["t"] == pytest.approx(t_a, abs=2e-3)
+    assert res.summary()["stuck_time"] == pytest.approx(res.t[-1] - stuck[0]["t"])
+    assert res.summary()["events_stuck"] == 1
+    assert res.manifest["plant"]["stuck"] == {"speed": 1e-3, "time": 0.5, "torque_limit": 1.2}
+    # the actuator's own limit instead of the run's: the same event
+    act = _held_climb(torque_limits=None, actuator_limits=(1.2, 0.05))
+    st = [e for e in act.manifest["events"] if e["kind"] == "stuck"]
+    assert len(st) == 1 and st[0]["t"] == pytest.approx(stuck[0]["t"], abs=1e-3)
+    # no limit, no stuck: the same controller climbs
+    free = _held_climb(torque_limits=None, t_end=0.3)
+    assert not [e for e in free.manifest["events"] if e["kind"] == "stuck"]
+
+
+def test_stop_on_stuck_and_its_thresholds():
+    """stop_on stuck ends the run (status ok) at the end of the interval whose row completes
+    stuck_time, and the event is in the manifest; stuck_time = 0.2 s stops 0.3 s earlier; a
+    stuck_speed below the held robot's creep (MuJoCo's soft friction lets it sink at 0.09 mm/s)
+    never fires; stop_on stuck without any T_m limit is refused when the run starts."""
+    res = _held_climb(stop_on=["stuck"])
+    assert res.ok and res.manifest["stopped_on"]["kind"] == "stuck"
+    ev = [e for e in res.manifest["events"] if e["kind"] == "stuck"]
+    assert len(ev) == 1
+    assert res.t[-1] == pytest.approx(ev[0]["t"] + 0.5 + 1e-3, abs=1e-9)
+    short = _held_climb(stop_on=["stuck"], stuck_time=0.2)
+    assert short.t[-1] == pytest.approx(ev[0]["t"] + 0.2 + 1e-3, abs=1e-9)
+    creep = _held_climb(stuck_speed=1e-5)
+    assert 1e-5 < np.abs(creep.channels["z_dot"][-100:]).min()
+    assert not [e for e in creep.manifest["events"] if e["kind"] == "stuck"]
+    with pytest.raises(ConfigError, match=r"stop_on=\['stuck'\]\) needs a T_m limit .*got neither"):
+        _held_climb(stop_on=["stuck"], torque_limits=None)

@@ -312,6 +312,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     hooks = _make_hooks(plant, t_rows, t0 + t_end, wall_limit, progress, observers, step_budget)
 
     controller.reset()
+    if hasattr(plant, "set_torque_limits"):   # the MuJoCo plant's stuck event: T_m at its limit
+        plant.set_torque_limits(lim)
     plant.reset(x0, z0=z0, t0=t0)
     recorder = plant.recorder() if hasattr(plant, "recorder") else None   # duck-typed plants may have none
     # the loop runs on Python floats and bound methods: per control interval it costs a few

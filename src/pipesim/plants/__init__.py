@@ -70,7 +70,11 @@ PLANTS = Registry.of("plant", [
         Option("whirl_amplitude", "positive", None, "stator offset-and-tilt amplitude [m] beyond which a "
                "growing whirl is the cause 'unstable' (default 4 % of F_N / k)"),
         Option("stop_on", "value", [], "event kinds that end the run where first reached: deposit_contact, "
-               "bead_contact, leg_travel (list, or comma-separated)", flag="--stop-on"),
+               "bead_contact, leg_travel, stuck (list, or comma-separated)", flag="--stop-on"),
+        Option("stuck_speed", "positive", 1e-3, "|z_dot| [m/s] below which the robot is stuck (with T_m at "
+               "its limit)"),
+        Option("stuck_time", "positive", 0.5, "time [s] the robot must stay below stuck_speed with T_m at its "
+               "limit for a stuck event"),
         Option("wall_tilt", "bool", True, "tilt the wall planes by the radius profile's cone angle"),
     )),
 ])

@@ -13,7 +13,9 @@ Each event is a dict with ``kind``, ``t`` [s] (the first recorded instant of it)
 ``leg_travel``       a leg's slide reached its limit ``+-leg_travel`` (within
                      :data:`TRAVEL_TOLERANCE`): ``compression`` [m], ``t_end``
 ``stuck``            ``|z_dot|`` below ``stuck_speed`` for ``stuck_time`` while ``|T_m|`` is at
-                     its limit (within 1 %): ``t`` its start, ``t_end``
+                     its limit (within 1 %): ``t`` its start, ``t_end``, ``torque_limit``; the
+                     limit is the smaller of the plant's actuator limit and the run's
+                     ``torque_limits`` (none set: no ``stuck``)
 =================  ==========================================================================
 
 ``climb`` needs the wheel centre on the deposit: the centre's footprint coordinate (axial and
@@ -33,7 +35,7 @@ __all__ = ["detect_events", "EVENT_KINDS", "ONLINE_KINDS", "TRAVEL_TOLERANCE", "
 
 EVENT_KINDS = ("deposit_contact", "bead_contact", "climb", "leg_travel", "stuck")
 #: Kinds a run can stop on (checked after every control interval).
-ONLINE_KINDS = ("deposit_contact", "bead_contact", "leg_travel")
+ONLINE_KINDS = ("deposit_contact", "bead_contact", "leg_travel", "stuck")
 #: A slide within this of its limit [m] has reached it (the limit is a soft constraint: MuJoCo
 #: lets it overshoot by a fraction of a millimetre under load).
 TRAVEL_TOLERANCE = 1e-4
@@ -86,7 +88,8 @@ def detect_events(pipe, params, t: np.ndarray, channels, *, slide_spring, motor_
         mask = (np.abs(zd) < stuck_speed) & (np.abs(tm) >= 0.99 * motor_limit)
         for a, b in _runs(mask):
             if t[b] - t[a] >= stuck_time - 1e-12:
-                out.append({"kind": "stuck", "t": float(t[a]), "wheel": None, "t_end": float(t[b])})
+                out.append({"kind": "stuck", "t": float(t[a]), "wheel": None, "t_end": float(t[b]),
+                            "torque_limit": float(motor_limit)})
     out.sort(key=lambda e: (e["t"], e["kind"]))
     return out
 

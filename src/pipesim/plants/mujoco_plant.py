@@ -87,7 +87,7 @@ from pipesim.params import RobotParams
 from pipesim.pipe import Pipe, zone_friction
 from pipesim.plants.base import Plant
 from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
-from pipesim.plants.mujoco_events import ONLINE_KINDS, TRAVEL_TOLERANCE
+from pipesim.plants.mujoco_events import ONLINE_KINDS, STUCK_SPEED, STUCK_TIME, TRAVEL_TOLERANCE
 
 __all__ = ["MujocoPlant"]
 
@@ -166,11 +166,17 @@ class MujocoPlant(Plant):
         ``d = 1 - 2 I omega_f / (T_f tc)`` with ``I = 1 / (M^-1)_rotor``. For like-for-like
         comparisons with the analytic plant near zero rotor speed.
     stop_on : sequence of str
-        Event kinds (``deposit_contact``, ``bead_contact``, ``leg_travel``) that end the run where
-        one first happens, checked after every control interval: :class:`~pipesim.errors.RunStopped`,
+        Event kinds (``deposit_contact``, ``bead_contact``, ``leg_travel``, ``stuck``) that end the
+        run where one first happens, checked after every control interval: :class:`~pipesim.errors.RunStopped`,
         which :func:`~pipesim.simulate.simulate` turns into an ok, shorter run with ``stopped_on``
         in the manifest. Every run's manifest lists its ``events``
         (:mod:`pipesim.plants.mujoco_events`).
+    stuck_speed, stuck_time : float
+        The ``stuck`` event [m/s, s] (defaults 1 mm/s, 0.5 s): ``|z_dot|`` below ``stuck_speed``
+        for ``stuck_time`` while ``|T_m|`` is at its limit (within 1 %). The limit is the smaller
+        of ``actuator_limits[0]`` and the run's ``torque_limits[0]``
+        (:func:`~pipesim.simulate.simulate` passes it, :meth:`set_torque_limits`); without either
+        ``stuck`` cannot happen, and ``stop_on=["stuck"]`` is refused when the run starts.
     wall_tilt : bool
         In a radius profile, tilt each wall plane by the local cone angle ``atan(d rho / dz)``
         (default) or keep it normal to the leg at the local radius. The tilt is the true wall,
@@ -207,6 +213,8 @@ class MujocoPlant(Plant):
         axle_friction_law: str = "dry",
         wall_tilt: bool = True,
         stop_on: Sequence[str] | str = (),
+        stuck_speed: float = STUCK_SPEED,
+        stuck_time: float = STUCK_TIME,
     ):
         check_instance(params, "MujocoPlant(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
         timestep = check_number(DEFAULT_TIMESTEP if timestep is None else timestep, "MujocoPlant(timestep=...)",
@@ -279,6 +287,9 @@ class MujocoPlant(Plant):
             raise ConfigError(f"MujocoPlant(stop_on={stop_on!r}): the pipe has no "
                               f"{'deposits' if 'deposit_contact' in stop_on and not pipe.deposits else 'weld beads'}")
         self.stop_on = tuple(stop_on)
+        self.stuck_speed = check_number(stuck_speed, "MujocoPlant(stuck_speed=...)", positive=True)
+        self.stuck_time = check_number(stuck_time, "MujocoPlant(stuck_time=...)", positive=True)
+        self._run_tm_limit = None         # the run's torque_limits[0] (set_torque_limits)
         self._regularized = axle_friction_law == "regularized"
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
@@ -315,6 +326,10 @@ class MujocoPlant(Plant):
         self._reset_warnings = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                                 int(mujoco.mjtWarning.mjWARN_BADQACC))
         self._act_limited = bool(m.actuator_forcelimited.any())
+        self._act_tm = float(m.actuator_forcerange[0, 1]) if m.actuator_forcelimited[0] else math.inf
+        self._gear0 = float(m.actuator_gear[0, 0])
+        self._stuck_watch = "stuck" in self.stop_on
+        self._stuck_since, self._stuck_row = None, (0.0, 0.0, 0.0)
         self._cache_views()
         # friction zones: each plane's sliding friction from the zone under its anchor point
         self._zones = [zn.as_row() for zn in pipe.friction_zones]
@@ -481,6 +496,9 @@ class MujocoPlant(Plant):
         self._place_walls(0.0)   # exact for t0 (a native callback in mj_forward predicted t0 + dt)
         self._counter_end = self._ud[self._counter]   # the callback's count the next step starts from
         self._slip_since = None
+        self._stuck_since = None
+        lim = self.motor_limit
+        self._tm_limit = math.inf if lim is None else lim     # no limit: never stuck
         self._whirl_since, self._whirl_info, self._whirl_samples = None, None, []
         self.whirl_growth = math.nan   # [1/s] fitted when a run ends as "unstable"
         self._whirl_countdown = self._whirl_every
@@ -631,6 +649,8 @@ class MujocoPlant(Plant):
         if self._failed is not None:
             raise self._failed
         m, d = self.model, self.data
+        if self._stuck_watch:   # the row (t, z_dot, T_m) this interval starts from, as recorded
+            self._stuck_row = (d.time, self._v_mv[self._adr_zd], u[0])
         ctrl = self._ctrl_mv
         ctrl[0] = u[0]
         ctrl[1] = u[1]
@@ -694,6 +714,9 @@ class MujocoPlant(Plant):
         """Raise :class:`~pipesim.errors.RunStopped` at the first ``stop_on`` event (sensors of the
         last physics step)."""
         for kind in self.stop_on:
+            if kind == "stuck":
+                self._check_stuck()
+                continue
             if kind == "leg_travel":
                 q = self.data.qpos[self._slide_qpos]
                 hit = np.nonzero(np.abs(q) >= self.params.leg_travel - TRAVEL_TOLERANCE)[0]
@@ -707,6 +730,41 @@ class MujocoPlant(Plant):
                 self._failed = RunStopped(f"t = {t:.4f} s: {kind} of wheel {WHEELS[int(hit[0])]} (stop_on)",
                                           time=t, kind=kind)
                 raise self._failed
+
+    def _check_stuck(self) -> None:
+        """``stuck`` (:mod:`pipesim.plants.mujoco_events`) on the row this interval started from:
+        raise :class:`~pipesim.errors.RunStopped` once the rows since the first stuck one span
+        ``stuck_time`` (the same rows the event is found in after the run)."""
+        t0, zd0, u0 = self._stuck_row
+        lim = self._tm_limit
+        if abs(zd0) < self.stuck_speed and min(abs(u0) * self._gear0, self._act_tm) >= 0.99 * lim:
+            if self._stuck_since is None:
+                self._stuck_since = t0
+            if t0 - self._stuck_since >= self.stuck_time - 1e-12:
+                t = float(self.data.time)
+                self._failed = RunStopped(
+                    f"t = {t:.4f} s: stuck since t = {self._stuck_since:.4f} s (|z_dot| < {self.stuck_speed:g} m/s "
+                    f"for {self.stuck_time:g} s with |T_m| at its {lim:g} N m limit) (stop_on)", time=t, kind="stuck")
+                raise self._failed
+        else:
+            self._stuck_since = None
+
+    @property
+    def motor_limit(self) -> float | None:
+        """The rotor motor's torque limit [N m]: the smaller of ``actuator_limits[0]`` and the
+        run's ``torque_limits[0]`` (:meth:`set_torque_limits`); None if neither is set."""
+        lims = [v for v in (self._act_tm if math.isfinite(self._act_tm) else None, self._run_tm_limit)
+                if v is not None]
+        return min(lims) if lims else None
+
+    def set_torque_limits(self, limits) -> None:
+        """The run's ``torque_limits`` ``(T_m_max, T_s_max)`` [N m] or None (called by
+        :func:`~pipesim.simulate.simulate` before each run): the ``stuck`` event's limit. A
+        ``stop_on`` with ``stuck`` and no limit at all is refused."""
+        self._run_tm_limit = None if limits is None else float(limits[0])
+        if "stuck" in self.stop_on and self.motor_limit is None:
+            raise ConfigError("MujocoPlant(stop_on=['stuck']) needs a T_m limit (actuator_limits or the run's "
+                              "torque_limits): stuck means |T_m| at its limit; got neither")
 
     def _obstacle_index(self, *, deposit: bool) -> np.ndarray:
         """(6,) index of the deposit (or bead) each wheel touches now, -1 if none."""
@@ -897,8 +955,8 @@ class MujocoPlant(Plant):
 
         ix = self.idx
         spring = self.model.qpos_spring[np.concatenate([ix.rotor_slide_qpos, ix.stator_slide_qpos])]
-        lim = float(self.model.actuator_forcerange[0, 1]) if self.model.actuator_forcelimited[0] else None
-        return detect_events(self.pipe, self.params, t, channels, slide_spring=spring, motor_limit=lim)
+        return detect_events(self.pipe, self.params, t, channels, slide_spring=spring, motor_limit=self.motor_limit,
+                             stuck_speed=self.stuck_speed, stuck_time=self.stuck_time)
 
     def recorder(self):
         """A :class:`~pipesim.plants.mujoco_channels.MujocoChannelRecorder` of this plant."""
@@ -919,6 +977,7 @@ class MujocoPlant(Plant):
                                    "whirl_amplitude": self.whirl_amplitude},
             "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
             "wall_tilt": self.wall_tilt, "stop_on": list(self.stop_on),
+            "stuck": {"speed": self.stuck_speed, "time": self.stuck_time, "torque_limit": self.motor_limit},
             "loads": self.plugin.describe()["loads"],
             "params": self.params.name,
             "mujoco_warnings": _WARNINGS[getattr(self, "_warnings_from", 0):],

@@ -103,6 +103,8 @@ class Result:
         for ev in self.manifest.get("events") or ():   # pipe-world events (MuJoCo): counts per kind
             key = f"events_{ev['kind']}"
             out[key] = out.get(key, 0) + 1
+            if ev["kind"] == "stuck":     # [s] the time spent stuck, over its events
+                out["stuck_time"] = out.get("stuck_time", 0.0) + float(ev["t_end"] - ev["t"])
         return out
 
     def summary_line(self) -> str:
