@@ -164,10 +164,12 @@ def build_parser() -> argparse.ArgumentParser:
       help="stop the run after this much wall time (kept and saved as failed, exit 1)")
     a("--progress", action=argparse.BooleanOptionalAction, default=None,
       help="progress bar over simulated time, shown once a run has taken 1 s (default: on a terminal)")
-    from pipesim.cli import plan as cli_plan, stability as cli_stability, study as cli_study, sweep as cli_sweep
+    from pipesim.cli import linearize as cli_linearize, plan as cli_plan, stability as cli_stability
+    from pipesim.cli import study as cli_study, sweep as cli_sweep
 
     cli_study.register(sub)
     cli_stability.register(sub)
+    cli_linearize.register(sub)
     cli_plan.register(sub)
     cli_sweep.register(sub)
     from pipesim.cli import view as cli_view

@@ -20,7 +20,11 @@ Gains (``gains=``):
   ``e' = A e + B du`` of the internal model at the operating point;
 * ``"discrete"``: ``scipy.linalg.solve_discrete_are`` on the zero-order-hold discretisation of
   that linearisation at the control interval ``control_dt`` (``scipy.signal.cont2discrete``);
-* a (2, 4) array.
+* a (2, 4) array;
+* ``gains_from=FILE.npz`` (replaces ``gains``): the gain ``K`` stored in a file written by
+  ``pipesim linearize --lqr --out DIR`` (``DIR/lqr.npz``: the LQR designed on the MuJoCo
+  plant's own linearisation, :mod:`pipesim.stability.linearize`), or any ``.npz`` with a (2, 4)
+  array ``K``.
 
 Operating point (default :data:`DEFAULT_OPERATING_POINT`): ``phi = 0``, ``phi' = 1 rad/s``,
 ``alpha = 0.2 rad``, ``alpha' = 0``, with ``u_op`` the input that makes both accelerations zero
@@ -100,6 +104,24 @@ class LQRDesign:
     poles: np.ndarray  # eig(A - B K) (continuous) or eig(Ad - Bd K) (discrete)
 
 
+def gains_from_file(path) -> np.ndarray:
+    """The (2, 4) gain ``K`` of an ``.npz`` file (``pipesim linearize --lqr`` writes ``lqr.npz``)."""
+    from pathlib import Path
+
+    if not isinstance(path, (str, Path)) or not str(path).endswith(".npz"):
+        raise ConfigError(f"LQR gains_from must be the path of an .npz file with an array K (2x4), got {path!r}")
+    try:
+        with np.load(Path(path)) as z:
+            if "K" not in z.files:
+                raise ConfigError(f"LQR gains_from {str(path)!r} has no array K (it has {', '.join(z.files) or 'none'})")
+            K = np.array(z["K"], dtype=float)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"LQR gains_from {str(path)!r} cannot be read: {exc}") from None
+    if K.shape != (2, 4) or not np.all(np.isfinite(K)):
+        raise ConfigError(f"LQR gains_from {str(path)!r}: K must be a finite 2x4 matrix, got shape {K.shape}")
+    return K
+
+
 def _diagonal(v, n: int, name: str) -> np.ndarray:
     d = np.asarray(v, dtype=float)
     if d.shape != (n,) or not np.all(np.isfinite(d)) or np.any(d <= 0):
@@ -159,6 +181,8 @@ class LQRController(ModelBasedController):
         Passed to :func:`design_lqr` for computed gains.
     loads, compensate
         See :class:`~pipesim.controllers.base.ModelBasedController` (feedforward only).
+    gains_from : str or Path, optional
+        An ``.npz`` file whose array ``K`` (2, 4) replaces ``gains`` (module docstring).
     """
 
     name = "lqr"
@@ -166,8 +190,12 @@ class LQRController(ModelBasedController):
     def __init__(self, model, *, gains="continuous", feedforward: str = "inverse",
                  operating_point=DEFAULT_OPERATING_POINT, state_scale=DEFAULT_STATE_SCALE,
                  accel_scale=DEFAULT_ACCEL_SCALE, control_dt: float = 1e-3, Q=None, R=None, loads=(),
-                 compensate=False):
+                 compensate=False, gains_from=None):
         super().__init__(model, loads=loads, compensate=compensate)
+        self.gains_file = None
+        if gains_from is not None:
+            gains = gains_from_file(gains_from)
+            self.gains_file = str(gains_from)
         if feedforward not in FEEDFORWARDS:
             raise ConfigError(f"feedforward must be one of {', '.join(FEEDFORWARDS)}, got {feedforward!r}")
         self.feedforward = feedforward
@@ -187,7 +215,7 @@ class LQRController(ModelBasedController):
             K = np.asarray(gains, dtype=float)
             if K.shape != (2, 4) or not np.all(np.isfinite(K)):
                 raise ConfigError(f"LQR gain matrix must be finite with shape (2, 4), got shape {K.shape}")
-            self.gain_source = "user"
+            self.gain_source = "user" if self.gains_file is None else f"file {self.gains_file}"
         self.K = np.ascontiguousarray(K)
         self._Kt = tuple(tuple(float(v) for v in row) for row in self.K)
 
