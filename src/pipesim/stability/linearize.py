@@ -101,7 +101,9 @@ class Linearization:
     ``u_op``, the corrected model's input, is from MuJoCo's steady one); ``offset`` the stator's
     offset and tilt at the operating state; ``A_instant``, ``B_instant`` the instantaneous
     reduction ``C A L``, ``C B``; ``cut`` [1/s] the spectral cut of the slow subspace and ``gap``
-    the ratio of the eigenvalue magnitudes on either side of it. ``seconds``: wall time.
+    the ratio of the eigenvalue magnitudes on either side of it. ``seconds``: wall time;
+    ``timing`` its parts [s] (``build_and_settle``: the two plants and the held settle;
+    ``differences``: the one-step differences; ``reduction``) and the physics steps of each.
     """
 
     plant: str
@@ -129,6 +131,7 @@ class Linearization:
     B_instant: np.ndarray | None = None
     cut: float = float("nan")
     gap: float = float("nan")
+    timing: dict = field(default_factory=dict)
 
     # ------------------------------------------------------------------------------------------
     def reduced_eigenvalues(self) -> np.ndarray:
@@ -283,6 +286,7 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
 
     held = HeldScrew(params, point, plant_options=plant_options)
     held.start(settle, max_offset=math.inf)
+    n_settle = int(round(held.data.time / held.dt))
     q0, v0, w0, _ = held.get_state()
     offset = held.transverse()
     pl = MujocoPlant(params, pipe=point.pipe, gravity=point.gravity,
@@ -317,6 +321,7 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
         pl._stale = True
         return d.qpos.copy(), d.qvel.copy()
 
+    t1 = time.perf_counter()
     qref, vref = step(q0, v0, u_op)
     labels = _tangent_labels(m)
     scale = _scales(labels, 1.0)
@@ -349,6 +354,7 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
         plus = run(np.zeros(2 * nv), du)
         du[j] = -h
         Bd[:, j] = (plus - run(np.zeros(2 * nv), du)) / (2.0 * h)
+    t2 = time.perf_counter()
     # MuJoCo's own accelerations at (x_op, u_op)
     acc = (vref - v0) / dt
     residual = np.array([acc[ix.rotor_dof], acc[ix.input_dof]])
@@ -387,10 +393,14 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
     V = P @ L                              # the lift moved onto the slow invariant subspace
     A_r = C @ A @ V @ np.linalg.inv(C @ V)
     B_r = C @ P @ B
+    t3 = time.perf_counter()
+    timing = {"build_and_settle": t1 - t0, "differences": t2 - t1, "reduction": t3 - t2,
+              "settle_steps": n_settle, "difference_steps": 1 + 2 * (2 * nv + 2)}
     return Linearization(plant="mujoco", params_name=params.name, speed=point.omega, alpha=point.alpha,
                          pipe=point.pipe, gravity=point.gravity, x_op=x_op, u_op=u_op, A_r=A_r, B_r=B_r,
                          seconds=time.perf_counter() - t0, A=A, B=B, Ad=Ad, Bd=Bd, L=L, C=C, labels=labels,
-                         dt=dt, residual=residual, offset=offset, A_instant=A_i, B_instant=C @ B, cut=cut, gap=gap)
+                         dt=dt, residual=residual, offset=offset, A_instant=A_i, B_instant=C @ B, cut=cut, gap=gap,
+                         timing=timing)
 
 
 def _cut(A: np.ndarray, A_i: np.ndarray) -> tuple[float, float]:
