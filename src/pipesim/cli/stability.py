@@ -1,9 +1,11 @@
 """``pipesim stability``: exponents of steady screw motion, one operating point or a speed sweep.
 
-``pipesim stability --params table3 --pipe horizontal --speed 10 --alpha 0.3 [--plant mujoco|model]``
+``pipesim stability --params table3 --pipe horizontal --speed 10 --alpha 0.3 [--plant mujoco|model|kane]``
 prints the exponents, the largest growth rate [1/s] and, last, the verdict (``stable`` or
-``unstable``; see :mod:`pipesim.stability.analysis`). ``--sweep-speed A:B:N`` instead writes
-``stability.csv`` and ``stability.png`` (growth rate against rotor speed) into ``--out``.
+``unstable``; see :mod:`pipesim.stability.analysis`); ``--plant kane`` (the dynamic 3-D model)
+also prints the steady motion and the shape of the fastest-growing mode. ``--sweep-speed A:B:N``
+instead writes ``stability.csv`` and ``stability.png`` (growth rate against rotor speed) into
+``--out``, for MuJoCo and the model plant (``model``, or ``kane`` if asked for).
 
 :func:`register` adds the command to the ``pipesim`` subparsers (it sets ``func``).
 Exit status: 0 ok; 1 the MuJoCo plant did not reach steady motion (a sweep writes the other
@@ -51,9 +53,11 @@ def register(sub) -> None:
            "is found by shooting (about 5x the cost)")
     a("--speed", default="10", help="rotor speed held [rad/s] (default 10)")
     a("--alpha", default="0.3", help="steering angle held [rad] (default 0.3)")
-    a("--plant", default="mujoco", help="mujoco | model (default mujoco); a sweep runs both")
+    a("--plant", default="mujoco",
+      help="mujoco | model (rolling kinematics) | kane (dynamic 3-D model) (default mujoco); a sweep runs "
+           "mujoco and the model plant (model unless kane is asked for)")
     a("--creep", default=None, metavar="C|mujoco",
-      help="model: add a viscous lateral creep per wheel [N s/m], or MuJoCo's own (mujoco); default none")
+      help="model, kane: add a viscous lateral creep per wheel [N s/m], or MuJoCo's own (mujoco); default none")
     a("--horizon", default="5", help="horizon of the verdict [s] (default 5)")
     a("--sweep-speed", default=None, metavar="A:B:N", help="sweep N speeds from A to B, write a table and figure")
     a("--out", default=None, help="folder of the sweep's stability.csv/png (default runs/stability)")
@@ -75,13 +79,15 @@ def _cmd_stability(args) -> int:
     if args.sweep_speed is None:
         speed = number(args.speed, "--speed", positive=True)
         try:
-            r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant == "model" else None,
+            r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant != "mujoco" else None,
                           **common)
         except ValueError as exc:        # the MuJoCo run did not reach steady motion
             print(f"pipesim: stability: {exc}", file=sys.stderr)
             return 1
         label = r.plant if r.plant == "mujoco" else (
-            "model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
+            ("model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
+            if r.plant == "model" else
+            ("kane (3-D dynamics, no slip)" if creep is None else f"kane (3-D dynamics, lateral creep {args.creep})"))
         print(f"plant {label}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
               f"rotor speed {r.omega:.6g} rad/s, alpha {alpha:g} rad")
         if r.plant == "mujoco" and args.gravity:
@@ -89,18 +95,37 @@ def _cmd_stability(args) -> int:
             print(f"steady motion (found by shooting where gravity acts across the pipe): stator offset "
                   f"({x * 1e3:.3f}, {y * 1e3:.3f}) mm, tilt ({tx * 1e3:.3f}, {ty * 1e3:.3f}) mrad, "
                   f"roll creep {r.extra['roll_drift'] * 1e3:.3g} mrad/s")
+        if r.plant == "kane":
+            st = r.extra["steady"]
+            (x, y), (tx, ty) = st["offset"], st["tilt"]
+            print(f"steady motion: stator offset ({x * 1e3:.4f}, {y * 1e3:.4f}) mm, tilt ({tx * 1e3:.4f}, "
+                  f"{ty * 1e3:.4f}) mrad, axial speed {st['axial_speed'] * 1e3:.4g} mm/s, roll rate "
+                  f"{st['roll_rate'] * 1e3:.3g} mrad/s, T_m {st['T_m']:.4g} N m")
         print("exponents [1/s] (growth rate, frequency), fastest growth first:")
         for rate, kind in list(zip(r.rates, r.kinds))[:12]:
             print(f"  {rate.real:+10.4f} {rate.imag:+10.4f}j  {kind}")
         if len(r.rates) > 12:
             print(f"  ... {len(r.rates) - 12} more, all decaying faster")
+        if r.plant == "kane":
+            import numpy as np
+
+            top = int(np.argmax(r.rates.real))
+            shape = ", ".join(f"{lab} {abs(v):.3g} mm at {math.degrees(np.angle(v)):+.0f} deg"
+                              for lab, v in r.extra["modes"][top][:5] if abs(v) > 1e-3)
+            print(f"mode of the largest growth (positions, scaled to 1 mm): {shape}")
         print(f"largest growth rate: {r.largest_growth:.4g} 1/s ({r.reason})")
         print(r.verdict)
         return 0
     speeds = parse_sweep(args.sweep_speed)
     out = Path(args.out or "runs/stability")
     out.mkdir(parents=True, exist_ok=True)
-    rows = sweep_speed(params, speeds, alpha, plants=PLANTS, creep=creep, **common)
+    model = args.plant if args.plant != "mujoco" else "model"
+    rows = sweep_speed(params, speeds, alpha, plants=("mujoco", model), creep=creep, **common)
+    if model != "model":                 # the table's and figure's model columns
+        for row in rows:
+            for key in ("growth", "frequency", "verdict", "error"):
+                if f"{model}_{key}" in row:
+                    row[f"model_{key}"] = row.pop(f"{model}_{key}")
     keys = ["speed", "mujoco_speed", "mujoco_growth", "mujoco_frequency", "mujoco_verdict",
             "model_growth", "model_frequency", "model_verdict", "mujoco_error"]
     with open(out / "stability.csv", "w", newline="") as fh:
@@ -108,7 +133,8 @@ def _cmd_stability(args) -> int:
         w.writeheader()
         for row in rows:
             w.writerow(row)
-    model_label = "rolling model (no slip)" if creep is None else f"rolling model + creep {args.creep}"
+    name = "rolling model" if model == "model" else "3-D dynamic model"
+    model_label = f"{name} (no slip)" if creep is None else f"{name} + creep {args.creep}"
     _figure(rows, out / "stability.png", model_label,
             f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}")
     failed = [r for r in rows if "mujoco_error" in r]

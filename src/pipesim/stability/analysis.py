@@ -7,7 +7,11 @@ is the Floquet linearisation of the MuJoCo plant (:mod:`pipesim.stability.mujoco
 gravity, springs or masses: its exponents do not depend on them), optionally with a viscous
 lateral creep at the wheels (``creep``: a coefficient [N s/m] for every wheel, or ``"mujoco"``:
 MuJoCo's own, ``B / R`` of its friction rows at the operating point), which brings in the leg
-springs and reproduces MuJoCo's exponents to 0.2-2.6 %.
+springs and reproduces MuJoCo's exponents to 0.2-2.6 %. ``plant="kane"`` is the dynamic 3-D
+model (:mod:`pipesim.stability.kane3d`: every body's mass and inertia, gravity, leg springs and
+dampers; rolling without slip, or with ``creep`` the same lateral creep), linearised about the
+steady motion with the speed held by the MuJoCo hold's servo; its ``extra`` holds the steady
+state and the mode shapes.
 
 Verdict: ``unstable`` if the largest growth rate ``s`` would multiply a perturbation by more
 than 2 over ``horizon`` seconds (``s > ln 2 / horizon``), else ``stable`` (a positive rate below
@@ -32,7 +36,7 @@ from pipesim.stability.held import OperatingPoint
 
 __all__ = ["StabilityResult", "stability", "sweep_speed", "PLANTS"]
 
-PLANTS = ("mujoco", "model")
+PLANTS = ("mujoco", "model", "kane")
 
 
 @dataclass
@@ -64,10 +68,31 @@ def _verdict(s: float, horizon: float) -> tuple[str, str]:
     return "stable", f"no exponent grows (largest real part {s:.3g} 1/s)"
 
 
+def _creep_coefficients(params: RobotParams, point: OperatingPoint, creep):
+    """``None``, one coefficient [N s/m] or MuJoCo's six (``"mujoco"``: read at the operating point)."""
+    if creep is None:
+        return None
+    if isinstance(creep, str):
+        if creep != "mujoco":
+            raise ConfigError(f"creep must be a number of N s/m or 'mujoco', got {creep!r}")
+        from pipesim.stability.held import HeldScrew
+
+        held = HeldScrew(params, point)
+        held.start(0.1, max_offset=math.inf)     # the coefficients need the contacts, not the orbit
+        return held.creep_coefficients()
+    c = float(creep)
+    if not (math.isfinite(c) and c > 0):
+        raise ConfigError(f"creep must be a finite number > 0 N s/m, got {creep!r}")
+    return c
+
+
 def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "mujoco",
               pipe: str | float = "horizontal", gravity: bool = False, horizon: float = 5.0,
-              creep: float | str | None = None, **mujoco_options) -> StabilityResult:
-    """Exponents of steady screw motion at rotor speed ``omega`` [rad/s] and ``alpha`` [rad]."""
+              creep: float | str | None = None, **options) -> StabilityResult:
+    """Exponents of steady screw motion at rotor speed ``omega`` [rad/s] and ``alpha`` [rad].
+
+    ``options``: keyword arguments of :func:`~pipesim.stability.mujoco_linear.floquet`
+    (``plant="mujoco"``) or :meth:`~pipesim.stability.kane3d.Kane3D.screw` (``plant="kane"``)."""
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     if not (math.isfinite(horizon) and horizon > 0):
@@ -76,13 +101,25 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
     if plant == "mujoco":
         from pipesim.stability.mujoco_linear import floquet
 
-        fl = floquet(params, point, **mujoco_options)
+        fl = floquet(params, point, **options)
         idx = fl.physical()
         rates, kinds = fl.rates[idx], [fl.kinds[i] for i in idx]
         s = float(rates.real.max())
         extra = {"period": fl.period, "steps": fl.steps, "seconds": fl.seconds, "residual": fl.residual,
                  "offset": fl.offset, "roll_drift": fl.roll_drift}
         om = fl.omega
+    elif plant == "kane":
+        from pipesim.stability.kane3d import Kane3D
+
+        c = _creep_coefficients(params, point, creep)
+        k3 = Kane3D(params, contact="rolling" if c is None else "creep", creep=c, pipe=pipe, gravity=gravity)
+        lin = k3.screw(omega, alpha, **options)
+        idx = [i for i, kd in enumerate(lin.kinds) if kd != "neutral"]
+        rates, kinds = lin.rates[idx], [lin.kinds[i] for i in idx]
+        s = float(rates.real.max())
+        om = omega
+        extra = {"creep": None if c is None else np.broadcast_to(c, (6,)).tolist(), "steady": lin.steady,
+                 "linearisation": lin, "modes": [lin.mode_table(i) for i in idx]}
     else:
         from pipesim.stability.rolling import RollingGeometry, creep_exponents, floquet_exponents
 
@@ -96,18 +133,7 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
             rates = kin.kappa[keep] * omega
             extra = {"kappa": kin.kappa, "creep": None}
         else:
-            if isinstance(creep, str):
-                if creep != "mujoco":
-                    raise ConfigError(f"creep must be a number of N s/m or 'mujoco', got {creep!r}")
-                from pipesim.stability.held import HeldScrew
-
-                held = HeldScrew(params, point)
-                held.start(0.1)
-                c = held.creep_coefficients()
-            else:
-                c = float(creep)
-                if not (math.isfinite(c) and c > 0):
-                    raise ConfigError(f"creep must be a finite number > 0 N s/m, got {creep!r}")
+            c = _creep_coefficients(params, point, creep)
             rates = creep_exponents(geo, alpha, omega, params.spring_stiffness, params.normal_force, c)
             extra = {"creep": np.broadcast_to(c, (6,)).tolist()}
         kinds = ["offset/tilt" if abs(r) > 1e-9 else "neutral" for r in rates]
@@ -129,7 +155,7 @@ def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", 
         row = {"speed": float(w)}
         for plant in plants:
             try:
-                r = stability(params, float(w), alpha, plant=plant, creep=creep if plant == "model" else None,
+                r = stability(params, float(w), alpha, plant=plant, creep=creep if plant != "mujoco" else None,
                               **kwargs)
             except (ConfigError, ValueError, np.linalg.LinAlgError) as exc:
                 row[f"{plant}_error"] = str(exc)

@@ -81,8 +81,12 @@ class RollingGeometry:
     def wheels(self, q: np.ndarray, phi: float, alpha: float):
         """Per wheel (rotor 0..2, stator 0..2): centre ``p``, leg unit ``R_s n``, axle ``a``,
         lever ``p - X``, radius, rotor flag, stator axis ``e``. ``q = (x, y, theta_x, theta_y, theta_z)``."""
-        X = np.array([q[0], q[1], 0.0])
-        Rs = _rot(np.array([q[2], q[3], q[4]]))
+        return self.wheels_at(np.array([q[0], q[1], 0.0]), _rot(np.array([q[2], q[3], q[4]])), phi, alpha)
+
+    def wheels_at(self, X: np.ndarray, Rs: np.ndarray, phi: float, alpha: float):
+        """:meth:`wheels` for a stator origin ``X`` (3,) [m] and orientation matrix ``Rs`` (3, 3)
+        (the axial position ``X[2]`` changes nothing: the wall is a cylinder)."""
+        X = np.asarray(X, dtype=float)
         e = Rs[:, 2]
         out = []
         for ring in ("rotor", "stator"):
