@@ -62,6 +62,9 @@ def _positive(text, n, flag):
 
 
 def _fmt_matrix(M, rows, cols, indent="  ") -> str:
+    """Rows of ``M`` under column labels; entries below 1e-12 of the largest print as 0 (round-off
+    of the projection in the kinematic rows)."""
+    M = np.where(np.abs(M) < 1e-12 * np.abs(M).max(), 0.0, M)
     w = max(len(r) for r in rows)
     head = indent + " " * w + "".join(f"{c:>14}" for c in cols)
     lines = [head] + [indent + f"{r:<{w}}" + "".join(f"{v:14.6g}" for v in row) for r, row in zip(rows, M)]
