@@ -70,3 +70,25 @@ def test_kane_constraint_is_equation_1():
     phid, alpha, _ = d.state
     b, r = sp.Symbol("b", positive=True), sp.Symbol("r", positive=True)
     assert sp.simplify(d.zdot - (b + r) * sp.tan(alpha) * phid) == 0
+
+
+@pytest.mark.parametrize("name", ["table1", "table3"])
+@pytest.mark.parametrize("pipe", ["vertical", "horizontal"])
+def test_actuator_options_match_kane_derivation(name, pipe):
+    """Motor armatures and the contact patches' scrub torque, switched on: the hand-written terms
+    (armature in m_phi and m_alpha, Gamma T_sc tanh(alpha_dot / omega_s)) against the Kane
+    derivation's motor bodies and patch torques about the wall normals, to the same 1e-10."""
+    p = with_overrides(load_params(name), {
+        "rotor_motor_inertia": 2e-7, "rotor_gear_ratio": 50.0, "steer_motor_inertia": 5e-8,
+        "steer_gear_ratio": 100.0, "contact_patch_radius": 1e-3, "steer_damping": 1e-7})
+    model = CorrectedModel(p, pipe=pipe, scrub_velocity=0.05)
+    assert model.mass(np.zeros(4))[1] == pytest.approx(p.steer_total_inertia + 100.0**2 * 5e-8, rel=1e-14)
+    rng = np.random.default_rng(7)
+    for x, u, force in _random_cases(rng, 30):
+        x[3] = rng.uniform(-0.1, 0.1)        # both sides of the knee at 0.05 rad/s
+        q = model.axial_force_to_generalized(x, force)
+        ours = model.accel(x, u, q)
+        kane = numeric_accel(p, x, u, axial_force=force, axial_gravity=model.axial_gravity,
+                             friction_velocity=model.friction_velocity, scrub_velocity=0.05,
+                             spin_angles=rng.uniform(-np.pi, np.pi, 2 * p.n_wheels))
+        np.testing.assert_allclose(ours, kane, rtol=RTOL, atol=1e-12 * np.abs(kane).max())

@@ -35,15 +35,25 @@ __all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets"]
 _INT_FIELDS = {"n_wheels"}
 _STRICTLY_POSITIVE = {
     "n_wheels", "leg_length", "wheel_radius", "stator_wheel_radius", "ring_spacing",
+    "rotor_gear_ratio", "steer_gear_ratio",
     "wheel_mass", "rotor_mass", "stator_mass", "leg_mass", "stator_leg_mass", "stator_wheel_mass",
     "rotor_polar_inertia", "wheel_spin_inertia", "wheel_diametral_inertia", "steer_inertia",
     "steer_input_inertia", "steer_input_mass", "stator_wheel_spin_inertia", "spring_stiffness",
 }
+#: The actuator and contact-patch options (:attr:`RobotParams.rotor_motor_inertia` ...): off at
+#: their defaults, which leave every model as it was without them.
+ACTUATOR_FIELDS = {
+    "rotor_motor_inertia": 0.0, "rotor_gear_ratio": 1.0, "rotor_stall_torque": 0.0, "rotor_no_load_speed": 0.0,
+    "steer_motor_inertia": 0.0, "steer_gear_ratio": 1.0, "steer_stall_torque": 0.0, "steer_no_load_speed": 0.0,
+    "contact_patch_radius": 0.0,
+}
 #: Fields a parameter file may leave out (the dataclass default holds).
-_OPTIONAL_FIELDS = {"leg_travel"}
+_OPTIONAL_FIELDS = {"leg_travel"} | set(ACTUATOR_FIELDS)
 _NON_NEGATIVE = {
     "normal_force", "leg_travel", "axle_friction", "wall_friction", "rotor_damping", "steer_damping",
     "gravity", "fluid_density", "drag_coefficient", "drag_area",
+    "rotor_motor_inertia", "rotor_stall_torque", "rotor_no_load_speed",
+    "steer_motor_inertia", "steer_stall_torque", "steer_no_load_speed", "contact_patch_radius",
 }
 
 
@@ -57,6 +67,18 @@ class RobotParams:
     ``flow_speed`` is the speed of the fluid *downward* (towards -z, against climbing).
     ``leg_travel`` bounds the compression of the legs in a narrower pipe
     (:meth:`pipesim.pipe.Pipe.seated_params`).
+
+    Actuators and contact patch (optional; the defaults switch them off). Each drive is a DC
+    motor behind a gear of ratio ``n`` (motor turns per joint turn): ``*_motor_inertia`` ``J_m``
+    is the motor rotor's inertia about its own shaft, seen at the joint as ``n^2 J_m``
+    (:attr:`rotor_armature`, :attr:`steer_armature`; MuJoCo joint ``armature``); ``*_stall_torque``
+    and ``*_no_load_speed`` are the motor's at its shaft (0: unlimited), seen at the joint as
+    ``n T_stall`` and ``w_0 / n`` (:attr:`torque_limits`, :attr:`speed_limits`; the torque-speed
+    line is :mod:`pipesim.dynamics.actuators`). Gear losses are not modelled (efficiency 1).
+    ``contact_patch_radius`` ``a`` gives each wheel a spin (scrub) friction torque about its
+    contact normal of at most ``(2/3) mu a F_N`` (a uniformly loaded circular patch,
+    :attr:`scrub_friction`; MuJoCo ``condim`` 4). The rotor drive turns ``phi``, the steering
+    drive the differential's input ``alpha``.
     """
 
     name: str
@@ -92,6 +114,19 @@ class RobotParams:
     flow_speed: float
     #: How far a leg can be pushed in from its nominal length [m] (optional in files: 10 mm).
     leg_travel: float = 0.01
+    #: Rotor drive: motor rotor inertia [kg m^2], gear ratio [-], stall torque [N m] and
+    #: no-load speed [rad/s] at the motor shaft (0: unlimited).
+    rotor_motor_inertia: float = 0.0
+    rotor_gear_ratio: float = 1.0
+    rotor_stall_torque: float = 0.0
+    rotor_no_load_speed: float = 0.0
+    #: Steering drive: the same four at the steering motor.
+    steer_motor_inertia: float = 0.0
+    steer_gear_ratio: float = 1.0
+    steer_stall_torque: float = 0.0
+    steer_no_load_speed: float = 0.0
+    #: Radius of each wheel's contact patch [m] (0: point contact, no scrub torque).
+    contact_patch_radius: float = 0.0
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -131,6 +166,18 @@ class RobotParams:
                 raise ParameterError(
                     f"parameter {f.name} must be >= 0, got {value!r}{self._where()}"
                 )
+        for drive in ("rotor", "steer"):
+            if getattr(self, f"{drive}_no_load_speed") > 0 and not getattr(self, f"{drive}_stall_torque") > 0:
+                raise ParameterError(
+                    f"parameter {drive}_no_load_speed needs {drive}_stall_torque > 0 (the torque-speed line "
+                    f"runs from the stall torque to the no-load speed), got {drive}_stall_torque = "
+                    f"{getattr(self, f'{drive}_stall_torque')}{self._where()}"
+                )
+        if self.contact_patch_radius >= self.wheel_radius:
+            raise ParameterError(
+                f"contact_patch_radius {self.contact_patch_radius} must be smaller than wheel_radius "
+                f"r = {self.wheel_radius}{self._where()}"
+            )
         if self.n_wheels < 2:
             raise ParameterError(f"parameter n_wheels must be >= 2, got {self.n_wheels}{self._where()}")
         if self.wheel_radius >= self.pipe_radius:
@@ -240,9 +287,56 @@ class RobotParams:
         """``Gamma b mu F_N``: Eq. 13's friction torque at ``sin(alpha) = 1`` [N m]."""
         return self.n_wheels * self.leg_length * self.axle_friction * self.normal_force
 
+    # ---- actuators and contact patch (see the class docstring) -----------------------------
+    @property
+    def rotor_armature(self) -> float:
+        """Rotor motor's inertia reflected to ``phi``, ``n^2 J_m`` [kg m^2]."""
+        return self.rotor_gear_ratio**2 * self.rotor_motor_inertia
+
+    @property
+    def steer_armature(self) -> float:
+        """Steering motor's inertia reflected to ``alpha``, ``n^2 J_m`` [kg m^2]."""
+        return self.steer_gear_ratio**2 * self.steer_motor_inertia
+
+    @property
+    def torque_limits(self) -> tuple[float, float]:
+        """``(T_m_max, T_s_max)`` at the joints, ``n T_stall`` [N m] (``inf``: unlimited)."""
+        return tuple(self._drive(d)[0] for d in ("rotor", "steer"))
+
+    @property
+    def speed_limits(self) -> tuple[float, float]:
+        """No-load speeds at the joints ``(phi_dot_0, alpha_dot_0)``, ``w_0 / n`` [rad/s] (``inf``: none)."""
+        return tuple(self._drive(d)[1] for d in ("rotor", "steer"))
+
+    def _drive(self, drive: str) -> tuple[float, float]:
+        n = getattr(self, f"{drive}_gear_ratio")
+        ts, w0 = getattr(self, f"{drive}_stall_torque"), getattr(self, f"{drive}_no_load_speed")
+        return (n * ts if ts > 0 else math.inf), (w0 / n if w0 > 0 else math.inf)
+
+    @property
+    def has_motor_limits(self) -> bool:
+        """Whether either drive has a torque limit (and so perhaps a torque-speed line)."""
+        return self.rotor_stall_torque > 0 or self.steer_stall_torque > 0
+
+    @property
+    def scrub_friction(self) -> float:
+        """Torsional friction coefficient ``(2/3) mu a`` [m]: the largest spin torque per newton of
+        normal force of a uniformly loaded circular patch of radius ``a`` (MuJoCo ``friction[1]``)."""
+        return 2.0 / 3.0 * self.wall_friction * self.contact_patch_radius
+
+    @property
+    def scrub_torque_max(self) -> float:
+        """One wheel's largest scrub torque at the spring force, ``(2/3) mu a F_N`` [N m]."""
+        return self.scrub_friction * self.normal_force
+
     def as_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict (for manifests)."""
-        return dataclasses.asdict(self)
+        """All fields as a plain dict (for manifests and run keys). The actuator options are left
+        out where they hold their defaults, so a parameter set without them keeps its run keys."""
+        d = dataclasses.asdict(self)
+        for key, default in ACTUATOR_FIELDS.items():
+            if d[key] == default:
+                del d[key]
+        return d
 
 
 _BUILTIN_DIR = "data/params"

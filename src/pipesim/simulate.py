@@ -68,6 +68,17 @@ def _torque_limits(limits, where: str = "torque_limits") -> tuple[float, float] 
     return float(limits[0]), float(limits[1])
 
 
+def _motor_limits(plant, lim):
+    """The :class:`~pipesim.dynamics.actuators.MotorLimits` of the plant's parameters (intersected
+    with the runner's box ``lim``) where the parameters have motor limits, else None."""
+    params = getattr(plant, "params", None)
+    if not getattr(params, "has_motor_limits", False):
+        return None
+    from pipesim.dynamics.actuators import MotorLimits
+
+    return MotorLimits(params, lim)
+
+
 def _checked_arguments(fn: str, plant, controller, reference, *, t_end, t0, z0, alpha_margin,
                        metadata=None) -> tuple[float, float, float, float]:
     """Types of :func:`simulate`'s and :func:`simulate_batch`'s arguments, checked before anything
@@ -212,8 +223,9 @@ def _default_x0(reference: Reference | None, t0: float) -> np.ndarray:
 HOLDS = ("zoh", "continuous")
 
 
-def _continuous_law(ctrl, reference, lim):
-    """``law(t, x)`` for :meth:`AnalyticPlant.step_feedback`: reference sampled at ``t``, limits applied."""
+def _continuous_law(ctrl, reference, lim, motor=None):
+    """``law(t, x)`` for :meth:`AnalyticPlant.step_feedback`: reference sampled at ``t``, limits applied
+    (``motor``: the parameters' motor limits, which include ``lim``)."""
     if reference is None:
         def sample(t):
             return (math.nan,) * 6
@@ -223,7 +235,12 @@ def _continuous_law(ctrl, reference, lim):
         def sample(t):
             return tuple(reference.sample(t).tolist())
 
-    if lim is None:
+    if motor is not None:
+        apply = motor.apply_scalar
+
+        def law(t, x):
+            return apply(x, ctrl(t, x, sample(t)))
+    elif lim is None:
         def law(t, x):
             return ctrl(t, x, sample(t))
     else:
@@ -257,7 +274,11 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         Initial axial position [m] and time [s].
     torque_limits : pair of float or None
         ``(T_m_max, T_s_max)`` [N m]; inputs are clipped to ``[-max, max]`` and every clipped
-        sample is flagged in ``channels["T_*_saturated"]`` and counted in the summary.
+        sample is flagged in ``channels["T_*_saturated"]`` and counted in the summary. A plant
+        whose parameters have motor limits (``*_stall_torque``, ``*_no_load_speed``) gets them
+        too, as the torque-speed band of :mod:`pipesim.dynamics.actuators` at the sampled state
+        (intersected with ``torque_limits``), recorded the same way and in the manifest's
+        ``motor_limits``.
     hold : {"zoh", "continuous"}
         ``zoh`` (default): the controller runs at the control rate and its output is held.
         ``continuous``: the controller is evaluated at every integrator stage (continuous-time
@@ -292,6 +313,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     if x0 is not None:
         x0 = check_vector(x0, "simulate(x0=...)", 4)
     lim = _torque_limits(torque_limits, "simulate(torque_limits=...)")
+    motor = _motor_limits(plant, lim)
     dt = float(plant.control_dt)
     if hold not in HOLDS:
         raise ConfigError(f"hold must be one of {', '.join(HOLDS)}, got {hold!r}")
@@ -328,7 +350,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     if hold == "zoh":
         advance = plant.step
     else:
-        law = _continuous_law(ctrl, reference, lim)
+        law = _continuous_law(ctrl, reference, lim, motor)
         if hooks is not None:
             law = hooks.guard_law(law)
 
@@ -358,7 +380,9 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
                 ud = (math.nan, math.nan)
                 f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
             ud_extend(ud)
-            if lim is not None:
+            if motor is not None:
+                ua = motor.apply_scalar(x, ud)
+            elif lim is not None:
                 ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
             else:
                 ua = ud
@@ -383,7 +407,8 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         fd_append(fd)
         ud = ctrl(tk, x, ref_rows[k + 1])
         ud_extend(ud)
-        u_extend((min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1])) if lim is not None else ud)
+        u_extend(motor.apply_scalar(x, ud) if motor is not None
+                 else (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1])) if lim is not None else ud)
     except SimulationFailure as exc:
         status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
     except KeyboardInterrupt:
@@ -398,7 +423,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     xa = np.array(X[:4 * m], dtype=float).reshape(m, 4)
     ud = np.array(UD[:2 * m], dtype=float).reshape(m, 2)
     ua = np.array(U[:2 * m], dtype=float).reshape(m, 2)
-    sat = (ua != ud) if lim is not None else np.zeros_like(ua, dtype=bool)
+    sat = (ua != ud) if (lim is not None or motor is not None) else np.zeros_like(ua, dtype=bool)
     channels = {
         "z": np.asarray(Z[:m], dtype=float), "z_dot": np.asarray(ZD[:m], dtype=float),
         "drag_force": np.asarray(FD[:m], dtype=float),
@@ -415,6 +440,7 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
         "reference": reference.describe() if reference is not None else None,
         "t0": t0, "t_end": t_end, "control_dt": dt, "x0": x0.tolist(), "z0": z0,
         "torque_limits": list(lim) if lim is not None else None, "alpha_margin": alpha_margin,
+        **({"motor_limits": motor.describe()} if motor is not None else {}),
         "hold": ("zero-order hold at the control rate" if hold == "zoh"
                  else "continuous (controller evaluated at every integrator stage)"),
         "wall_limit_s": None if wall_limit is None else float(wall_limit),
@@ -456,6 +482,7 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     t_end, t0, _, alpha_margin = _checked_arguments("simulate_batch", plant, controller, reference, t_end=t_end,
                                                     t0=t0, z0=0.0, alpha_margin=alpha_margin)  # z0 may be (nb,)
     lim = _torque_limits(torque_limits, "simulate_batch(torque_limits=...)")
+    motor = _motor_limits(plant, lim)
     dt = float(plant.control_dt)
     n = _n_steps(t_end, dt)
     if reference is not None:
@@ -501,7 +528,9 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
             ch = plant.channels()
             with np.errstate(all="ignore"):
                 u = np.asarray(controller(ts[k], x, refs[k]), dtype=float)
-            if lim is not None:
+            if motor is not None:
+                u = motor.apply_array(x, np.broadcast_to(u, (nb, 2)))
+            elif lim is not None:
                 u = np.clip(u, -np.asarray(lim), np.asarray(lim))
             X[k, alive] = x[alive]
             Z[k, alive] = ch["z"][alive]

@@ -33,6 +33,28 @@ Lagrangian gives 2. The steering equation has no gravity and no ``phi_dot`` term
 forces act on the leg axis. With ``T_f = K_f = c_s = 0`` the energy
 ``m_phi phi'^2 / 2 + m_alpha a'^2 / 2 + M g_ax z`` is conserved.
 
+Actuators and contact patch (:class:`~pipesim.params.RobotParams` options, off by default):
+the motors' reflected inertias ``J_phi = n^2 J_m`` (rotor drive) and ``J_alpha`` (steering
+drive) add to ``I_0`` and ``m_alpha`` (MuJoCo's joint ``armature``: energy ``J q_dot^2 / 2`` in
+the joint's own rate, no gyroscopic coupling of the motor rotor), and each rotor wheel's contact
+patch adds a scrub torque about its steering axis. The wheel turns about its contact normal (the
+leg axis) at exactly ``alpha_dot`` (the rotor's rate ``phi_dot`` is about the pipe axis, normal
+to it; the wheel's spin is about the axle, in the wall's tangent plane), so the patch opposes
+``alpha_dot`` alone::
+
+    m_alpha a'' = ... - Gamma T_sc sat(a' / omega_s),    T_sc = (2/3) mu a F_N,   sat(v) = max(-1, min(1, v))
+
+(:attr:`RobotParams.scrub_torque_max`): a Coulomb law regularised by a linear creep below the
+bound, which is what MuJoCo's torsional friction is (a soft constraint: measured on Table 3 with
+a 1 mm patch, ``T_s = c alpha_dot`` to 4 digits from 0.005 to 0.044 N m, ``c = sum_k B / R_k``
+of the torsional rows, then sliding at the bound). ``omega_s`` (``scrub_velocity``) is the rate
+at which the bound is reached, ``Gamma T_sc / c``; a plant's MuJoCo value is
+:attr:`pipesim.plants.mujoco_plant.MujocoPlant.scrub_velocity` (0.57 rad/s on
+``table3_actuated``; MuJoCo's ``c`` grows with ``impratio`` and the square of the torsional
+coefficient). The default 0.05 rad/s stands nearer dry friction. The elliptic friction cone
+shares the bound with the wheel's tangential forces, which this model ignores (exact where the
+wheels carry no axial load, e.g. zero gravity).
+
 Axle friction follows Eq. 13 in magnitude, ``T_f = Gamma b mu F_N |sin(alpha)|``, but opposes
 the rotor's motion, ``T_f tanh(phi_dot / omega_f)``; the paper's constant-sign torque would
 turn a resting rotor.
@@ -59,6 +81,9 @@ class CorrectedModel(AnalyticModel):
     friction_velocity : float
         ``omega_f`` [rad/s] of the smooth sign ``tanh(phi_dot / omega_f)`` in the axle friction.
         Below it the friction torque falls linearly to zero.
+    scrub_velocity : float
+        ``omega_s`` [rad/s]: below it the contact patches' scrub torque falls linearly to zero
+        (used only with ``contact_patch_radius > 0``).
     """
 
     name = "corrected"
@@ -70,22 +95,29 @@ class CorrectedModel(AnalyticModel):
         pipe: Pipe | str | float = "vertical",
         gravity: bool = True,
         friction_velocity: float = 1e-2,
+        scrub_velocity: float = 0.05,
     ):
         super().__init__(params, pipe=pipe, gravity=gravity)
         # from here on self.params: the robot seated in the pipe
         if not friction_velocity > 0:
             raise ValueError(f"friction_velocity must be > 0 rad/s, got {friction_velocity}")
         self.friction_velocity = float(friction_velocity)
+        if not scrub_velocity > 0:
+            raise ValueError(f"scrub_velocity must be > 0 rad/s, got {scrub_velocity}")
+        self.scrub_velocity = float(scrub_velocity)
         p = self.params
         self._gamma = p.n_wheels
         self._R = p.pipe_radius
         self._rho = p.radius_ratio
-        self._I0 = p.rotor_base_inertia
+        self._I0 = p.rotor_base_inertia + p.rotor_armature
         self._Is = p.wheel_spin_inertia
         self._Id = p.wheel_diametral_inertia
         self._Me = p.effective_translating_mass
         self._M = p.translating_mass
-        self._m_alpha = p.steer_total_inertia
+        self._m_alpha = p.steer_total_inertia + p.steer_armature
+        self._scrub = self._gamma * p.scrub_torque_max      # Gamma T_sc [N m]; 0: point contacts
+        #: Rate [1/s] of the scrub law's linear creep, ``Gamma T_sc / (omega_s m_alpha)`` (0: none).
+        self.scrub_rate = self._scrub / (self.scrub_velocity * self._m_alpha)
         self._Tf_max = p.axle_friction_torque_max
         # products of constants in the order _terms multiplies them (same rounding, fewer lookups)
         g = self._gamma
@@ -107,6 +139,10 @@ class CorrectedModel(AnalyticModel):
         friction = self._Tf_max * abs(s) * ops.tanh(phid / self.friction_velocity)
         h_phi = coriolis * ad * phid + self._R * t * self._M * self.axial_gravity + self._Kf * phid + friction
         h_alpha = -self._gamma * phid * phid * s * (self._Id * co - self._Is * c) + self._cs * ad
+        if self._scrub:
+            v = ad / self.scrub_velocity            # saturated linear: the bound from |alpha_dot| >= omega_s
+            h_alpha = h_alpha + self._scrub * (ops.minimum(ops.maximum(v, -1.0), 1.0) if ops is np
+                                               else min(max(v, -1.0), 1.0))
         return m_phi, h_phi, h_alpha
 
     # -- pieces, each (...,) ----------------------------------------------------------------
@@ -136,4 +172,6 @@ class CorrectedModel(AnalyticModel):
     def describe(self) -> dict:
         d = super().describe()
         d["friction_velocity"] = self.friction_velocity
+        if self._scrub:
+            d["scrub_velocity"] = self.scrub_velocity
         return d

@@ -47,6 +47,9 @@ SYMBOLS = {
     "K_f": "rotor_damping",
     "c_s": "steer_damping",
     "T_f0": "axle_friction_torque_max",
+    "J_mr": "rotor_armature",
+    "J_ms": "steer_armature",
+    "T_sc": "scrub_torque_max",
 }
 
 
@@ -56,7 +59,8 @@ class Derivation:
 
     ``accel`` is the 2-vector ``(phi_ddot, alpha_ddot)`` as a function of the state symbols
     ``phid, alpha, alphad``, inputs ``T_m, T_s``, axial external force ``F_ax``, axial gravity
-    ``g_ax``, the friction smoothing velocity ``w_f`` and the parameter symbols :data:`SYMBOLS`.
+    ``g_ax``, the friction smoothing velocities ``w_f`` (axle) and ``w_s`` (contact patches'
+    scrub) and the parameter symbols :data:`SYMBOLS`.
     ``zdot`` is the constraint's axial velocity and ``kinetic_energy`` the constrained kinetic
     energy. ``spins`` are the wheels' spin angles: the frames carry them, the physics must not
     depend on them (the wheels are axisymmetric); a test checks it.
@@ -89,7 +93,9 @@ def derive(n_wheels: int = 3) -> Derivation:
     P["K_f"] = sp.Symbol("K_f", nonnegative=True)
     P["c_s"] = sp.Symbol("c_s", nonnegative=True)
     P["T_f0"] = sp.Symbol("T_f0", nonnegative=True)
-    T_m, T_s, F_ax, g_ax, w_f = sp.symbols("T_m T_s F_ax g_ax w_f", real=True)
+    for name in ("J_mr", "J_ms", "T_sc"):
+        P[name] = sp.Symbol(name, nonnegative=True)
+    T_m, T_s, F_ax, g_ax, w_f, w_s = sp.symbols("T_m T_s F_ax g_ax w_f w_s", real=True)
     b, r, r_s = P["b"], P["r"], P["r_s"]
 
     N = me.ReferenceFrame("N")
@@ -112,7 +118,12 @@ def derive(n_wheels: int = 3) -> Derivation:
     stator = me.RigidBody("stator", O, N, P["M_s"], (me.inertia(N, 1, 1, 1), O))
     rotor = me.RigidBody("rotor", O, A, P["M_r"], (me.inertia(A, 0, 0, P["I_B"]), O))
     gear = me.RigidBody("gear", O, G, P["m_g"], (me.inertia(G, P["J_g"], P["J_g"], P["J_g"]), O))
-    bodies += [stator, rotor, gear]
+    # the motors' rotors as seen through their gears: a rotor-drive armature turning with the
+    # rotor about the pipe axis and a steering-drive armature turning with the input gear, each
+    # with inertia about its own axis only (a joint-space armature: no gyroscopic coupling)
+    rotor_motor = me.RigidBody("rotor_motor", O, A, 0, (me.inertia(A, 0, 0, P["J_mr"]), O))
+    steer_motor = me.RigidBody("steer_motor", O, G, 0, (me.inertia(G, P["J_ms"], 0, 0), O))
+    bodies += [stator, rotor, gear, rotor_motor, steer_motor]
     for body in (stator, rotor, gear):
         particle_weight(O, body.mass)
 
@@ -139,6 +150,10 @@ def derive(n_wheels: int = 3) -> Derivation:
         leg = me.RigidBody(f"leg{k}", C, F, P["m_l"], (me.inertia(F, P["J_l"], P["J_l"], P["J_l"]), C))
         wheel = me.RigidBody(f"wheel{k}", C, W, P["m_w"], (me.inertia(W, P["I_d"], P["I_d"], P["I_s"]), C))
         bodies += [leg, wheel]
+        # the contact patch's scrub torque on the wheel about the wall normal (the leg axis),
+        # against the wheel's spin about it relative to the (resting) wall
+        spin_n = W.ang_vel_in(N).dot(L.x)
+        loads.append((W, -P["T_sc"] * sp.Max(-1, sp.Min(1, spin_n / w_s)) * L.x))
         particle_weight(C, P["m_l"])
         particle_weight(C, P["m_w"])
 
@@ -213,7 +228,7 @@ def derive(n_wheels: int = 3) -> Derivation:
         kinetic_energy=ke,
         state=(phid_s, alpha_s, alphad_s),
         inputs=(T_m, T_s),
-        extra=(F_ax, g_ax, w_f),
+        extra=(F_ax, g_ax, w_f, w_s),
         params=tuple(P[name] for name in SYMBOLS),
         spins=spin_s,
     )
@@ -232,7 +247,8 @@ def _lambdified(n_wheels: int):
 
 def numeric_accel(
     params: RobotParams, x: np.ndarray, u: np.ndarray, *, axial_force: float = 0.0,
-    axial_gravity: float = 0.0, friction_velocity: float = 1e-2, spin_angles: np.ndarray | None = None,
+    axial_gravity: float = 0.0, friction_velocity: float = 1e-2, scrub_velocity: float = 0.05,
+    spin_angles: np.ndarray | None = None,
 ) -> np.ndarray:
     """``(phi_ddot, alpha_ddot)`` of the symbolic derivation at state ``x`` (4,) and input ``u`` (2,).
 
@@ -242,6 +258,6 @@ def numeric_accel(
     f_acc = _lambdified(params.n_wheels)
     x = np.asarray(x, dtype=float)
     spins = np.zeros(2 * params.n_wheels) if spin_angles is None else np.asarray(spin_angles, dtype=float)
-    out = f_acc(x[1], x[2], x[3], u[0], u[1], axial_force, axial_gravity, friction_velocity,
+    out = f_acc(x[1], x[2], x[3], u[0], u[1], axial_force, axial_gravity, friction_velocity, scrub_velocity,
                 *_param_values(params), *spins)
     return np.asarray(out, dtype=float).reshape(2)

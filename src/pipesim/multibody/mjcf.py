@@ -346,7 +346,10 @@ def build_spec(
     contact : ContactSettings, optional
         Contact and equality softness; default :class:`ContactSettings()`.
     actuator_limits : (T_m_max, T_s_max), optional
-        Symmetric force and control limits of the two motors [N m]; default none.
+        Symmetric force and control limits of the two motors [N m]; default the parameters'
+        ``n T_stall`` (:attr:`~pipesim.params.RobotParams.torque_limits`) where they have one,
+        else none. Given here, they replace the parameters' (the torque-speed line, a function
+        of the state, is applied by the runner: :mod:`pipesim.dynamics.actuators`).
     visual_pipe : bool or None
         Add the trimesh cut-away pipe (visual only: group 1, no contact, no mass; the physics is
         the same without it). None (default): add it if trimesh (the ``video`` extra) is
@@ -404,6 +407,11 @@ def build_spec(
               pos=(0.0, 0.0, p.ring_spacing))
     _set_body(spec, "steer_input", p.steer_input_mass, (p.steer_input_inertia,) * 3)
     jl = p.leg_axial_inertia
+    # wheel-wall friction: sliding, and with a contact patch the torsional (scrub) coefficient
+    # (2/3) mu a [m] (condim 4: MuJoCo's torque about the contact normal, bounded by friction[1]
+    # times the normal force inside the elliptic cone); the point contact keeps condim 3
+    friction = [p.wall_friction, p.scrub_friction, 0.0]
+    condim = 4 if p.contact_patch_radius > 0 else 3
     isw = p.stator_wheel_spin_inertia
     isw_d = _STATOR_WHEEL_DIAMETRAL_FRACTION * isw
     for k, psi in enumerate(_azimuths()):
@@ -429,16 +437,18 @@ def build_spec(
         for kind, rad in (("rotor", r), ("stator", rs)):
             gm = spec.geom(f"{kind}_wheel_{k}_collision")
             gm.size = [rad, 0.0, 0.0]
-            gm.friction = [p.wall_friction, 0.0, 0.0]
+            gm.friction = friction
             gm.solref = [contact.timeconst, contact.dampratio]
             gm.solimp = list(contact.solimp)
             vis = spec.geom(f"{kind}_wheel_{k}_visual")
             vis.size = [rad, vis.size[1], 0.0]
             wall = spec.geom(f"wall_{kind}_{k}_plane")
-            wall.friction = [p.wall_friction, 0.0, 0.0]
+            wall.friction = friction
             # the plane's contact parameters win over the wheel's (same values but the friction,
             # which a friction zone sets on the plane at every step: MuJoCo would take the larger)
             wall.priority = 1
+            if condim != 3:
+                gm.condim = wall.condim = condim
             wall.solref = [contact.timeconst, contact.dampratio]
             wall.solimp = list(contact.solimp)
         rod = spec.geom(f"rotor_leg_{k}_rod")
@@ -452,12 +462,17 @@ def build_spec(
     # ---- joints: damping (K_f on the rotor, c_s on the steering input) ---------------------
     spec.joint("rotor_hinge").damping = [float(p.rotor_damping), 0.0, 0.0]
     spec.joint("steer_input_hinge").damping = [float(p.steer_damping), 0.0, 0.0]
+    # the motors' rotor inertias reflected through their gears, n^2 J_m (0 without motors)
+    spec.joint("rotor_hinge").armature = float(p.rotor_armature)
+    spec.joint("steer_input_hinge").armature = float(p.steer_armature)
     spec.joint("rotor_hinge").frictionloss = 0.0   # Eq. 13: set each control interval by the plant
     spec.joint("rotor_hinge").solref_friction = [contact.friction_timeconst, 1.0]
     spec.joint("rotor_hinge").solimp_friction = list(contact.friction_solimp)
 
     # ---- actuators --------------------------------------------------------------------------
-    for name, lim in zip(("rotor_motor", "steer_motor"), actuator_limits or (None, None)):
+    if actuator_limits is None:
+        actuator_limits = tuple(v if math.isfinite(v) else None for v in p.torque_limits)
+    for name, lim in zip(("rotor_motor", "steer_motor"), actuator_limits):
         act = spec.actuator(name)
         if lim is None:
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE

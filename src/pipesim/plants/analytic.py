@@ -11,7 +11,9 @@ Integrators (``integrator=``):
   Default ``substeps`` = ceil(control_dt / 2.5e-4), i.e. 4 at 1 kHz. Why 2.5e-4 s: the corrected
   model's smoothed axle friction ``T_f tanh(phi'/omega_f)`` has, near ``phi' = 0``, the rate
   ``T_f |sin alpha| / (omega_f m_phi)``, up to about 1e4 1/s on Table 1; RK4 is stable for
-  ``h lambda < 2.78``. The other rates of the corrected model are below 1e3 1/s.
+  ``h lambda < 2.78``. The other rates of the corrected model are below 1e3 1/s, but for the
+  contact patches' scrub creep ``Gamma T_sc / (omega_s m_alpha)`` (``scrub_rate``), for which
+  the default takes enough substeps that ``h lambda <= 2``.
 * ``"LSODA"``, ``"Radau"``, ``"BDF"``, ``"RK45"``, ``"DOP853"``: ``scipy.integrate.solve_ivp``
   over each control interval (``rtol``, ``atol``), single runs only.
 
@@ -99,6 +101,11 @@ class AnalyticPlant(Plant):
             raise ConfigError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
         if substeps is None:
             substeps = max(1, math.ceil(control_dt / DEFAULT_MAX_RK4_STEP - 1e-9))
+            # the contact patches' scrub law is a linear creep of rate Gamma T_sc / (omega_s m_alpha)
+            # below its bound (up to 4e4 1/s without motor armature): keep h lambda <= 2
+            rate = getattr(model, "scrub_rate", 0.0)
+            if rate > 0:
+                substeps = max(substeps, math.ceil(control_dt * rate / 2.0 - 1e-9))
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ConfigError(f"substeps must be an integer >= 1, got {substeps!r}")
         self.model = model

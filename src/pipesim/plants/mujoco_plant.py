@@ -338,6 +338,7 @@ class MujocoPlant(Plant):
         self._configure_native()
         self._calibrate_springs()
         self.reset(np.zeros(4))
+        self.scrub_damping, self.scrub_velocity = self._scrub_law()
 
     def _cache_views(self) -> None:
         """Persistent numpy views into MjData and work buffers (each attribute access costs ~0.1-7 us)."""
@@ -420,6 +421,30 @@ class MujocoPlant(Plant):
         self._ud_config = ud         # written into data.userdata by reset (mj_resetData clears it)
         self._ud = memoryview(self.data.userdata)
         self._counter = OFFSETS["counter"]
+
+    def _scrub_law(self) -> tuple[float, float]:
+        """``(c, omega_s)`` of the contact patches' torsional friction on the steering (``(0, inf)``
+        without patches): below its bound MuJoCo's soft torsional friction is the linear creep law
+        ``T = c alpha_dot``, ``c = sum_k B_k / R_k`` over the rotor wheels' torsional constraint rows
+        (reference-acceleration damping ``B`` over regularisation ``R``), measured at the rest state;
+        ``omega_s = Gamma T_sc / c`` is the rate at which it reaches the bound (the corrected model's
+        ``scrub_velocity``)."""
+        p = self.seated
+        if p.contact_patch_radius <= 0:
+            return 0.0, math.inf
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        rotor = {int(m.geom(f"rotor_wheel_{k}_collision").id) for k in range(3)}
+        c = 0.0
+        for i in range(d.ncon):
+            con = d.contact[i]
+            if con.dim >= 4 and (con.geom1 in rotor or con.geom2 in rotor):
+                row = con.efc_address + 3
+                c += float(d.efc_KBIP[row, 1] / d.efc_R[row])
+        self.reset(np.zeros(4))     # leaves the data as a plain reset does (the native walls' counter)
+        if not c > 0:
+            raise ConfigError("no torsional friction rows at the rotor wheels' contacts (contact patch set)")
+        return c, p.n_wheels * p.scrub_torque_max / c
 
     def _calibrate_springs(self) -> None:
         """Shift each leg's ``springref`` by its rest penetration so the rest normal force is ``F_N``.

@@ -139,8 +139,10 @@ def dynamics_comparison(params: RobotParams, pipe: str, *, gravity: bool = True,
     from pipesim.dynamics import make_model
 
     plant = MujocoPlant(params, pipe=pipe, gravity=gravity, **plant_opts)
-    cm = CorrectedModel(params, pipe=pipe, gravity=gravity)
-    am = make_model(against, params, pipe=pipe, gravity=gravity)
+    # with contact patches, the corrected model's scrub law has the plant's creep rate (like for like)
+    scrub = {"scrub_velocity": plant.scrub_velocity} if params.contact_patch_radius > 0 else {}
+    cm = CorrectedModel(params, pipe=pipe, gravity=gravity, **scrub)
+    am = cm if against == "corrected" else make_model(against, params, pipe=pipe, gravity=gravity)
     ana = AnalyticPlant(am, control_dt=plant.control_dt)
     motor = functools.partial(profile_motor_torque, cm)
     steer = SteeringHold(cm, motor_torque=motor)
