@@ -172,3 +172,101 @@ def test_zone_friction_lookup():
     ang = np.array([0, 0, 0, 0, 0, 1.0, 2.0, 1.0 + 2 * math.pi])
     np.testing.assert_allclose(pipe.wall_friction_at(P, z, ang), [1.5, 1.5, 0.9, 0.3, 0.3, 0.1, 1.5, 0.1])
     assert pipe.wall_friction_at(P, 0.3, 0.0) == 0.3
+
+
+# ---- the analytic plant: the friction cone at every wheel against the zones ----------------------
+def _both(pipe, t_end=0.4, **mujoco_options):
+    from pipesim.plants import make_plant
+
+    out = []
+    for name, opts in (("analytic", {}), ("mujoco", mujoco_options)):
+        smc = make_controller("smc", model=make_model("corrected", P))
+        out.append(simulate(make_plant(name, P, pipe=pipe, **opts), smc, PolynomialReference(phi=(W, 0.0), alpha=(A,)),
+                            t_end=t_end, x0=np.array([0, W, A, 0])))
+    return out
+
+
+def test_analytic_and_mujoco_agree_through_a_zone_that_holds():
+    """mu = 0.6 > 0.534: both plants climb through the zone (no slip check fires). The analytic
+    plant's coefficient needed at the rotor wheels is the Coulomb need W / (3 F_N cos(alpha))
+    within 1e-3; both record 0.6 under the rotor wheels from T_ENTER on (within 1.5 ms); the motor
+    torque agrees within 0.1 % and z within 0.5 mm (MuJoCo's soft contacts: 0.15 mm/s creep)."""
+    ana, muj = _both(_wet(0.6))
+    assert ana.ok and muj.ok, (ana.failure_message, muj.failure_message)
+    np.testing.assert_allclose(ana.channels["friction_need_rotor"], MU_NEED, rtol=1e-3)
+    for res in (ana, muj):
+        mu = res.channels["wall_friction_rotor_1"]
+        assert res.t[np.nonzero(mu == 0.6)[0][0]] == pytest.approx(T_ENTER, abs=1.5e-3)
+        np.testing.assert_array_equal(res.channels["wall_friction_stator_2"], P.wall_friction)
+    np.testing.assert_allclose(ana.u[10:, 0], muj.u[10:, 0], rtol=1e-3)
+    np.testing.assert_allclose(ana.channels["z"], muj.channels["z"], atol=5e-4)
+
+
+def test_analytic_plant_stops_with_slip_where_mujoco_slips():
+    """mu = 0.3: the analytic plant fails with cause slip within 1 ms of T_ENTER (the first row
+    whose rotor wheels are inside), naming the wheel, the zone and the numbers; MuJoCo fails
+    with slip too, its screw slip passing 5 mm/s within 2.5 ms of the analytic failure."""
+    ana, muj = _both(_wet(0.3))
+    assert ana.failure_cause == "slip" and muj.failure_cause == "slip"
+    assert ana.failure_time == pytest.approx(T_ENTER, abs=1e-3)
+    assert "rotor wheel 0 needs a friction coefficient of 0.5337 to roll without slip, friction_zones[0] gives 0.3" \
+        in ana.failure_message
+    on = muj.t[np.nonzero(np.abs(muj.channels["screw_slip"]) > 0.005)[0][0]]
+    assert on == pytest.approx(ana.failure_time, abs=2.5e-3)
+
+
+def test_a_zone_under_the_stator_wheels_only():
+    """A 4 cm zone the stator wheels enter at T_ENTER (the rotor ring is above it by then): they
+    hold the motor's reaction, |T_m - K_f phi' - T_f| / (3 R) = 0.208 F_N. mu = 0.25 holds on both
+    plants; mu = 0.15 fails the analytic plant (stator wheel, slip) within 1 ms of T_ENTER, and
+    the MuJoCo stator turns: its screw slip passes 5 mm/s within 2.5 ms of that."""
+    def pipe(mu):
+        zs = ZDOT * T_ENTER
+        return {"inclination": "vertical", "friction_zones": [{"z": zs + 0.02, "length": 0.04, "wall_friction": mu}]}
+
+    ana, muj = _both(pipe(0.25), check_failures=False)
+    assert ana.ok and np.abs(muj.channels["screw_slip"]).max() < 5e-4
+    assert ana.channels["friction_need_stator"][0] == pytest.approx(0.208, abs=1e-3)
+    ana, muj = _both(pipe(0.15), check_failures=False)
+    assert ana.failure_cause == "slip" and "stator wheel 0 needs a friction coefficient of 0.2078" in ana.failure_message
+    assert ana.failure_time == pytest.approx(T_ENTER, abs=1e-3)
+    on = muj.t[np.nonzero(np.abs(muj.channels["screw_slip"]) > 0.005)[0][0]]
+    assert on == pytest.approx(ana.failure_time, abs=2.5e-3)
+
+
+def test_analytic_refusals_with_zones():
+    from pipesim.plants import make_plant
+
+    with pytest.raises(ConfigError, match=r"^friction zones need the corrected model \(its wall forces\), got the "
+                                          r"'paper' model$"):
+        make_plant("analytic", P, model="paper", pipe=_wet(0.3))
+    dep = {"deposits": [{"z": 0.3, "angle": 0.0, "height": 0.002, "length": 0.02, "width": 0.2}]}
+    with pytest.raises(ConfigError, match=r"^the analytic plant represents a straight pipe, a radius profile and "
+                                          r"friction zones \(no wall geometry\); got 1 deposit$"):
+        make_plant("analytic", P, pipe={**_wet(0.3), **dep})
+    plant = make_plant("analytic", P, pipe=_wet(0.3))
+    with pytest.raises(ConfigError, match=r"friction zones as single runs only"):
+        plant.reset(np.zeros((2, 4)))
+
+
+def test_the_shipped_wet_patch_stops_a_climb_where_its_edge_falls_below_the_need():
+    """data/pipes/wet_patch.toml (0.3 from 0.25 to 0.40 m, 5 mm edges), the analytic plant at
+    alpha 0.4 and 5 rad/s: the rotor ring reaches 0.25 m at (0.25 - 0.12) / z_dot = 0.559 s and the
+    edge has brought the coefficient down to the need 0.534 4.0 mm further, 17 ms later; the run
+    stops with slip at the first interval after that (within 1 ms)."""
+    from importlib import resources
+
+    from pipesim.plants import make_plant
+
+    path = str(resources.files("pipesim") / "data" / "pipes" / "wet_patch.toml")
+    pipe = Pipe.parse(path)
+    (zone,) = pipe.friction_zones
+    assert (zone.z - zone.length / 2, zone.z + zone.length / 2, zone.wall_friction, zone.edge) == \
+        pytest.approx((0.25, 0.40, 0.3, 0.005))
+    smc = make_controller("smc", model=make_model("corrected", P))
+    res = simulate(make_plant("analytic", P, pipe=path), smc, PolynomialReference(phi=(W, 0.0), alpha=(A,)),
+                   t_end=1.0, x0=np.array([0, W, A, 0]))
+    depth = (P.wall_friction - MU_NEED) / (P.wall_friction - 0.3) * zone.edge
+    t_pred = (0.25 + depth - P.ring_spacing) / ZDOT
+    assert res.failure_cause == "slip"
+    assert 0 <= res.failure_time - t_pred <= 1e-3 + 1e-9

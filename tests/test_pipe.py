@@ -154,8 +154,8 @@ FEATURES = [
 def test_analytic_models_refuse_what_they_cannot_represent(table, got, model):
     with pytest.raises(ConfigError, match=rf"^the analytic models represent a straight pipe of one radius; got {got}$"):
         make_model(model, T3, pipe=table)
-    if "radius_profile" in table:   # the analytic plant re-seats its model along a profile
-        return
+    if "radius_profile" in table or "friction_zones" in table:   # the analytic plant re-seats its model
+        return                                                  # along a profile, checks zones' friction
     with pytest.raises(ConfigError, match=rf"the analytic models .* got {got}$"):
         make_plant("analytic", T3, model=model, pipe=table)
 

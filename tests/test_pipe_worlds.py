@@ -209,8 +209,8 @@ def test_analytic_plant_follows_the_radius_profile_and_refuses_deposits():
     dep = {"deposits": [{"z": 0.3, "angle": 0.0, "height": 0.002, "length": 0.02, "width": 0.2}]}
     with pytest.raises(ConfigError, match=r"^the analytic models represent a straight pipe of one radius; got 1 deposit$"):
         make_plant("analytic", P, pipe=dep)
-    with pytest.raises(ConfigError, match=r"^the analytic plant represents a straight pipe or a radius profile "
-                                          r"\(no wall geometry\); got 1 deposit$"):
+    with pytest.raises(ConfigError, match=r"^the analytic plant represents a straight pipe, a radius profile and "
+                                          r"friction zones \(no wall geometry\); got 1 deposit$"):
         make_plant("analytic", P, pipe={**REDUCER, **dep})
 
 

@@ -21,13 +21,22 @@ __all__ = ["Plant", "AnalyticPlant", "make_plant", "PLANTS", "PLANT_NAMES", "PLA
 
 
 def _analytic(params, *, model, pipe, loads, control_dt, gravity, **options):
+    import dataclasses
+
     from pipesim.dynamics import make_model
 
     if pipe.radius_profile:
-        return AnalyticPlant.in_profile(model, params, pipe, gravity=gravity, loads=loads, control_dt=control_dt,
-                                        **options)
-    return AnalyticPlant(make_model(model, params, pipe=pipe, gravity=gravity), loads=loads,
-                         control_dt=control_dt, **options)
+        plant = AnalyticPlant.in_profile(model, params, pipe, gravity=gravity, loads=loads, control_dt=control_dt,
+                                         **options)
+    else:
+        if pipe.friction_zones:   # the equations see the pipe without them; the plant checks them
+            pipe.refuse_features("the analytic plant", "a straight pipe, a radius profile and friction zones "
+                                 "(no wall geometry)", allowed=("friction_zones",))
+        plain = dataclasses.replace(pipe, friction_zones=())
+        plant = AnalyticPlant(make_model(model, params, pipe=plain, gravity=gravity), loads=loads,
+                              control_dt=control_dt, **options)
+    plant.set_friction_zones(pipe)
+    return plant
 
 
 def _mujoco(params, *, model, pipe, loads, control_dt, gravity, **options):

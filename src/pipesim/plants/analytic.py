@@ -32,8 +32,24 @@ the local radius ``rho`` of the rotor ring, ``z + ring_spacing``, re-seated at t
 control interval in which that radius changed (``R -> rho`` in the kinematics and inertias,
 ``F_N -> F_N + k (R_nominal - rho)`` in Eq. 13's friction, so the friction follows the spring).
 Quasi-static in ``rho``: the terms of ``d rho / dt`` (the legs' radial motion, the axial push
-of the cone on the wheels) are not in the equations; deposits, weld beads and friction zones,
-which need wall geometry, are refused.
+of the cone on the wheels) are not in the equations; deposits and weld beads, which need wall
+geometry, are refused.
+
+Friction zones (:meth:`AnalyticPlant.set_friction_zones`, corrected model, single runs): the
+equations keep every wheel rolling without slip, whatever the wall's coefficient, so a zone
+cannot change the motion; what it changes is whether that motion is possible. At the start of
+every control interval (the row ``t_k, x_k, u_k``) the plant computes the wall force each wheel
+must transmit and fails with cause ``slip`` where one exceeds ``mu F_N`` (``mu`` of the zone under
+the wheel, :meth:`~pipesim.pipe.Pipe.wall_friction_at`, the robot's ``wall_friction`` outside
+zones; ``F_N + k (R - rho)`` at that ring's local radius): a rotor wheel carries, across its
+rolling direction, ``|M_e z'' + M g_ax - F_ax| / (Gamma cos(alpha))`` (the axial force that
+drives the robot, with ``z'' = R (tan(alpha) phi'' + sec^2(alpha) alpha' phi')`` from the
+equations), a stator wheel, around the pipe, ``|T_m - K_f phi' - T_f| / (Gamma R)`` (the motor's
+reaction, less the rotor hinge's damping and Eq. 13 friction, that holds the stator from
+turning). The wheels' own spin inertia along their rolling direction is left out. Channels:
+``wall_friction_<wheel>`` (the coefficient under each wheel) and ``friction_need_rotor``,
+``friction_need_stator`` (force needed over ``F_N``: the coefficient rolling needs). Without
+zones nothing is checked.
 
 The run fails (:class:`~pipesim.errors.SimulationFailure`) when the state stops being finite or
 ``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity). In a
@@ -52,7 +68,7 @@ from pipesim.checks import check_instance, check_number
 from pipesim.loads.laws import Load, check_loads
 from pipesim.errors import ConfigError, SimulationFailure
 from pipesim.loads.evaluate import array_load_fn, scalar_load_fn
-from pipesim.plants.base import Plant
+from pipesim.plants.base import ChannelRecorder, Plant
 
 __all__ = ["AnalyticPlant", "INTEGRATORS", "DEFAULT_MAX_RK4_STEP"]
 
@@ -125,6 +141,8 @@ class AnalyticPlant(Plant):
         self._aload = array_load_fn(self.loads, model)
         self._load_fns = {math: self._sload, np: self._aload} if self._sload is not None else None
         self._profile = None       # (pipe, seat(rho) -> model, cache) in a radius profile
+        self._zones = None         # friction-zone rows (set_friction_zones)
+        self._need_rows: list[tuple] = []
         self._yb: list[np.ndarray] = []
         self._y: list[float] | np.ndarray = [0.0] * 5
         self._batch = False
@@ -142,8 +160,8 @@ class AnalyticPlant(Plant):
         """The plant of ``model_name`` in a ``pipe`` with a radius profile (module docstring)."""
         from pipesim.dynamics import make_model
 
-        pipe.refuse_features("the analytic plant", "a straight pipe or a radius profile (no wall geometry)",
-                             allowed=("radius_profile",))
+        pipe.refuse_features("the analytic plant", "a straight pipe, a radius profile and friction zones "
+                             "(no wall geometry)", allowed=("radius_profile", "friction_zones"))
         pipe.check_for(params)
 
         def seated(rho: float):
@@ -154,6 +172,66 @@ class AnalyticPlant(Plant):
         plant.pipe = pipe
         plant._profile = (pipe, seated, {})
         return plant
+
+    def set_friction_zones(self, pipe) -> None:
+        """Check the friction cone of every wheel against ``pipe``'s friction zones at every
+        control interval (module docstring); ``pipe`` becomes the plant's pipe (its radius and
+        profile must be the model's)."""
+        if not pipe.friction_zones:
+            return
+        if self.model.name != "corrected":
+            raise ConfigError(f"friction zones need the corrected model (its wall forces), got the {self.model.name!r} "
+                              "model")
+        pipe.check_for(self.params)
+        self.pipe = pipe
+        self._zones = [zn.as_row() for zn in pipe.friction_zones]
+
+    def _friction_need(self, t, x, z, u0):
+        """``(need_rotor, need_stator, mu (6,))`` at the row ``t, x, z`` with ``T_m = u0`` held:
+        the largest force over ``F_N`` among the rotor and the stator wheels, and the coefficient
+        under each wheel (rotor 0..2 then stator 0..2)."""
+        from pipesim.pipe import zone_friction
+
+        phi, phid, a, ad = x
+        model, p = self.model, self.params
+        ppr, aar, _ = self._deriv(t, phi, phid, a, ad, (math, u0, 0.0))
+        R = self._R
+        sec = 1.0 / math.cos(a)
+        zdd = R * (math.tan(a) * ppr + sec * sec * ad * phid)
+        fax = self._sload(t, phid, a, ad, 0.0)[2] if self._sload is not None else 0.0
+        gam = p.n_wheels
+        f_rotor = abs(model._Me * zdd + model._M * model.axial_gravity - fax) * sec / gam
+        f_stator = abs(u0 - model._Kf * phid - model._Tf_max * abs(math.sin(a)) * math.tanh(phid / model.friction_velocity)) / (gam * R)
+        z_r = z + p.ring_spacing
+        rho = self.pipe.radius_at(p, np.array([z_r, z]))
+        fn = p.normal_force + p.spring_stiffness * (p.pipe_radius - rho)
+        ang = 2.0 * math.pi * np.arange(3) / 3.0
+        zz = np.array([z_r] * 3 + [z] * 3)
+        mu = zone_friction(self._zones, p.wall_friction, zz, np.concatenate([phi + ang, ang]),
+                           np.repeat(rho, 3))
+        return f_rotor / fn[0], f_stator / fn[1], mu
+
+    def _check_friction(self, x, u0) -> None:
+        """The friction cone at the row that starts this interval (module docstring)."""
+        t, z = self._t, self._y[4]
+        nr, ns, mu = self._friction_need(t, x, z, u0)
+        self._need_rows.append((nr, ns, *mu.tolist()))
+        for k in range(6):
+            need = nr if k < 3 else ns
+            if need > mu[k]:
+                wheel = f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}"
+                zk = z + (self.params.ring_spacing if k < 3 else 0.0)
+                where = next((f"friction_zones[{j}]" for j, zn in enumerate(self.pipe.friction_zones)
+                              if abs(zk - zn.z) <= 0.5 * zn.length and mu[k] != self.params.wall_friction),
+                             "the wall")
+                raise SimulationFailure(
+                    f"t = {t:.4f} s: {wheel} needs a friction coefficient of {need:.4g} to roll without slip, "
+                    f"{where} gives {mu[k]:.4g} at z = {zk:.4g} m: the robot slips, which the no-slip model "
+                    "cannot follow", time=t, cause="slip")
+
+    def recorder(self):
+        """In a pipe with friction zones, a recorder of their channels (module docstring); else None."""
+        return _ZoneRecorder(self) if self._zones is not None and not self._batch else None
 
     def _follow_profile(self) -> None:
         """Re-seat the model at the rotor ring's local radius (models cached by radius, 1e-7 m)."""
@@ -186,6 +264,8 @@ class AnalyticPlant(Plant):
             if self.integrator != "rk4":
                 raise ConfigError(f"a batch of states needs integrator 'rk4', got {self.integrator!r}")
             z = np.broadcast_to(np.asarray(z0, dtype=float), (x0.shape[0],))
+            if self._zones is not None:
+                raise ConfigError("the analytic plant runs friction zones as single runs only, not as a batch")
             self._yb = [np.ascontiguousarray(x0[:, j]) for j in range(4)] + [z.copy()]
             self._frozen = np.zeros(x0.shape[0], dtype=bool)
             self._faults = []
@@ -194,6 +274,7 @@ class AnalyticPlant(Plant):
             if self._profile is not None:
                 self._follow_profile()
         self._t0 = float(t0)
+        self._need_rows = []
         self._k = 0
         self.work = 0
         self._t = float(t0)
@@ -252,6 +333,8 @@ class AnalyticPlant(Plant):
             if self._profile is not None:
                 self._follow_profile()
             u0, u1 = float(u[0]), float(u[1])
+            if self._zones is not None:
+                self._check_friction(self._y[:4], u0)
 
             def integrate(t0):
                 self._y = (self._rk4(self._y, t0, self._deriv, (math, u0, u1)) if self.integrator == "rk4"
@@ -311,6 +394,9 @@ class AnalyticPlant(Plant):
             self._follow_profile()
         if self._batch:
             raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
+        if self._zones is not None:
+            y = self._y
+            self._check_friction(y[:4], float(law(self._t, (y[0], y[1], y[2], y[3]))[0]))
 
         def integrate(t0):
             self._y = (self._rk4(self._y, t0, self._deriv_law, law, stage_phi=True) if self.integrator == "rk4"
@@ -440,3 +526,37 @@ class AnalyticPlant(Plant):
             raise SimulationFailure(f"integrator {self.integrator} failed at t = {t0:.6g} s: {sol.message}",
                                     time=t0, cause=f"integrator failure ({sol.message})")
         return [float(v) for v in sol.y[:, -1]]
+
+
+class _ZoneRecorder(ChannelRecorder):
+    """Channels of an analytic run in a pipe with friction zones: the coefficient under each wheel
+    and the coefficient rolling needs (:meth:`AnalyticPlant._friction_need`), computed at the start
+    of every interval; the last row's after the run."""
+
+    def __init__(self, plant: AnalyticPlant):
+        self._plant = plant
+        self._wheels = ("rotor_0", "rotor_1", "rotor_2", "stator_0", "stator_1", "stator_2")   # as MuJoCo's
+        self.units = {"friction_need_rotor": "1", "friction_need_stator": "1",
+                      **{f"wall_friction_{w}": "1" for w in self._wheels}}
+        self._z: list[float] = []
+        plant_sample = plant.sample
+        append = self._z.append
+
+        def sample():
+            out = plant_sample()
+            append(out[1])
+            return out
+
+        self.sample = sample
+
+    def channels(self, m: int, x: np.ndarray, z_dot: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+        pl = self._plant
+        rows = list(pl._need_rows[:m])
+        if len(rows) < m:       # the last row (no interval after it) and a failed interval's row
+            for k in range(len(rows), m):
+                nr, ns, mu = pl._friction_need(pl._t0 + k * pl.control_dt, tuple(x[k]), self._z[k], float(u[k, 0]))
+                rows.append((nr, ns, *mu.tolist()))
+        a = np.array(rows, dtype=float).reshape(m, 8)
+        out = {"friction_need_rotor": a[:, 0], "friction_need_stator": a[:, 1]}
+        out.update({f"wall_friction_{w}": a[:, 2 + j] for j, w in enumerate(self._wheels)})
+        return out
