@@ -270,3 +270,19 @@ def test_the_shipped_wet_patch_stops_a_climb_where_its_edge_falls_below_the_need
     t_pred = (0.25 + depth - P.ring_spacing) / ZDOT
     assert res.failure_cause == "slip"
     assert 0 <= res.failure_time - t_pred <= 1e-3 + 1e-9
+
+
+@pytest.mark.parametrize("wall_update", ["native", "step"])
+def test_a_contact_patchs_torsional_friction_follows_the_zone(wall_update):
+    """With a contact patch of radius a the wall contact's torsional coefficient is (2/3) mu a:
+    inside a zone, (2/3) mu_zone a, on the rotor wheels in it and not on the stator wheels below."""
+    import dataclasses
+
+    pa = dataclasses.replace(P, contact_patch_radius=0.003)
+    pipe = {"inclination": "vertical", "friction_zones": [{"z": P.ring_spacing, "length": 0.02, "wall_friction": 0.4}]}
+    pl = MujocoPlant(pa, pipe=pipe, wall_update=wall_update, gravity=False)
+    pl.reset(np.zeros(4))
+    pl.step(np.zeros(2))
+    fr = pl.model.geom_friction[pl._wall_geoms]
+    np.testing.assert_allclose(fr[:3], [[0.4, 2 / 3 * 0.4 * 0.003, 0.0]] * 3, rtol=1e-12)
+    np.testing.assert_allclose(fr[3:], [[1.5, 2 / 3 * 1.5 * 0.003, 0.0]] * 3, rtol=1e-12)

@@ -16,9 +16,10 @@ enabled, leg_body x6, wheel_body x6, mocap_id x6, call_counter, n, z_1..z_n, rho
 about the tangential axis ``e_z x n``, as the Python update does (``-n``: not tilted).
 
 Friction zones follow the profile (at ``b = NUSERDATA + 2 |n|``, :func:`zone_block_size`):
-``[n_zones, base mu, plane geom x6, mu x6 (written), then per zone z, length / 2, angle,
+``[n_zones, base mu, plane geom x6, mu x6 (written), scrub, then per zone z, length / 2, angle,
 width / 2 (>= pi: the whole circumference), mu, edge]``. With ``n_zones > 0`` the callback writes
-each plane's ``geom_friction`` (sliding) from the zone under the plane's anchor point (the point
+each plane's ``geom_friction`` (sliding, and torsional ``scrub x mu`` if ``scrub > 0``: a contact
+patch's ``(2/3) a``) from the zone under the plane's anchor point (the point
 where the leg axis meets the wall, i.e. the wheel's contact) for the next step's collision, as
 :func:`pipesim.pipe.zone_friction` computes it, and copies the six values to the ``mu`` slots
 (the recorded channels). The model is written through a cast of MuJoCo's ``const mjModel*``:
@@ -58,8 +59,9 @@ MAGIC = 731415.9265
 NUSERDATA = 25
 OFFSETS = {"magic": 0, "radius": 1, "rotor_dof": 2, "wz_dof": 3, "enabled": 4, "legs": 5, "wheels": 11,
            "mocap": 17, "counter": 23, "profile_n": 24, "profile": 25}
-#: Friction-zone block: n_zones, base mu, plane geoms (6), mu written (6); then ZONE_ROW per zone.
-ZONE_HEADER = 14
+#: Friction-zone block: n_zones, base mu, plane geoms (6), mu written (6), scrub factor; then
+#: ZONE_ROW per zone.
+ZONE_HEADER = 15
 ZONE_ROW = 6
 
 
@@ -98,7 +100,7 @@ static mjtNum zone_mu(const mjtNum* zb, mjtNum z, mjtNum a, mjtNum rho) {
   int nz = (int)zb[0];
   mjtNum base = zb[1];
   for (int j = 0; j < nz; j++) {
-    const mjtNum* r = zb + 14 + 6 * j;
+    const mjtNum* r = zb + 15 + 6 * j;
     mjtNum in = r[1] - fabs(z - r[0]);
     if (r[3] < M_PI) {
       mjtNum da = fmod(a - r[2] + M_PI, 2.0 * M_PI);
@@ -123,7 +125,7 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
   mjtNum dt = m->opt.timestep;
   int rd = (int)u[2], wd = (int)u[3];
   int np_ = (int)u[24]; if (np_ < 0) np_ = -np_;
-  mjtNum* zb = (NUSER + 2 * np_ + 14 <= m->nuserdata && u[NUSER + 2 * np_] > 0) ? u + NUSER + 2 * np_ : 0;
+  mjtNum* zb = (NUSER + 2 * np_ + 15 <= m->nuserdata && u[NUSER + 2 * np_] > 0) ? u + NUSER + 2 * np_ : 0;
   /* semi-implicit Euler advances positions with the NEW velocity, v + dt a; qacc still holds
      the previous step's acceleration here (it is recomputed after the control callback) */
   mjtNum wz = d->qvel[wd] + dt * d->qacc[wd];
@@ -159,6 +161,7 @@ void pipesim_wall_callback(const mjModel* m, mjData* d) {
     if (zb) {   /* the wall's friction under the anchor point p, for the next step's collision */
       mjtNum mu = zone_mu(zb, p[2], atan2(p[1], p[0]), rho);
       ((mjModel*)m)->geom_friction[3 * (int)zb[2 + k]] = mu;
+      if (zb[14] > 0) ((mjModel*)m)->geom_friction[3 * (int)zb[2 + k] + 1] = zb[14] * mu;
       zb[8 + k] = mu;
     }
   }

@@ -333,6 +333,8 @@ class MujocoPlant(Plant):
         self._cache_views()
         # friction zones: each plane's sliding friction from the zone under its anchor point
         self._zones = [zn.as_row() for zn in pipe.friction_zones]
+        # a contact patch's torsional coefficient (2/3) mu a follows the zone's mu too
+        self._scrub_per_mu = 2.0 / 3.0 * params.contact_patch_radius
         self._wall_geoms = np.array([m.geom(f"wall_{kind}_{k}_plane").id for kind in ("rotor", "stator")
                                      for k in range(3)], dtype=np.intp)
         self._configure_native()
@@ -415,6 +417,7 @@ class MujocoPlant(Plant):
             ud[zb], ud[zb + 1] = len(self._zones), self.params.wall_friction
             ud[zb + 2: zb + 8] = self._wall_geoms
             ud[zb + 8: zb + 14] = self.params.wall_friction
+            ud[zb + 14] = self._scrub_per_mu
             rows = np.array(self._zones, dtype=float).ravel()
             ud[zb + ZONE_HEADER: zb + ZONE_HEADER + rows.size] = rows
             self._zone_mu_adr = zb + 8      # the six coefficients last written (recorded)
@@ -617,6 +620,8 @@ class MujocoPlant(Plant):
         rho = np.interp(zw, self._profile[0], self._profile[1]) if self._profile is not None else self._R
         mu = zone_friction(self._zones, self.params.wall_friction, p[:, 2], np.arctan2(p[:, 1], p[:, 0]), rho)
         self.model.geom_friction[self._wall_geoms, 0] = mu
+        if self._scrub_per_mu > 0:
+            self.model.geom_friction[self._wall_geoms, 1] = self._scrub_per_mu * mu
         self.data.userdata[self._zone_mu_adr: self._zone_mu_adr + 6] = mu
 
     def _profile_walls(self) -> None:
