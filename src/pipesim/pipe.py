@@ -38,7 +38,7 @@ from pipesim.errors import ConfigError
 
 __all__ = [
     "Pipe", "Deposit", "WeldBead", "FrictionZone", "PIPE_INCLINATIONS", "PIPE_KEYS", "DEPOSIT_SHAPES",
-    "zone_friction",
+    "zone_friction", "zone_friction_scalar",
 ]
 
 #: Named inclinations [rad] above the horizontal.
@@ -182,22 +182,43 @@ def zone_friction(rows, base: float, z, angle, radius):
     """Wall friction coefficient at axial position(s) ``z`` [m], azimuth(s) ``angle`` [rad] on a
     wall of radius ``radius`` [m] (arrays broadcast): ``base`` outside every zone, the zone's
     coefficient inside, blended linearly over each zone's ``edge``. ``rows``: the zones'
-    :meth:`FrictionZone.as_row` (zones do not overlap, so at most one applies)."""
+    :meth:`FrictionZone.as_row` ((n, 6); zones do not overlap, so at most one applies)."""
     import numpy as np
 
-    z = np.asarray(z, dtype=float)
-    angle = np.asarray(angle, dtype=float)
-    out = np.full(np.broadcast(z, angle).shape, float(base))
-    for zc, hl, ac, hw, mu, edge in rows:
-        dz = hl - np.abs(z - zc)                                    # >= 0 inside axially [m]
-        if hw >= math.pi:
-            da = np.full_like(dz, np.inf)
-        else:
-            da = (hw - np.abs(np.remainder(angle - ac + math.pi, 2.0 * math.pi) - math.pi)) * radius   # arc [m]
-        inside = np.minimum(dz, da)
-        w = (inside >= 0).astype(float) if edge <= 0 else np.clip(inside / edge, 0.0, 1.0)
-        out = np.where(w >= 1, mu, np.where(w > 0, base + w * (mu - base), out))
+    rows = np.asarray(rows, dtype=float).reshape(-1, 6)
+    zc, hl, ac, hw, mu, edge = rows.T
+    z, angle, radius = np.broadcast_arrays(np.asarray(z, dtype=float), np.asarray(angle, dtype=float),
+                                           np.asarray(radius, dtype=float))
+    dz = hl - np.abs(z[..., None] - zc)                                       # >= 0 inside axially [m]
+    da = (hw - np.abs(np.remainder(angle[..., None] - ac + math.pi, 2.0 * math.pi) - math.pi)) * radius[..., None]
+    inside = np.minimum(dz, np.where(hw >= math.pi, np.inf, da))              # distance inside [m]
+    sharp = edge <= 0
+    w = np.where(sharp, inside >= 0, np.clip(inside / np.where(sharp, 1.0, edge), 0.0, 1.0))
+    val = np.where(w >= 1, mu, base + w * (mu - base))
+    hit = w > 0
+    j = np.argmax(hit, axis=-1)[..., None]
+    out = np.where(hit.any(axis=-1), np.take_along_axis(val, j, axis=-1)[..., 0], float(base))
     return float(out) if out.ndim == 0 else out
+
+
+def zone_friction_scalar(rows, base: float, z: float, angle: float, radius: float) -> float:
+    """:func:`zone_friction` at one point, on Python floats (the MuJoCo plant's per-step update:
+    faster than numpy for a few zones); the same arithmetic."""
+    for zc, hl, ac, hw, mu, edge in rows:
+        inside = hl - abs(z - zc)
+        if hw < math.pi:
+            da = (hw - abs((angle - ac + math.pi) % (2.0 * math.pi) - math.pi)) * radius
+            if da < inside:
+                inside = da
+        if edge <= 0:
+            w = 1.0 if inside >= 0 else 0.0
+        else:
+            w = min(max(inside / edge, 0.0), 1.0)
+        if w >= 1:
+            return mu
+        if w > 0:
+            return base + w * (mu - base)
+    return base
 
 
 _FEATURES = (  # (attribute, singular, plural) of the features beyond a straight uniform pipe

@@ -66,6 +66,7 @@ Failure detection (after every control interval; each raises
 
 from __future__ import annotations
 
+import bisect
 import cmath
 import dataclasses
 import math
@@ -84,7 +85,7 @@ from pipesim.multibody.mjcf import (
     model_radius_profile, rolling_qvel, wall_poses,
 )
 from pipesim.params import RobotParams
-from pipesim.pipe import Pipe, zone_friction
+from pipesim.pipe import Pipe, zone_friction_scalar
 from pipesim.plants.base import Plant
 from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
 from pipesim.plants.mujoco_events import ONLINE_KINDS, STUCK_SPEED, STUCK_TIME, TRAVEL_TOLERANCE
@@ -337,6 +338,8 @@ class MujocoPlant(Plant):
         self._scrub_per_mu = 2.0 / 3.0 * params.contact_patch_radius
         self._wall_geoms = np.array([m.geom(f"wall_{kind}_{k}_plane").id for kind in ("rotor", "stator")
                                      for k in range(3)], dtype=np.intp)
+        self._wall_geom_list = self._wall_geoms.tolist()
+        self._geom_friction_mv = memoryview(m.geom_friction.reshape(-1))
         self._configure_native()
         self._calibrate_springs()
         self.reset(np.zeros(4))
@@ -615,14 +618,30 @@ class MujocoPlant(Plant):
         """Each wall plane's sliding friction from the friction zone under its anchor point (where
         the leg axis meets the wall: the wheel's contact), for the next collision; the native
         callback does the same (:mod:`pipesim.multibody.native_walls`)."""
-        p = self._mpos
-        zw = np.take(self._xpos[:, 2], self._wheel_bodies)
-        rho = np.interp(zw, self._profile[0], self._profile[1]) if self._profile is not None else self._R
-        mu = zone_friction(self._zones, self.params.wall_friction, p[:, 2], np.arctan2(p[:, 1], p[:, 0]), rho)
-        self.model.geom_friction[self._wall_geoms, 0] = mu
-        if self._scrub_per_mu > 0:
-            self.model.geom_friction[self._wall_geoms, 1] = self._scrub_per_mu * mu
-        self.data.userdata[self._zone_mu_adr: self._zone_mu_adr + 6] = mu
+        pos = self._mpos.tolist()
+        zw = self._xpos[:, 2].take(self._wheel_bodies).tolist()
+        gf, ud, adr, scrub = self._geom_friction_mv, self._ud, self._zone_mu_adr, self._scrub_per_mu
+        rows, base, R = self._zones, self.params.wall_friction, self._R
+        prof = self._profile
+        for k in range(6):
+            x, y, z = pos[k]
+            if prof is not None:     # the local radius at the wheel, as the native callback takes it
+                zs, rs = prof[3], prof[4]
+                if zw[k] <= zs[0]:
+                    rho = rs[0]
+                elif zw[k] >= zs[-1]:
+                    rho = rs[-1]
+                else:
+                    i = bisect.bisect_right(zs, zw[k]) - 1
+                    rho = rs[i] + (rs[i + 1] - rs[i]) * (zw[k] - zs[i]) / (zs[i + 1] - zs[i])
+            else:
+                rho = R
+            mu = zone_friction_scalar(rows, base, z, math.atan2(y, x), rho)
+            g = self._wall_geom_list[k]
+            gf[3 * g] = mu
+            if scrub > 0:
+                gf[3 * g + 1] = scrub * mu
+            ud[adr + k] = mu
 
     def _profile_walls(self) -> None:
         """Put the planes placed at radius ``R`` at the local radius ``rho(z_wheel)`` of the profile
