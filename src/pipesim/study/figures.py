@@ -34,6 +34,8 @@ STYLE = {
 _GROUPS = ("paper", "corrected", "mujoco")
 _GROUP_TITLE = {"paper": "paper model (Eqs. 14-16)", "corrected": "corrected model", "mujoco": "MuJoCo plant",
                 "runs": "runs"}
+#: Line style of a plant group where one figure panel draws runs of several groups (the 3-D helix).
+_GROUP_LINESTYLE = {"paper": ":", "corrected": "--", "mujoco": "-"}
 _REF_STYLE = {"color": "k", "linestyle": "--", "linewidth": 1.0, "label": "reference"}
 
 
@@ -255,34 +257,52 @@ def fig_fluid_input(scenario, results, out_dir):
 # ---- helix, inverse dynamics, comparisons --------------------------------------------------------
 
 def fig_helix(scenario, results, out_dir):
-    """Figs. 3 and 15: the wheel's helix on the pipe wall (3-D) and the unrolled wall (arc R phi against z)."""
+    """Figs. 3 and 15: the wheel's helix on the pipe wall (3-D) and the unrolled wall (arc R phi against z).
+
+    The 3-D panel takes the left half of the figure (the pipe drawn to scale in x, y, its axis
+    stretched to fill the box when the climb is short or long); one unrolled wall per plant group
+    sits on the right.
+    """
     R = _pipe_radius(scenario)
     with plt.rc_context(STYLE):
         groups = _runs_by_group(scenario, results)
         if not groups:
             return None
-        fig = plt.figure(figsize=(4.0 * (1 + len(groups)), 4.6), layout="constrained")
-        ax3 = fig.add_subplot(1, 1 + len(groups), 1, projection="3d")
+        n = len(groups)
+        fig = plt.figure(figsize=(13.0, max(6.5, 2.4 * n + 1.0)), layout="constrained")
+        gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.0])
+        ax3 = fig.add_subplot(gs[:, 0], projection="3d")
         ref_res = _longest([sr for _, items in groups for sr in items])
         _, zr = analysis.reference_axial(ref_res.ref, ref_res.t, R)
         x, y, z, _ = analysis.wheel_wall_path(ref_res.ref[:, 0], zr, R)
-        ax3.plot(x, y, z, color="k", linewidth=1.0, label="reference wheel")
-        th = np.linspace(0, 2 * np.pi, 60)
-        for zz in (0.0, float(np.nanmax(z))):
-            ax3.plot(R * np.cos(th), R * np.sin(th), np.full_like(th, zz), color="0.7", linewidth=0.6)
+        ax3.plot(x, y, z, color="k", linewidth=1.0, linestyle="--", label="reference wheel")
+        z_all = [np.asarray(z, dtype=float)]
         for g, items in groups:
             for spec, res in items:
                 if spec.controller == "smc" and res.ok:
                     xs, ys, zs, _ = analysis.wheel_wall_path(res.x[:, 0], res.channels["z"], R)
-                    ax3.plot(xs, ys, zs, color=_color(spec.id), linewidth=0.8, alpha=0.8, label=spec.label)
+                    ax3.plot(xs, ys, zs, color=_color(spec.id), linestyle=_GROUP_LINESTYLE.get(g, "-"),
+                             linewidth=1.4, alpha=0.9, label=f"{spec.label}")
+                    z_all.append(np.asarray(zs, dtype=float))
                     break
+        zc = np.concatenate(z_all)
+        zc = zc[np.isfinite(zc)]
+        z_lo, z_hi = (float(zc.min()), float(zc.max())) if zc.size else (0.0, 0.0)
+        th = np.linspace(0, 2 * np.pi, 90)
+        for zz in {z_lo, z_hi}:
+            ax3.plot(R * np.cos(th), R * np.sin(th), np.full_like(th, zz), color="0.6", linewidth=0.8)
+        for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):       # pipe wall generators
+            ax3.plot([R * np.cos(a)] * 2, [R * np.sin(a)] * 2, [z_lo, z_hi], color="0.85", linewidth=0.6)
+        span = z_hi - z_lo
+        ax3.set_box_aspect((1.0, 1.0, 1.3), zoom=1.05)       # a tall box whatever the climb (said in the title)
         ax3.set_xlabel("x [m]")
         ax3.set_ylabel("y [m]")
-        ax3.set_zlabel("z [m]")
-        ax3.set_title("wheel on the pipe wall (Fig. 3)")
-        _legend_below(ax3)
+        ax3.set_zlabel("axial position z [m]", labelpad=8)
+        ax3.set_title(f"wheel on the pipe wall (Fig. 3)\npipe radius {R * 1e3:.3g} mm, climb {span * 1e3:.3g} mm"
+                      + ("" if abs(span - 2.6 * R) < 0.5 * R else " (z axis not to scale)"))
+        ax3.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, frameon=False)
         for j, (g, items) in enumerate(groups):
-            ax = fig.add_subplot(1, 1 + len(groups), 2 + j)
+            ax = fig.add_subplot(gs[j, 1])
             r = _longest(items)
             _, zr = analysis.reference_axial(r.ref, r.t, R)
             ax.plot(R * r.ref[:, 0], zr, **_REF_STYLE)
@@ -292,7 +312,7 @@ def fig_helix(scenario, results, out_dir):
             ax.set_xlabel("arc on the wall R phi [m]")
             ax.set_ylabel("axial position z [m]")
             ax.set_title(f"unrolled wall, {_GROUP_TITLE.get(g, g)} (Fig. 15)")
-            _legend_below(ax)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         _finish(fig, f"{scenario.title}: path of a wheel on the wall")
         return _save(fig, out_dir, f"{scenario.name}_helix")
 
@@ -328,73 +348,190 @@ def fig_inverse_dynamics(scenario, results, out_dir):
         return _save(fig, out_dir, f"{scenario.name}_inverse_dynamics")
 
 
-def fig_mujoco_vs_analytic(scenario, results, out_dir):
-    """MuJoCo against the analytic models on the same axes.
+def _on(t_src, y_src, t):
+    """``y_src(t_src)`` interpolated at ``t`` (NaN outside ``t_src``'s span)."""
+    t_src = np.asarray(t_src, dtype=float)
+    y = np.interp(t, t_src, np.asarray(y_src, dtype=float))
+    return np.where((t >= t_src[0]) & (t <= t_src[-1]), y, np.nan)
 
-    Left: the inputs SMC applied on MuJoCo, replayed open loop on the analytic models (runs with
-    ``inputs_from``). Right: SMC closed loop on each plant (MuJoCo and the analytic plants, with the drag).
+
+#: Line styles of the plants in the MuJoCo-against-models figure: MuJoCo a wide grey band, each
+#: model a narrower line of its own dash pattern and marker, so coincident curves stay visible.
+_PLANT_STYLE = {
+    "mujoco": {"color": "0.45", "linestyle": "-", "linewidth": 3.2, "alpha": 0.55},
+    "corrected": {"color": "tab:green", "linestyle": "--", "linewidth": 1.5, "marker": "o", "markersize": 3.5,
+                  "fillstyle": "none"},
+    "paper": {"color": "tab:red", "linestyle": ":", "linewidth": 1.5, "marker": "x", "markersize": 3.5},
+}
+
+
+def fig_mujoco_vs_analytic(scenario, results, out_dir):
+    """MuJoCo against the analytic models: the states and MuJoCo minus each model.
+
+    Column 1: the inputs SMC applied on MuJoCo, replayed open loop on the analytic models (runs
+    with ``inputs_from``), with the MuJoCo run they come from. Column 2: SMC closed loop on each
+    plant (MuJoCo and the analytic plants, with the drag) and the reference. Column 3: the closed
+    loop's difference MuJoCo minus each analytic plant, interpolated on MuJoCo's instants (the
+    curves of column 2 lie on one another where the plants agree; the difference shows by how much).
     """
     replays = [s for s in scenario.runs if s.inputs_from and s.id in results]
     closed = [s for s in scenario.runs if s.controller == "smc" and not s.inputs_from and "drag" in s.tags
               and s.id in results and (s.plant == "analytic" or s.controller_model == "corrected")]
     if not replays and not closed:
         return None
-    rows = [("phi [rad]", lambda r: r.x[:, 0]), ("alpha [rad]", lambda r: r.x[:, 2]),
-            ("axial position z [m]", lambda r: r.channels["z"])]
-    plant_color = {"mujoco": "k", "corrected": "tab:green", "paper": "tab:red"}
+    R = _pipe_radius(scenario)
+    rows = [("rotor angle phi [rad]", "phi", lambda r: r.x[:, 0], lambda r: r.ref[:, 0]),
+            ("steering angle alpha [rad]", "alpha", lambda r: r.x[:, 2], lambda r: r.ref[:, 3]),
+            ("axial position z [m]", "z", lambda r: r.channels["z"],
+             lambda r: analysis.reference_axial(r.ref, r.t, R)[1])]
+
+    def key(s):
+        return "mujoco" if s.plant == "mujoco" else s.model
+
+    mj = next((s for s in closed if key(s) == "mujoco"), None)
+    models = [s for s in closed if key(s) != "mujoco"]
+    src_id = replays[0].inputs_from if replays else None
     with plt.rc_context(STYLE):
-        fig, axes = _grid(len(rows), 2, w=4.6)
-        src_id = replays[0].inputs_from if replays else None
-        for i, (ylabel, fn) in enumerate(rows):
+        fig, axes = _grid(len(rows), 3, w=4.0, h=2.2)
+        for i, (ylabel, short, fn, ref_fn) in enumerate(rows):
+            # column 1: open-loop replay of MuJoCo SMC's inputs
             ax = axes[i, 0]
             if src_id in results:
                 src = results[src_id]
-                ax.plot(src.t, fn(src), color="k", linewidth=2.2, alpha=0.6, label=_label(scenario.run(src_id), src))
+                ax.plot(src.t, ref_fn(src), **_REF_STYLE, zorder=5)
+                ax.plot(src.t, fn(src), **_PLANT_STYLE["mujoco"], label=_label(scenario.run(src_id), src))
             for s in replays:
                 res = results[s.id]
-                ax.plot(res.t, fn(res), color=_color(s.id), linestyle="--", label=_label(s, res))
+                st = dict(_PLANT_STYLE.get(s.model, {"color": _color(s.id), "linestyle": "--"}))
+                st["markevery"] = max(1, len(res.t) // 25)
+                ax.plot(res.t, fn(res), **st, label=_label(s, res))
             ax.set_ylabel(ylabel)
+            # column 2: closed loop on each plant
             ax = axes[i, 1]
-            ref_done = False
+            if closed:
+                r0 = results[(mj or closed[0]).id]
+                ax.plot(r0.t, ref_fn(r0), **_REF_STYLE, zorder=5)
             for s in closed:
                 res = results[s.id]
-                if not ref_done and i < 2:
-                    ax.plot(res.t, res.ref[:, 0 if i == 0 else 3], **_REF_STYLE)
-                    ref_done = True
-                key = "mujoco" if s.plant == "mujoco" else s.model
-                ax.plot(res.t, fn(res), color=plant_color.get(key, "tab:brown"),
-                        linestyle="-" if key == "mujoco" else "--", label=_label(s, res))
+                st = dict(_PLANT_STYLE.get(key(s), {"color": "tab:brown", "linestyle": "--"}))
+                if "marker" in st:
+                    st["markevery"] = max(1, len(res.t) // 25)
+                ax.plot(res.t, fn(res), **st, label=_label(s, res))
+            ax.set_ylabel(ylabel)
+            # column 3: MuJoCo minus each model, closed loop
+            ax = axes[i, 2]
+            ax.axhline(0.0, color="k", linewidth=0.6)
+            if mj is not None:
+                rm = results[mj.id]
+                diffs = []
+                for k, s in enumerate(models):
+                    res = results[s.id]
+                    d = fn(rm) - _on(res.t, fn(res), rm.t)
+                    diffs.append(d)
+                    st = dict(_PLANT_STYLE.get(key(s), {"color": "tab:brown", "linestyle": "--"}))
+                    st.pop("marker", None)
+                    st.update(linewidth=2.8 if k == 0 else 1.3, alpha=0.6 if k == 0 else 1.0, zorder=3 + k)
+                    ax.plot(rm.t, d, **st, label=f"MuJoCo minus {key(s)} model")
+                if len(diffs) == 2:     # say it when the models' curves coincide
+                    gap = np.nanmax(np.abs(diffs[0] - diffs[1])) if np.any(np.isfinite(diffs[0] - diffs[1])) else np.nan
+                    ax.text(0.98, 0.95, f"max |{key(models[0])} - {key(models[1])}| = {gap:.2g}",
+                            transform=ax.transAxes, fontsize=7, color="0.3", ha="right", va="top",
+                            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+            ax.set_ylabel(f"{short} (MuJoCo - model) [{'m' if short == 'z' else 'rad'}]")
         axes[0, 0].set_title("same inputs, open loop (MuJoCo SMC's)")
         axes[0, 1].set_title("SMC closed loop on each plant")
-        for j in range(2):
+        axes[0, 2].set_title("closed loop: MuJoCo minus model")
+        for j in range(3):
             axes[-1, j].set_xlabel("time t [s]")
-            _legend_below(axes[-1, j])
+            handles, labels = axes[0, j].get_legend_handles_labels()
+            if handles:
+                axes[-1, j].legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=1,
+                                   frameon=False)
         _finish(fig, f"{scenario.title}: MuJoCo against the analytic models")
         return _save(fig, out_dir, f"{scenario.name}_mujoco_vs_analytic")
 
 
+def _short_label(spec) -> str:
+    """``FL[paper]`` over ``no drag``: controller, internal model and the plant's drag, for a tick."""
+    ctrl = spec.controller.upper() if spec.controller in ("smc", "fl", "lqr") else spec.controller
+    model = f"[{spec.controller_model}]" if spec.controller_model else ""
+    drag = "no drag" if ("nodrag" in spec.tags or "empty" in spec.tags) else "drag"
+    return f"{ctrl}{model}\n{drag}"
+
+
 def fig_fl_error_split(scenario, results, out_dir):
-    """The open question: FL's RMS errors with and without drag, paper and corrected internal models, against SMC."""
-    ids = [s.id for s in scenario.runs if s.plant == "mujoco" and s.id in results]
-    if not ids:
+    """The open question: FL's RMS errors with and without drag, paper and corrected internal models, against SMC.
+
+    Top: RMS tracking errors of the MuJoCo runs that finished (log scale), coloured by controller,
+    hatched where the plant has no drag. Bottom, apart: the runs that failed, as the time they
+    reached against their horizon with the cause and their RMS up to the failure (a failed run's
+    RMS measures its divergence, not its tracking, so it is not drawn on the same axes).
+    """
+    specs = [s for s in scenario.runs if s.plant == "mujoco" and s.id in results and len(results[s.id].t)]
+    if not specs:
         return None
+    done = [s for s in specs if results[s.id].ok]
+    failed = [s for s in specs if not results[s.id].ok]
+    from matplotlib.patches import Patch
+
     with plt.rc_context(STYLE):
-        fig, axes = _grid(1, 2, w=max(3.5, 0.55 * len(ids) + 1.5), h=3.2, sharex=False)
-        xs = np.arange(len(ids))
-        for k, (nm, ax) in enumerate(zip(("phi", "alpha"), axes[0])):
-            vals = []
-            for rid in ids:
-                v = analysis.error_stats(results[rid])[f"{nm}_rms"]
-                vals.append(v if np.isfinite(v) and v > 0 else np.nan)
-            bars = ax.bar(xs, vals, color=[_color(r) for r in ids])
-            for b, rid in zip(bars, ids):
-                if not results[rid].ok:
+        w = max(8.0, 2.0 * (1.1 * len(done) + 1.0))
+        fig = plt.figure(figsize=(w, 3.6 + (0.28 * len(failed) + 0.9 if failed else 0.0)), layout="constrained")
+        ratios = [3.2, 0.28 * len(failed) + 0.7] if failed else [1.0]
+        gs = fig.add_gridspec(len(ratios), 2, height_ratios=ratios)
+        ax_rms = [fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])]
+        xs = np.arange(len(done))
+        for nm, ax in zip(("phi", "alpha"), ax_rms):
+            vals = [analysis.error_stats(results[s.id])[f"{nm}_rms"] for s in done]
+            vals = [v if np.isfinite(v) and v > 0 else np.nan for v in vals]
+            bars = ax.bar(xs, vals, color=[_color(s.id) for s in done], edgecolor="k", linewidth=0.5)
+            for b, s, v in zip(bars, done, vals):
+                if "nodrag" in s.tags or "empty" in s.tags:
                     b.set_hatch("//")
+                    b.set_facecolor("none")
+                    b.set_edgecolor(_color(s.id))
+                if np.isfinite(v):
+                    ax.annotate(f"{v:.2g}", (b.get_x() + b.get_width() / 2, v), ha="center", va="bottom",
+                                fontsize=7, xytext=(0, 1), textcoords="offset points")
             ax.set_xticks(xs)
-            ax.set_xticklabels(ids, rotation=60, ha="right", fontsize=7)
+            ax.set_xticklabels([_short_label(s) for s in done], fontsize=7)
             ax.set_yscale("log")
+            fin = [v for v in vals if np.isfinite(v)]
+            if fin:
+                ax.set_ylim(min(fin) / 3.0, max(fin) * 3.0)
             ax.set_ylabel(f"RMS |{nm} - {nm}_d| [rad]")
-        axes[0, 0].set_title("hatched: run failed (RMS up to the failure)")
+            ax.set_title(f"{nm}: runs that finished ({len(done)} of {len(specs)})")
+            if not done:
+                ax.text(0.5, 0.5, "no run finished", transform=ax.transAxes, ha="center")
+        kinds = []
+        for s in specs:
+            c = _color(s.id)
+            lab = s.controller.upper() if s.controller in ("smc", "fl", "lqr") else s.controller
+            if (lab, c) not in kinds:
+                kinds.append((lab, c))
+        key = [Patch(facecolor=c, edgecolor="k", linewidth=0.5, label=lab) for lab, c in kinds]
+        key.append(Patch(facecolor="none", edgecolor="0.3", hatch="//", label="plant without drag"))
+        fig.legend(handles=key, loc="outside lower center", ncol=len(key), frameon=False, fontsize=7,
+                   title="colour: controller; hatched: no drag in the plant", title_fontsize=7)
+        if failed:
+            ax_f = fig.add_subplot(gs[1, :])
+            ys = np.arange(len(failed))[::-1]
+            for y, s in zip(ys, failed):
+                res = results[s.id]
+                tf = res.failure_time if res.failure_time is not None else float(res.t[-1])
+                hatch = "//" if ("nodrag" in s.tags or "empty" in s.tags) else None
+                ax_f.barh(y, s.t_end, color="0.92", edgecolor="0.6", linewidth=0.5)
+                ax_f.barh(y, tf, color="none" if hatch else _color(s.id), edgecolor=_color(s.id), hatch=hatch)
+                ax_f.plot([tf], [y], marker="x", color=_color(s.id), markersize=7, mew=2)
+                st = analysis.error_stats(res)
+                ax_f.text(s.t_end * 1.01, y, f"failed at t = {tf:.3g} s ({res.failure_cause}); RMS up to then: "
+                          f"phi {st['phi_rms']:.2g}, alpha {st['alpha_rms']:.2g} rad", va="center", fontsize=7)
+            ax_f.set_yticks(ys)
+            ax_f.set_yticklabels([_short_label(s).replace("\n", ", ") for s in failed], fontsize=7)
+            ax_f.set_xlim(0.0, max(s.t_end for s in failed) * 2.6)
+            ax_f.set_xlabel("time reached t [s] (grey: the run's horizon)")
+            ax_f.set_title(f"runs that failed ({len(failed)} of {len(specs)}), shown apart: not on the RMS axes")
+            ax_f.grid(False)
         _finish(fig, f"{scenario.title}: how much of FL's error is drag, how much model")
         return _save(fig, out_dir, f"{scenario.name}_fl_error_split")
 
