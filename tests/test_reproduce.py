@@ -194,3 +194,22 @@ def test_a_custom_study_is_titled_for_itself_without_the_papers_claims(tmp_path)
     md = (tmp_path / "o" / "report.md").read_text()
     assert md.startswith("# pipesim: My PD study") and "## Claims" not in md and info["claims"] == []
     assert "not checkable" not in md
+
+
+def test_resume_keeps_a_run_only_under_the_same_step_budget(tmp_path):
+    # a run computed under one step budget is not the run of another: --resume runs it again
+    sc = tmp_path / "mine.toml"
+    sc.write_text('name = "mine"\ntitle = "Budget study"\n[defaults]\nparams = "table1"\nt_end = 0.05\n'
+                  '[[runs]]\nid = "a"\ncontroller = "smc"\n'
+                  '[[validation]]\nid = "inv"\nstep = "inverse_dynamics"\nbase = "a"\nt_end = 0.05\n')
+    out = tmp_path / "o"
+    kept = lambda info: {r.run_id for r in info["records"] if "kept from the previous run" in r.message}  # noqa: E731
+    first = reproduce(out, progress=False, scenarios=[str(sc)], step_budget=10**6)
+    assert kept(first) == set()
+    again = reproduce(out, progress=False, scenarios=[str(sc)], step_budget=10**6, resume=True)
+    assert kept(again) == {"a", "inv_paper", "inv_corrected"}
+    other = reproduce(out, progress=False, scenarios=[str(sc)], step_budget=2 * 10**6, resume=True)
+    assert kept(other) == set()
+    from pipesim.results import read_manifest
+
+    assert read_manifest(out / "mine" / "a")["step_budget"] == 2 * 10**6

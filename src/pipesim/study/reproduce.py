@@ -25,7 +25,8 @@ raised. Every output path is built from slugs and stays under ``out_dir``
 ``resume=True`` keeps every run folder whose manifest says the run finished (status ``ok``, or
 failed by the simulation itself: not interrupted, not stopped by the wall-time limit) with the same
 resolved description (``run_key``, :meth:`pipesim.runs.RunSpec.key`; a replay also needs its
-source kept), loads it instead of running it, and runs the rest.
+source kept) under the same step budget (``step_budget`` of its manifest: a run stopped by one
+budget is not the run another allows), loads it instead of running it, and runs the rest.
 """
 
 from __future__ import annotations
@@ -73,10 +74,11 @@ class _Interrupted(Exception):
     """Ctrl-C ended a run (saved, marked interrupted): the study stops after recording it."""
 
 
-def _kept(out_dir: Path, key_name: str, key: str):
-    """The saved :class:`~pipesim.results.Result` in ``out_dir`` if its run finished with ``key``, else None."""
+def _kept(out_dir: Path, key_name: str, key: str, step_budget: int | None):
+    """The saved :class:`~pipesim.results.Result` in ``out_dir`` if its run finished with ``key`` under
+    ``step_budget`` (a run stopped, or not, by another budget is another result), else None."""
     m = run_completed(out_dir)
-    if m is None or m.get(key_name) != key:
+    if m is None or m.get(key_name) != key or m.get("step_budget") != step_budget:
         return None
     try:
         return load_result(out_dir)
@@ -87,7 +89,7 @@ def _kept(out_dir: Path, key_name: str, key: str):
 def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resume: bool = False,
              rerun: set | None = None, step_budget: int | None = None):
     if resume and not (spec.inputs_from and spec.inputs_from in (rerun or set())):
-        res = _kept(out_dir, "run_key", spec.key())
+        res = _kept(out_dir, "run_key", spec.key(), step_budget)
         if res is not None:
             return res, _record(scen, spec, res, res.wall_time, "kept from the previous run (--resume)")
     if rerun is not None:
@@ -118,7 +120,7 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
 
     if resume:
         key = sc.run(vspec.base).key()
-        kept = {rid: _kept(child_path(out_dir, rid, what="validation result id"), "base_run_key", key)
+        kept = {rid: _kept(child_path(out_dir, rid, what="validation result id"), "base_run_key", key, step_budget)
                 for rid in vspec.result_ids}
         if all(r is not None for r in kept.values()):
             return kept, [_record(scen, vspec, r, r.wall_time, "kept from the previous run (--resume)", run_id=rid,

@@ -196,6 +196,7 @@ def run_step(spec, scenario, *, wall_limit: float | None = None, step_budget: in
     base = scenario.run(spec.base)
     meta = {"scenario": scenario.name, "validation": {"id": spec.id, "step": spec.step, "base": spec.base,
                                                       "t_end": spec.t_end},
-            "base_run_key": base.key()}      # what the step's results depend on (reproduce --resume)
+            "base_run_key": base.key(),      # what the step's results depend on (reproduce --resume),
+            "step_budget": None if step_budget is None else int(step_budget)}      # with the budget
     parts = _function(spec.step)(base, spec.t_end, wall_limit=wall_limit, step_budget=step_budget, metadata=meta)
     return {f"{spec.id}_{part}": parts[part] for part in STEPS[spec.step].parts}
