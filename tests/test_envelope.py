@@ -30,3 +30,34 @@ def test_a_hold_outside_the_envelope_ends_unstable_at_the_whirls_growth():
     assert r["cause"] == "unstable", r["message"]
     assert 0.9 < r["failure_time"] < 1.3
     assert r["growth_measured"] == pytest.approx(r["growth_rolling"], rel=0.05)
+
+
+def _shipped(params: str, pipe: str, omega: float, alpha: float) -> dict:
+    from pipesim.study.envelope_sites import read_envelope
+
+    return next(r for r in read_envelope() if r["params"] == params and r["pipe"] == pipe and r["omega"] == omega
+                and r["alpha"] == alpha)
+
+
+@pytest.mark.parametrize("params, pipe, omega, alpha", [
+    ("table1", "30 deg", 1.0, 0.3),        # inside: on the wall for 5 s
+    ("table3", "horizontal", 10.0, 0.3),   # outside: the whirl unloads a wheel at 0.6 s
+    ("table3", "vertical", 40.0, 1.2),     # outside by another cause: a screw slip at 6 ms
+])
+def test_shipped_envelope_points_are_what_the_plant_does(params, pipe, omega, alpha):
+    """Three rows of the shipped table re-simulated: the same outcome, failure time to one control
+    interval (1 ms), measured growth and agreement to 0.1 % (the table prints 6 digits)."""
+    import math
+
+    want = _shipped(params, pipe, omega, alpha)
+    got = envelope_point(load_params(params), omega, alpha, {"30 deg": math.pi / 6}.get(pipe, pipe),
+                         prediction={k: want[k] for k in ("growth_rolling", "growth_creep", "growth_rolling_reverse")})
+    assert got["pipe"] == pipe
+    assert (got["on_wall"], got["cause"]) == (want["on_wall"], want["cause"]), got["message"]
+    if want["on_wall"]:
+        assert got["z_rrms"] == pytest.approx(want["z_rrms"], rel=1e-3)
+        assert got["phi_dot_rrms"] == pytest.approx(want["phi_dot_rrms"], rel=1e-3)
+    else:
+        assert got["failure_time"] == pytest.approx(want["failure_time"], abs=1e-3)
+        if want["cause"] == "unstable":
+            assert got["growth_measured"] == pytest.approx(want["growth_measured"], rel=1e-3)

@@ -1,4 +1,5 @@
-"""``report.md`` and ``report.html`` of a reproduction: runs, claims table, open question, figures.
+"""``report.md`` and ``report.html`` of a reproduction: runs, claims table, open question, where the
+MuJoCo runs sit in the operating envelope (:func:`envelope_markdown`, read from the shipped table), figures.
 
 :func:`write_report` takes the :class:`~pipesim.study.claims.Study` just computed, the figure paths and
 the run log, and writes both files into the output folder. The HTML embeds every figure as a
@@ -16,7 +17,7 @@ from typing import Mapping, Sequence
 from pipesim.study.claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
 from pipesim.study.figure_registry import FIGURES, paper_reference
 
-__all__ = ["write_report", "claims_markdown", "RunRecord", "PAPER_SCENARIOS"]
+__all__ = ["write_report", "claims_markdown", "envelope_markdown", "RunRecord", "PAPER_SCENARIOS"]
 
 #: The scenarios the paper's claims read; a study with none of them gets its own title and no claims table.
 PAPER_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
@@ -62,6 +63,46 @@ def _runs_md(records: Sequence[RunRecord]) -> str:
         t = "" if r.t_reached is None else f"{r.t_reached:.4g}"
         out.append("| " + " | ".join(_md_escape(c) for c in (r.scenario, r.run_id, r.short, r.status, t,
                                                               f"{r.wall:.2f}", r.message or r.summary)) + " |")
+    return "\n".join(out)
+
+
+def envelope_markdown(study: Study, rows: Sequence[dict] | None = None) -> str:
+    """Where each recorded MuJoCo run of ``study`` sits in the shipped operating envelope
+    (:mod:`pipesim.study.envelope_sites`; ``rows``: the envelope table, default the shipped one).
+    Nothing is simulated: the runs' recorded ``phi_dot``, ``alpha`` and manifests are placed in the table."""
+    from pipesim.study.envelope_sites import place_result, read_envelope
+
+    try:
+        env = read_envelope() if rows is None else rows
+    except (OSError, KeyError, ValueError) as exc:
+        return f"*The operating envelope's table could not be read ({exc}).*"
+    out = ["| scenario | run | table, pipe | recorded [s] | peak rotor speed [rad/s] | alpha [rad] | "
+           "whirl e-folds of the run | e-folds at which the envelope's holds left the wall | where | "
+           "5 s hold at the peak | stator offset max [mm] |", "|" + "---|" * 11]
+    n = 0
+    for scen, runs in study.results.items():
+        for rid, res in runs.items():
+            if not hasattr(res, "manifest") or not hasattr(res, "x"):
+                continue
+            plant = res.manifest.get("plant")
+            if (plant.get("plant") if isinstance(plant, dict) else plant) != "mujoco":
+                continue
+            site = place_result(env, res)
+            if site is None:
+                continue
+            n += 1
+            w, a, on, tw = site["hold"]
+            where = (f"inside, margin {site['margin']:.1f} e-folds" if site["inside"]
+                     else f"outside, by {-site['margin']:.1f} e-folds")
+            hold = f"{w:g} rad/s, {a:g}: " + ("on the wall" if on else f"left at {tw:.2f} s")
+            budget = "none left it" if site["budget"] == float("inf") else f"{site['budget']:.1f}"
+            off = site["stator_offset_max"]
+            cells = (scen, rid, f"{site['params']}, {site['pipe']}", f"{site['duration']:.3g}",
+                     f"{site['speed_max']:.3g}", f"{site['alpha_min']:.2f}-{site['alpha_max']:.2f}",
+                     f"{site['efolds']:.2f}", budget, where, hold, "n/a" if off != off else f"{off * 1e3:.3g}")
+            out.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
+    if not n:
+        return "*No recorded MuJoCo run of a table the envelope holds.*"
     return "\n".join(out)
 
 
@@ -115,6 +156,13 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
     else:
         parts += ["This study runs none of the paper's scenarios, so the paper's claims table does not apply; its "
                   "runs are summarised under *Runs* and drawn under *Figures*.", ""]
+    parts += ["## Operating envelope", "",
+              "Where each MuJoCo run sits in the plant's operating envelope (docs/envelope.md: 5 s holds of rotor "
+              "speed and alpha, gravity on; the table ships as pipesim/data/envelope.csv and is read here, nothing "
+              "is simulated). The whirl of steady screw motion grows at s(phi_dot, alpha) (docs/stability.md); a run "
+              "collects int s dt e-folds of it along its recorded path, against the fewest e-folds after which the "
+              "envelope's holds of the same table and pipe, over the run's alpha range, left the wall (from the same "
+              "start on the axis). Inside: fewer; the margin is the difference.", "", envelope_markdown(study), ""]
     parts += ["## Figures", ""]
     for scen, figs in figures.items():
         sc = study.scenarios.get(scen)
