@@ -213,3 +213,12 @@ def test_resume_keeps_a_run_only_under_the_same_step_budget(tmp_path):
     from pipesim.results import read_manifest
 
     assert read_manifest(out / "mine" / "a")["step_budget"] == 2 * 10**6
+
+
+def test_a_study_without_the_papers_scenarios_reports_the_claims_its_runs_judge():
+    """obstacle_bypass alone: its claims row (judged on its own runs) and no other; a study whose
+    runs no claim reads: none."""
+    from pipesim.study.report import own_claims
+
+    assert [c.key for c in own_claims({"obstacle_bypass"})] == ["obstacle_bypass"]
+    assert own_claims({"mine"}) == []

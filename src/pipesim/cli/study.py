@@ -116,7 +116,7 @@ def _cmd_reproduce(args) -> int:
         counts[row.verdict] = counts.get(row.verdict, 0) + 1
     print(f"pipesim reproduce: {len(out['records'])} runs in {out['wall_time']:.1f} s, {len(failed)} not ok; "
           f"claims{' (smoke check of --quick: not the study verdicts)' if args.quick else ''}: "
-          f"{', '.join(f'{k} {v}' for k, v in sorted(counts.items()))}; report: {out['report_md']}")
+          f"{', '.join(f'{k} {v}' for k, v in sorted(counts.items())) or 'none'}; report: {out['report_md']}")
     if args.videos:
         for name, v in out["videos"].items():
             print(f"  video {name}: {v}")

@@ -14,10 +14,10 @@ import html
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from pipesim.study.claims import COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
+from pipesim.study.claims import CLAIMS, COLUMNS, ClaimRow, Study, evaluate_claims, open_question_rows
 from pipesim.study.figure_registry import FIGURES, paper_reference
 
-__all__ = ["write_report", "claims_markdown", "envelope_markdown", "RunRecord", "PAPER_SCENARIOS"]
+__all__ = ["write_report", "claims_markdown", "envelope_markdown", "RunRecord", "PAPER_SCENARIOS", "own_claims"]
 
 #: The scenarios the paper's claims read; a study with none of them gets its own title and no claims table.
 PAPER_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
@@ -113,10 +113,17 @@ def _verdict_counts(rows: Sequence[ClaimRow]) -> str:
     return ", ".join(f"{v}: {n}" for v, n in sorted(c.items()))
 
 
+def own_claims(scenarios) -> list:
+    """The claims judged on runs of the named ``scenarios`` only (a study without the paper's
+    scenarios reports these, e.g. ``obstacle_bypass``'s row)."""
+    return [c for c in CLAIMS if c.judged and all(rid.split("/")[0] in scenarios for group in c.judged for rid in group)]
+
+
 def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], records: Sequence[RunRecord],
               out_dir: Path, *, wall_time: float, embed: bool) -> tuple[str, list[ClaimRow]]:
     paper = any(name in PAPER_SCENARIOS for name in study.scenarios)
-    rows = evaluate_claims(study) if paper else []
+    own = own_claims(study.scenarios)
+    rows = evaluate_claims(study) if paper else evaluate_claims(study, own) if own else []
     failed = [r for r in records if r.status != "ok"]
     titles = [getattr(sc, "title", "") or name for name, sc in study.scenarios.items()]
     parts = [
@@ -153,6 +160,10 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
                   "of the drag is (RMS with drag - RMS without) / RMS with drag; the rest is what the internal model "
                   "gets wrong about the plant (with the corrected model: the MuJoCo plant's contact compliance and the "
                   "terms the 4-state model omits; with the paper model: its errata).", "", _open_question_md(study), ""]
+    elif rows:
+        parts += [*claims_head, "This study runs none of the paper's scenarios; the rows below are the claims its "
+                  "own runs judge.", "", f"Verdicts: {_verdict_counts(rows)}.", "",
+                  claims_markdown(rows, smoke=study.quick), ""]
     else:
         parts += ["This study runs none of the paper's scenarios, so the paper's claims table does not apply; its "
                   "runs are summarised under *Runs* and drawn under *Figures*.", ""]
