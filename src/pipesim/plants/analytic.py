@@ -190,7 +190,7 @@ class AnalyticPlant(Plant):
         """``(need_rotor, need_stator, mu (6,))`` at the row ``t, x, z`` with ``T_m = u0`` held:
         the largest force over ``F_N`` among the rotor and the stator wheels, and the coefficient
         under each wheel (rotor 0..2 then stator 0..2)."""
-        from pipesim.pipe import zone_friction
+        from pipesim.pipe import zone_friction_scalar
 
         phi, phid, a, ad = x
         model, p = self.model, self.params
@@ -203,13 +203,16 @@ class AnalyticPlant(Plant):
         f_rotor = abs(model._Me * zdd + model._M * model.axial_gravity - fax) * sec / gam
         f_stator = abs(u0 - model._Kf * phid - model._Tf_max * abs(math.sin(a)) * math.tanh(phid / model.friction_velocity)) / (gam * R)
         z_r = z + p.ring_spacing
-        rho = self.pipe.radius_at(p, np.array([z_r, z]))
-        fn = p.normal_force + p.spring_stiffness * (p.pipe_radius - rho)
-        ang = 2.0 * math.pi * np.arange(3) / 3.0
-        zz = np.array([z_r] * 3 + [z] * 3)
-        mu = zone_friction(self._zones, p.wall_friction, zz, np.concatenate([phi + ang, ang]),
-                           np.repeat(rho, 3))
-        return f_rotor / fn[0], f_stator / fn[1], mu
+        if self.pipe.radius_profile:
+            rho_r, rho_s = (float(v) for v in self.pipe.radius_at(p, np.array([z_r, z])))
+        else:
+            rho_r = rho_s = self.pipe.radius_for(p)
+        fn_r = p.normal_force + p.spring_stiffness * (p.pipe_radius - rho_r)
+        fn_s = p.normal_force + p.spring_stiffness * (p.pipe_radius - rho_s)
+        rows, base = self._zones, p.wall_friction
+        mu = np.array([zone_friction_scalar(rows, base, z_r, phi + 2.0 * math.pi * k / 3.0, rho_r) for k in range(3)]
+                      + [zone_friction_scalar(rows, base, z, 2.0 * math.pi * k / 3.0, rho_s) for k in range(3)])
+        return f_rotor / fn_r, f_stator / fn_s, mu
 
     def _check_friction(self, x, u0) -> None:
         """The friction cone at the row that starts this interval (module docstring)."""

@@ -38,7 +38,8 @@ In a pipe with friction zones, also:
 ==========================  ======  ==================================================================
 ``wall_friction_<wheel>``   1       friction coefficient of the wheel's wall contact (the zone under
                                     the plane's anchor point; the robot's ``wall_friction`` elsewhere),
-                                    as set for the next physics step
+                                    as last written (native update: for the next physics step;
+                                    Python update: for the last one)
 ==========================  ======  ==================================================================
 
 The wheel positions and forces come from sensors, which after ``mj_step`` describe the state
