@@ -157,3 +157,24 @@ def test_cli_linearize_refuses_a_file_as_out(tmp_path, capsys):
     f.write_text("x")
     assert main(["linearize", "--plant", "model", "--out", str(f)]) == 2
     assert "--out expects a folder" in capsys.readouterr().err
+
+
+def test_reduced_model_predicts_mujocos_step_responses(lin):
+    """Input steps of 1e-3 N m (T_m) and 1e-6 N m (T_s) from the operating state, 50 ms of the
+    nonlinear plant (linear range: 3e-7 N m gives the same relative errors) against the reduced
+    model: each state within 3 % of its peak (measured at most 2.1 %, phi under T_s; semi-implicit
+    Euler alone puts the positions 1 / n = 1 % off a constant acceleration's after n = 100
+    steps). The instantaneous reduction C A L, C B misses phi's response to T_s (13 %)."""
+    import dataclasses
+
+    from pipesim.stability.linearize import step_response
+
+    p = load_params("table3")
+    inst = dataclasses.replace(lin, A_r=lin.A_instant, B_r=lin.B_instant)
+    for du in ([1e-3, 0.0], [0.0, 1e-6]):
+        r = step_response(p, lin, du, 0.05)
+        peak = np.abs(r["mujoco"]).max(axis=0)
+        err = np.abs(r["linear"] - r["mujoco"]).max(axis=0) / peak
+        assert err.max() < 0.03, (du, err)
+    ri = step_response(p, inst, [0.0, 1e-6], 0.05)
+    assert np.abs(ri["linear"][:, 0] - ri["mujoco"][:, 0]).max() / np.abs(ri["mujoco"][:, 0]).max() > 0.1

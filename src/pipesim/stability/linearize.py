@@ -82,6 +82,7 @@ from pipesim.stability.held import HeldScrew, OperatingPoint
 from pipesim.stability.mujoco_linear import _is_cyclic, _scales, _tangent_labels, classify
 
 __all__ = ["Linearization", "linearize", "compare", "model_at", "design_lqr_pair", "LQRComparison", "slow_projector",
+           "step_response",
            "STATE_LABELS", "INPUT_LABELS", "PLANTS", "load"]
 
 STATE_LABELS = ("phi", "phi_dot", "alpha", "alpha_dot")
@@ -103,7 +104,8 @@ class Linearization:
     reduction ``C A L``, ``C B``; ``cut`` [1/s] the spectral cut of the slow subspace and ``gap``
     the ratio of the eigenvalue magnitudes on either side of it. ``seconds``: wall time;
     ``timing`` its parts [s] (``build_and_settle``: the two plants and the held settle;
-    ``differences``: the one-step differences; ``reduction``) and the physics steps of each.
+    ``differences``: the one-step differences; ``reduction``) and the physics steps of each;
+    ``state`` the operating state ``(qpos, qvel, qacc_warmstart)`` of the plain plant.
     """
 
     plant: str
@@ -132,6 +134,8 @@ class Linearization:
     cut: float = float("nan")
     gap: float = float("nan")
     timing: dict = field(default_factory=dict)
+    state: tuple | None = None
+    plant_options: dict = field(default_factory=dict)
 
     # ------------------------------------------------------------------------------------------
     def reduced_eigenvalues(self) -> np.ndarray:
@@ -400,7 +404,7 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
                          pipe=point.pipe, gravity=point.gravity, x_op=x_op, u_op=u_op, A_r=A_r, B_r=B_r,
                          seconds=time.perf_counter() - t0, A=A, B=B, Ad=Ad, Bd=Bd, L=L, C=C, labels=labels,
                          dt=dt, residual=residual, offset=offset, A_instant=A_i, B_instant=C @ B, cut=cut, gap=gap,
-                         timing=timing)
+                         timing=timing, state=(q0.copy(), v0.copy(), w0.copy()), plant_options=dict(plant_options))
 
 
 def _cut(A: np.ndarray, A_i: np.ndarray) -> tuple[float, float]:
@@ -535,3 +539,51 @@ def design_lqr_pair(params: RobotParams, lin: Linearization, *, Q=None, R=None) 
                          poles_mujoco=np.linalg.eigvals(lin.A_r - lin.B_r @ K), poles_model=des.poles,
                          poles_cross=np.linalg.eigvals(lin.A_r - lin.B_r @ des.K), difference=diff,
                          model=model_at(params, lin))
+
+
+def step_response(params: RobotParams, lin: Linearization, du, duration: float) -> dict:
+    """MuJoCo's response to an input step ``du`` (2,) [N m] from the operating state, against the
+    reduced linear model's: a check of the linearisation on the nonlinear plant.
+
+    The plain plant (as linearised: torque actuators, planes placed on the wheels before every
+    physics step, Eq. 13 friction from the current ``alpha``) runs ``duration`` seconds from
+    ``lin.state`` with ``u_op + du`` and with ``u_op``; their difference (which removes the drift of
+    the operating point itself, MuJoCo's ``residual`` accelerations) is set beside
+    ``x(t) = int_0^t exp(A_r s) ds B_r du``. Returns ``{"t": (n,), "mujoco": (n, 4), "linear": (n, 4)}``.
+    """
+    import scipy.linalg
+
+    from pipesim.plants.mujoco_plant import MujocoPlant
+
+    if lin.plant != "mujoco" or lin.state is None:
+        raise ConfigError("step_response needs a MuJoCo linearisation (linearize(..., plant='mujoco'))")
+    du = np.asarray(du, dtype=float)
+    if du.shape != (2,) or not np.all(np.isfinite(du)):
+        raise ConfigError(f"step_response du must be 2 finite torques (T_m, T_s) [N m], got {du!r}")
+    pl = MujocoPlant(params, pipe=lin.pipe, gravity=lin.gravity, **{"check_failures": False, **lin.plant_options})
+    m, d, ix = pl.model, pl.data, pl.idx
+    n = max(1, int(round(duration / lin.dt)))
+    q0, v0, w0 = lin.state
+
+    def run(u):
+        d.qpos[:] = q0
+        d.qvel[:] = v0
+        d.qacc_warmstart[:] = w0
+        d.ctrl[:] = u
+        out = np.empty((n + 1, 4))
+        out[0] = d.qpos[ix.rotor_qpos], d.qvel[ix.rotor_dof], d.qpos[ix.input_qpos], d.qvel[ix.input_dof]
+        for k in range(n):
+            pl._set_friction(float(d.qpos[ix.input_qpos]))
+            pl._stale = True
+            pl._place_walls(0.0)
+            mujoco.mj_step(m, d)
+            out[k + 1] = d.qpos[ix.rotor_qpos], d.qvel[ix.rotor_dof], d.qpos[ix.input_qpos], d.qvel[ix.input_dof]
+        return out
+
+    dx = run(lin.u_op + du) - run(lin.u_op)
+    t = np.arange(n + 1) * lin.dt
+    # [x; u]' = [[A_r, B_r], [0, 0]] [x; u]: the step response by one matrix exponential per instant
+    aug = np.zeros((6, 6))
+    aug[:4, :4], aug[:4, 4:] = lin.A_r, lin.B_r
+    lin_x = np.array([(scipy.linalg.expm(aug * tk) @ np.r_[np.zeros(4), du])[:4] for tk in t])
+    return {"t": t, "mujoco": dx, "linear": lin_x}
