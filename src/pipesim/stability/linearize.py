@@ -55,7 +55,7 @@ MuJoCo (:func:`linearize` with ``plant="mujoco"``):
   and the 4-state perturbation is the one the slow dynamics carry. The instantaneous reduction
   ``C A L``, ``C B`` (``A_instant``, ``B_instant``) is kept for comparison: it misses the
   Coriolis coupling ``d phi'' / d alpha'`` of the rolling constraint (-0.004 against the
-  corrected model's -3.30 1/s there), because MuJoCo enforces rolling as a velocity-level
+  corrected model's -3.29 1/s there), because MuJoCo enforces rolling as a velocity-level
   friction constraint without its ``J' v`` term: a steering rate becomes a slip within one
   step, which the soft friction removes in about a millisecond, a fast mode whose slow
   consequence the projection keeps. What ``A_r`` leaves out are the modes of ``A`` it does not
