@@ -82,7 +82,7 @@ def test_creep_variant_without_inertia_is_the_creep_model():
     k3.bd = replace(bd, stator=scale(bd.stator), rotor=scale(bd.rotor), gear=scale(bd.gear),
                     rotor_leg=scale(bd.rotor_leg), rotor_wheel=scale(bd.rotor_wheel),
                     stator_leg=scale(bd.stator_leg), stator_wheel=scale(bd.stator_wheel), leg_damping=(0.0, 0.0))
-    light = k3.screw(10.0, 0.3, speed_bandwidth=math.inf).transverse()
+    light = k3.screw(10.0, 0.3, speed_bandwidth=math.inf).transverse()[:4]   # the whirls: the slips relax at -1e8
     np.testing.assert_allclose(np.sort_complex(light), np.sort_complex(ref), rtol=1e-6)
     assert 1e-5 < abs(real[0] / ref[0] - 1.0) < 3e-3
 
@@ -123,3 +123,39 @@ def test_kane_creep_model_matches_mujocos_linearisation(table, omega, alpha):
     model = complex(s.real, abs(s.imag))
     print(table, omega, alpha, mj, model, abs(mj - model) / abs(model))
     assert abs(mj - model) < 0.015 * abs(model)
+
+
+def test_committed_sweep_sample_is_reproduced():
+    """docs/kane3d_sweep.csv (scripts/kane3d_study.py): one row recomputed from its own creep
+    coefficients (the 3-D model is deterministic: 1e-6), and the claims docs/stability.md makes
+    of the whole table: MuJoCo's leading eigenvalue within 1.5 % of the 3-D creep model's up to
+    10 rad/s (2.5 % at 2 rad/s with gravity across the pipe) and 4 % at 20-40 rad/s, its growth
+    the lower from 5 rad/s up, by at most 1.8 omega tau (tau = 1 ms), and where gravity acts
+    across the pipe the steady sag of MuJoCo's orbit (offset and tilt) within 4 % of the model's."""
+    import csv
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "kane3d_sweep.csv"
+    with open(path, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if not r.get("mujoco_error")]
+    assert len(rows) >= 50
+    one = next(r for r in rows if r["table"] == "table3" and r["alpha"] == "0.3" and r["pipe"] == "horizontal"
+               and r["gravity"] == "0" and abs(float(r["speed"]) - 10.0) < 0.1)
+    p = load_params("table3")
+    c = [float(one["creep_rotor_wheel"])] * 3 + [float(one["creep_stator_wheel"])] * 3
+    s = Kane3D(p, contact="creep", creep=c).screw(float(one["speed"]), 0.3).rates[0]
+    assert abs(s.real / float(one["kane_creep_growth"]) - 1.0) < 1e-6
+    for r in rows:
+        w, err = float(r["speed"]), float(r["eig_error_mujoco_kane_creep"])
+        across = r["gravity"] == "1" and r["pipe"] == "horizontal"
+        assert err < (0.04 if w > 15 else 0.025 if (across and w < 3) else 0.015), r
+        if w > 4:
+            deficit = 1.0 - float(r["ratio_mujoco_kane_creep"])
+            assert 0.0 < deficit < 1.8 * w * 1e-3, r
+        if r["gravity"] == "1" and r["pipe"] == "horizontal":
+            mj = np.hypot(float(r["mujoco_offset_x"]), float(r["mujoco_offset_y"]))
+            k3 = np.hypot(float(r["kane_offset_x"]), float(r["kane_offset_y"]))
+            assert abs(mj / k3 - 1.0) < 0.04, r
+            mt = np.hypot(float(r["mujoco_tilt_x"]), float(r["mujoco_tilt_y"]))
+            kt = np.hypot(float(r["kane_tilt_x"]), float(r["kane_tilt_y"]))
+            assert abs(mt / kt - 1.0) < 0.04, r

@@ -77,6 +77,11 @@ W_LABELS = ("V_x", "V_y", "V_z", "Omega_x", "Omega_y", "Omega_z", "phi_dot", "al
             "spin_r0", "spin_r1", "spin_r2", "spin_s0", "spin_s1", "spin_s2")
 
 
+def _cross(a, b) -> np.ndarray:
+    """``a x b`` of two 3-vectors (numpy's cross costs ten times more on these)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -184,10 +189,11 @@ class ScrewLinearisation:
 
     ``rates`` (complex, [1/s], fastest growth first) with eigenvectors ``vectors`` (columns, over
     ``labels``: ``x, y`` [mm], ``L theta_x, L theta_y, L theta_z`` [mm], then the speeds [mm/s]:
-    ``V``, ``L Omega``, ``R phi_dot``) and a name each (``kinds``):
-    ``offset/tilt`` (a tenth or more of the position part in the stator offset and tilt),
-    ``roll``, ``speed`` (rotor speed), ``creep`` (a fast mode of the speeds alone, the lateral
-    creep relaxing), ``neutral`` (``|rate| < 1e-6`` 1/s). ``A`` is the state matrix over
+    ``V``, ``L Omega``, ``R phi_dot``) and a name each (``kinds``): ``speed`` (the rotor speed
+    and the axial speed through the screw) or ``axial`` (the axial speed alone: its creep) where
+    those carry more than the positions' rates, else ``roll`` (nine tenths of the position part
+    in the stator's roll) or ``offset/tilt`` (the whirls, and with creep the fast relaxations of
+    the lateral slips, -1e4 to -1e6 1/s), ``neutral`` (``|rate| < 1e-6`` 1/s). ``A`` is the state matrix over
     ``labels``. ``steady``: stator offset ``(x, y)`` [m], tilt ``(theta_x, theta_y)`` [rad],
     roll rate [rad/s], axial speed [m/s], the holding torque ``T_m`` [N m], the leg extensions
     (6,) [m] and the lateral slips (6,) [m/s] of the steady motion.
@@ -204,7 +210,8 @@ class ScrewLinearisation:
     steady: dict = field(default_factory=dict)
 
     def transverse(self) -> np.ndarray:
-        """Exponents of the offset/tilt modes, fastest growth first."""
+        """Exponents of the offset/tilt modes, fastest growth first (the four whirls, then, with
+        creep, the lateral slips' fast relaxations)."""
         return self.rates[[i for i, k in enumerate(self.kinds) if k == "offset/tilt"]]
 
     def largest_growth(self) -> float:
@@ -297,7 +304,7 @@ class Kane3D:
             J0 = Jv_s.copy()
             J0[:, 3:6] = -_skew(lev)
             if is_rotor:
-                J0[:, _PHI] = np.cross(e, lev)
+                J0[:, _PHI] = _cross(e, lev)
             pxy = np.array([p[0], p[1], 0.0])
             Jrho = -(pxy @ J0) / (pxy @ n)
             Jc = J0 + np.outer(n, Jrho)
@@ -320,7 +327,7 @@ class Kane3D:
             JP = Jc - _skew(r * er) @ Jw_wh
             lat = a - (a @ er) * er
             lat /= np.linalg.norm(lat)
-            contact.append((JP, lat, np.cross(er, lat)))
+            contact.append((JP, lat, _cross(er, lat)))
             legs.append((Jrho, float(lev @ n) - self._rho0[0 if is_rotor else 1], 0 if is_rotor else 1))
         return _Frame(bodies=bodies, contact=contact, legs=legs)
 
@@ -374,7 +381,7 @@ class Kane3D:
             av, aw = a0[6 * b: 6 * b + 3], a0[6 * b + 3: 6 * b + 6]
             om = Jw @ w
             M += m * Pv.T @ Pv + Pw.T @ I @ Pw
-            f -= m * Pv.T @ av + Pw.T @ (I @ aw + np.cross(om, I @ om))
+            f -= m * Pv.T @ av + Pw.T @ (I @ aw + _cross(om, I @ om))
             Qw += m * (Jv.T @ self.gravity)
         p = self.params
         for Jrho, s, kind in fr.legs:
@@ -481,7 +488,7 @@ class Kane3D:
         r0, xs = residual(y)
         tm_index = len(y) - 1
         for _ in range(newton):
-            if np.abs(r0).max() < 1e-11:
+            if np.abs(r0).max() < 1e-9:       # [m/s, rad/s, m/s^2, rad/s^2]: the differences' noise
                 break
             J = scaled_jac(y, r0)
             if hold[0] == "prescribed":
@@ -489,6 +496,8 @@ class Kane3D:
             step = np.linalg.lstsq(J, -r0, rcond=1e-12)[0]
             y = y + step
             r0, xs = residual(y)
+            if np.abs(step[:-1]).max() < 1e-13:
+                break
         steady_res = float(np.abs(r0).max())
         # linearisation: centred differences of the full state equations
         n = len(xs)
@@ -525,13 +534,16 @@ class Kane3D:
 
     @staticmethod
     def _classify(v: np.ndarray, rate: complex, labels: list) -> str:
+        """Name a mode: the positions' velocities are ``rate`` times the positions, so the
+        position part (times ``|rate|``, at least the speed servo's 50 1/s) is weighed against
+        the speeds that are not positions' rates (the rotor speed, the axial speed)."""
         if abs(rate) < 1e-6:
             return "neutral"
         w = np.abs(v) ** 2
-        pos = w[:5].sum()
-        total = w.sum()
-        if pos < 1e-3 * total:
-            return "speed" if w[-1] > 0.5 * (total - pos) else "creep"
-        if w[:4].sum() > 0.1 * pos:
-            return "offset/tilt"
-        return "roll"
+        pos = float(w[:5].sum()) * max(abs(rate), 50.0) ** 2
+        w_phi = float(w[labels.index("R phi_dot")])
+        w_z = float(w[labels.index("V_z")]) if "V_z" in labels else 0.0
+        if w_phi + w_z > pos:
+            # the servo's mode carries the axial speed along through the screw (tan(alpha) of it)
+            return "speed" if w_phi > 0.05 * (w_phi + w_z) else "axial"
+        return "roll" if w[4] > 0.9 * w[:5].sum() else "offset/tilt"
