@@ -178,3 +178,26 @@ def test_reduced_model_predicts_mujocos_step_responses(lin):
         assert err.max() < 0.03, (du, err)
     ri = step_response(p, inst, [0.0, 1e-6], 0.05)
     assert np.abs(ri["linear"][:, 0] - ri["mujoco"][:, 0]).max() / np.abs(ri["mujoco"][:, 0]).max() > 0.1
+
+
+def test_at_high_speed_mujocos_linearisation_departs_from_the_model_and_its_steps_confirm_it():
+    """Table 3, 20 rad/s, alpha 0.8 (outside the corner where MuJoCo and the corrected model were
+    checked to 1 %): MuJoCo's d phi''/d alpha is -18 1/s^2 against the model's -189, and MuJoCo's
+    own step responses over 60 ms follow its reduced linearisation to 3 % of each state's peak
+    (measured at most 2.2 %) and the analytic one's only to more than 5 % (measured 10-14 %)."""
+    import dataclasses
+
+    from pipesim.stability.linearize import step_response
+
+    p = load_params("table3")
+    lin = linearize(p, 20.0, 0.8)
+    an = model_at(p, lin)
+    assert abs(lin.A_r[1, 2] - an.A_r[1, 2]) > 0.5 * abs(an.A_r[1, 2])
+    anl = dataclasses.replace(lin, A_r=an.A_r, B_r=an.B_r)
+    worst_model = 0.0
+    for du in ([1e-3, 0.0], [0.0, 1e-6]):
+        r, ra = step_response(p, lin, du, 0.06), step_response(p, anl, du, 0.06)
+        peak = np.abs(r["mujoco"]).max(axis=0)
+        assert (np.abs(r["linear"] - r["mujoco"]).max(axis=0) / peak).max() < 0.03, du
+        worst_model = max(worst_model, (np.abs(ra["linear"] - ra["mujoco"]).max(axis=0) / peak).max())
+    assert worst_model > 0.05
