@@ -179,3 +179,24 @@ def test_doa_extent_is_contiguous_from_the_origin():
     # smaller side decides
     assert _extent(v, np.array([True, False, True, True, True])) == 0.0
     assert _extent(v, np.array([True, True, False, True, True])) == 0.0
+
+
+def test_overshoot_metric_and_max_num_cap():
+    import numpy as np
+
+    from pipesim.study.scenarios import scenario_run_keys
+    from pipesim.sweeps.metrics import overshoot_of
+    from pipesim.sweeps.spec import load_sweep
+
+    assert overshoot_of(np.array([1.0, 0.5, -0.2, 0.0])) == 0.2
+    assert overshoot_of(np.array([-2.0, -1.0, 0.0])) == 0.0
+    assert overshoot_of(np.array([0.0, 0.0])) == 0.0
+    full = load_sweep("doa_matlab", scenario_run=scenario_run_keys)
+    cap = load_sweep("doa_matlab", scenario_run=scenario_run_keys, max_num=5)
+    assert len(full.members) == 3 * 2 * 33 * 33 and len(cap.members) == 3 * 2 * 5 * 5
+    assert cap.digest() != full.digest()
+    phis = sorted({m.inputs["offset.phi"] for m in cap.members})
+    assert phis == [-20.0, -10.0, 0.0, 10.0, 20.0]
+    # the quick form's t_end fixes the t_end axis
+    quick = load_sweep("doa_mujoco", quick=True, scenario_run=scenario_run_keys)
+    assert {m.inputs["t_end"] for m in quick.members} == {0.2} and len(quick.members) == 27

@@ -144,7 +144,7 @@ def _write_summary(out: Path, spec: SweepSpec, done: dict[str, dict[str, Any]]) 
         if rec is None:
             continue
         mt = rec["metrics"]
-        w.writerow([m.index, *(_cell(m.inputs[a.key]) for a in spec.axes), *(_cell(mt[k]) for k in METRIC_COLUMNS),
+        w.writerow([m.index, *(_cell(m.inputs[a.key]) for a in spec.axes), *(_cell(mt.get(k)) for k in METRIC_COLUMNS),
                     m.key])
     _write_atomic(out / "summary.csv", buf.getvalue())
 

@@ -30,8 +30,8 @@ A spec file::
     phi_tolerance = 0.05                # [rad]
     alpha_tolerance = 0.05              # [rad]
 
-    [quick]                             # the --quick form: run keys of the base, and
-    t_end = 0.5                         # num (every grid axis), samples
+    [quick]                             # the --quick form: run keys of the base (one that an
+    t_end = 0.5                         # axis varies fixes that axis), num (every grid axis), samples
     num = 3
 
 An axis ``key`` is a run key (``controller``, ``t_end``, ``flow_speed``, ...), ``set.PARAMETER``,
@@ -152,10 +152,12 @@ class SweepSpec:
     source: str
     text: str
     members: tuple[Member, ...] = ()
+    max_num: int | None = None
 
     def digest(self) -> str:
-        """Hash of what determines the members (the spec text and the quick flag)."""
-        return hashlib.sha256(json.dumps({"text": self.text, "quick": self.quick}).encode()).hexdigest()
+        """Hash of what determines the members (the spec text, the quick flag, a ``max_num`` cap)."""
+        d = {"text": self.text, "quick": self.quick, **({"max_num": self.max_num} if self.max_num else {})}
+        return hashlib.sha256(json.dumps(d).encode()).hexdigest()
 
 
 def _where(name: str, key: str) -> str:
@@ -398,8 +400,11 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
 
 
 def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text: str | None = None,
-                       quick: bool = False, scenario_run=None) -> SweepSpec:
+                       quick: bool = False, scenario_run=None, max_num: int | None = None) -> SweepSpec:
     """Validate a parsed spec (see the module docstring); every member's RunSpec is built.
+
+    ``max_num``: at most that many values on every ``start``/``stop``/``num`` axis (a coarser
+    form of the same grid, e.g. the one a study runs; the quick form's ``num`` caps it further).
 
     ``scenario_run(scenario, run_id) -> mapping of run keys`` reads a base that names a scenario's
     run (scenarios live in a layer above: :func:`pipesim.study.scenarios.scenario_run_keys`)."""
@@ -428,7 +433,14 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
     raw_axes = data.get("axes", [])
     if not isinstance(raw_axes, list) or not raw_axes:
         raise ConfigError(f"{_where(name, 'axes')} must be a non-empty array of tables [[axes]], got {found(raw_axes)}")
-    axes = tuple(_parse_axis(name, a, i, quick_num if quick else None) for i, a in enumerate(raw_axes))
+    if max_num is not None:
+        max_num = check_int(max_num, f"sweep {name!r}: max_num", minimum=1)
+    cap = min(v for v in (max_num, quick_num if quick else None, math.inf) if v is not None)
+    cap = None if cap == math.inf else int(cap)
+    axes = tuple(_parse_axis(name, a, i, cap) for i, a in enumerate(raw_axes))
+    if quick:   # a run key of the quick form that an axis varies fixes that axis to its value
+        axes = tuple(Axis(key=a.key, values=(quick_keys[a.key],)) if a.key in quick_keys and not a.random else a
+                     for a in axes)
     seen = set()
     for a in axes:
         if a.key in seen:
@@ -459,12 +471,13 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
                      seed=seed, samples=samples, batch_size=batch, base=base, axes=axes, phi_tolerance=tol_phi,
                      alpha_tolerance=tol_alpha, quick=quick, source=source,
                      text=text if text is not None else json.dumps(data, sort_keys=True, default=str),
-                     members=members)
+                     members=members, max_num=max_num)
 
 
-def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario_run=None) -> SweepSpec:
-    """A shipped spec by name or a TOML file, validated with all its members (``scenario_run``:
-    see :func:`sweep_from_mapping`; ``pipesim sweep`` passes the scenario reader)."""
+def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario_run=None,
+               max_num: int | None = None) -> SweepSpec:
+    """A shipped spec by name or a TOML file, validated with all its members (``scenario_run``,
+    ``max_num``: see :func:`sweep_from_mapping`; ``pipesim sweep`` passes the scenario reader)."""
     from pipesim.inputfiles import read_text
 
     s = str(name_or_file)
@@ -480,4 +493,5 @@ def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"sweep spec {source}: not valid TOML ({exc})") from None
-    return sweep_from_mapping(data, source=source, text=text, quick=quick, scenario_run=scenario_run)
+    return sweep_from_mapping(data, source=source, text=text, quick=quick, scenario_run=scenario_run,
+                              max_num=max_num)
