@@ -17,7 +17,7 @@ from pipesim.params import load_params
 from pipesim.references import make_reference
 from pipesim.simulate import Result
 from pipesim.study.claims import (
-    CLAIMS, COLUMNS, NOT_CHECKABLE, NOT_REPRODUCED, REPRODUCED, Claim, Show, Study, evaluate_claim,
+    CLAIMS, COLUMNS, NOT_CHECKABLE, NOT_REPRODUCED, REPRODUCED, Claim, Show, Study, Sweep, evaluate_claim,
     evaluate_claims,
 )
 from pipesim.study.scenarios import load_scenario
@@ -81,25 +81,52 @@ def growing(off):
     return lambda t: off * np.exp(2.0 * t)
 
 
-def sweep_items(axis, base, offsets, shape):
-    """``[(base, offset, Result)]``: ``shape(offset)`` gives the error on ``axis`` as a function of t."""
-    key = "e_phi" if axis == "phi" else "e_alpha"
-    return [(base, off, run(**{key: shape(off)})) for off in offsets]
+class _Spec:
+    """The parts of a sweep spec the claims read: the outcome tolerances, the member count."""
+
+    phi_tolerance = alpha_tolerance = 0.05
+
+    def __init__(self, n):
+        self.members = range(n)
+
+
+def grid(cells, t_end=3.5):
+    """A DoA sweep of synthetic summary rows: ``cells(variant, phi0, alpha0) -> (outcome, e_phi(T),
+    e_alpha(T), overshoot)`` on a 5 x 5 grid of offsets (phi +-20 rad, alpha +-1.4 rad), at ``t_end``
+    and at half of it (the same outcome)."""
+    rows = []
+    variants = {"doa": ("smc_corrected", "lqr_table2_corrected", "lqr_computed_corrected"),
+                "doa_paper": ("smc_paper",), "doa_mujoco": ("smc_mujoco", "lqr_table2_mujoco", "lqr_computed_mujoco")}
+    out = {}
+    for sid, vs in variants.items():
+        rows = []
+        for v in vs:
+            for t in (t_end / 2, t_end):
+                for p in (-20.0, -10.0, 0.0, 10.0, 20.0):
+                    for a in (-1.4, -0.7, 0.0, 0.7, 1.4):
+                        oc, ep, ea, ov = cells(v, p, a)
+                        ok = oc in ("attracted", "not attracted")
+                        rows.append({"variant": v, "t_end": repr(t), "offset.phi": repr(p), "offset.alpha": repr(a),
+                                     "status": "ok" if ok else "failed", "outcome": oc,
+                                     "phi_err_final": repr(ep), "alpha_err_final": repr(ea),
+                                     "phi_err_max": repr(abs(p)), "alpha_err_max": repr(abs(a)),
+                                     "phi_overshoot": repr(ov), "alpha_overshoot": repr(ov)})
+        out[sid] = Sweep(_Spec(len(rows)), rows)
+    return {"matlab_study": out}
 
 
 def doa_sweeps(lqr_alpha_ok=True, smc_ringing=False):
-    """The paper model's sweeps: LQR attracted up to 1 rad (alpha) and 15 rad (phi), SMC everywhere."""
-    a_off, p_off = (0.25, 0.5, 1.0, 1.25), (1.0, 5.0, 15.0, 30.0)
-
-    def lqr(limit):
-        return lambda off: decaying(off) if off <= limit else growing(off)
-
-    smc_shape = ringing if smc_ringing else decaying
-    alpha = (sweep_items("alpha", "lqr_table2_paper", a_off, lqr(1.0 if lqr_alpha_ok else 0.1))
-             + sweep_items("alpha", "smc_paper", a_off, smc_shape))
-    phi = (sweep_items("phi", "lqr_table2_paper", p_off, lambda off: ringing(off) if off <= 15 else growing(off))
-           + sweep_items("phi", "smc_paper", p_off, smc_shape))
-    return {"matlab_study": {"doa_alpha": alpha, "doa_phi": phi}}
+    """LQR (computed gains) attracted up to 0.7 rad (alpha) and 10 rad (phi), diverging beyond; SMC
+    converging everywhere, within tolerance near the origin; Table 2 LQR diverging everywhere."""
+    def cells(v, p, a):
+        if v.startswith("lqr_table2"):
+            return "diverged", p, a, 0.0
+        if v.startswith("lqr"):
+            inside = abs(p) <= 10 and abs(a) <= (0.7 if lqr_alpha_ok else 1.4)
+            return ("attracted", 0.0, 0.0, 0.3) if inside else ("diverged", 2 * p, 2 * a, 0.0)
+        near = abs(p) <= 10 and abs(a) <= 0.7
+        return ("attracted" if near else "not attracted", 0.0 if near else 0.5 * p, 0.0, 0.2 if smc_ringing else 0.0)
+    return grid(cells)
 
 
 SMC3 = ("matlab_study/smc_paper", "matlab_study/smc_corrected", "matlab_study/smc_mujoco")
@@ -218,7 +245,9 @@ JUDGES_FAILURES = {"lqr_inputs": NOT_REPRODUCED, "lqr_alpha_error": NOT_REPRODUC
 
 def _all_failed(st: Study) -> Study:
     res = {s: {k: failed(r, 1.0) for k, r in d.items()} for s, d in st.results.items()}
-    sw = {s: {k: [(b, o, failed(r, 1.0)) for b, o, r in items] for k, items in d.items()} for s, d in st.sweeps.items()}
+    sw = {s: {k: Sweep(g.spec, [{**r, "status": "failed", "outcome": "diverged", "failure_cause": "test cause"}
+                               for r in g.rows])
+              for k, g in d.items()} for s, d in st.sweeps.items()}
     return Study(results=res, scenarios=st.scenarios, sweeps=sw)
 
 
@@ -341,3 +370,26 @@ def test_claims_do_not_simulate(monkeypatch):
     for key, (good, _) in CASES.items():
         rows = {r.key: r for r in evaluate_claims(good())}
         assert "raised" not in rows[key].why and rows[key].verdict == REPRODUCED, rows[key].why
+
+
+def test_doa_figure_from_synthetic_grids(tmp_path):
+    """The registry's doa figure: one heat map per variant at the longest horizon of each DoA sweep."""
+    from PIL import Image
+
+    from pipesim.study.figure_registry import figure_function
+
+    sweeps = doa_sweeps()["matlab_study"]
+    for g in sweeps.values():        # the figure reads the spec's grid axes
+        g.spec.axes = SCEN["matlab_study"].sweeps[0].load().axes[:2] + _offset_axes()
+    results = {f"sweep:{k}": v for k, v in sweeps.items()}
+    path = figure_function("doa")(SCEN["matlab_study"], results, tmp_path)
+    assert path == tmp_path / "matlab_study_doa.png" and (tmp_path / "matlab_study_doa.pdf").is_file()
+    img = np.asarray(Image.open(path).convert("L"), dtype=float)
+    assert img.shape[0] > 600 and img.std() > 5.0
+    assert figure_function("doa")(SCEN["matlab_study"], {}, tmp_path / "none") is None
+
+
+def _offset_axes():
+    from pipesim.sweeps.spec import Axis
+
+    return (Axis("offset.phi", (-20.0, -10.0, 0.0, 10.0, 20.0)), Axis("offset.alpha", (-1.4, -0.7, 0.0, 0.7, 1.4)))

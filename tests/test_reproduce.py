@@ -222,3 +222,29 @@ def test_a_study_without_the_papers_scenarios_reports_the_claims_its_runs_judge(
 
     assert [c.key for c in own_claims({"obstacle_bypass"})] == ["obstacle_bypass"]
     assert own_claims({"mine"}) == []
+
+
+def test_a_study_runs_its_sweeps_the_same_on_one_and_two_workers(tmp_path):
+    """A scenario's [[sweeps]] (a spec file beside it) run by the sweep engine: the summary is
+    byte-identical on 1 and 2 workers, the run log lists the sweep, --resume keeps its members."""
+    (tmp_path / "grid.toml").write_text(
+        'name = "grid"\nbatch_size = 4\n[base]\nparams = "table1"\nreference = "eq50"\ncontroller = "smc"\n'
+        'hold = "zoh"\nt_end = 0.05\n[[axes]]\nkey = "offset.phi"\nstart = -1.0\nstop = 1.0\nnum = 5\n'
+        '[[axes]]\nkey = "offset.alpha"\nstart = -0.2\nstop = 0.2\nnum = 5\n')
+    sc = tmp_path / "mine.toml"
+    sc.write_text('name = "mine"\n[defaults]\nparams = "table1"\nt_end = 0.05\n[[runs]]\nid = "a"\ncontroller = "smc"\n'
+                  '[[sweeps]]\nid = "g"\nspec = "grid.toml"\nnum = 3\n')
+    one = reproduce(tmp_path / "one", progress=False, scenarios=[str(sc)], workers=1)
+    two = reproduce(tmp_path / "two", progress=False, scenarios=[str(sc)], workers=2)
+    s1 = (tmp_path / "one" / "mine" / "sweeps" / "g" / "summary.csv").read_bytes()
+    assert s1 == (tmp_path / "two" / "mine" / "sweeps" / "g" / "summary.csv").read_bytes()
+    assert len(s1.decode().splitlines()) == 1 + 9
+    rec = next(r for r in one["records"] if r.run_id == "sweep:g")
+    assert rec.status == "ok" and "9/9 members finished" in rec.message
+    again = reproduce(tmp_path / "one", progress=False, scenarios=[str(sc)], workers=1, resume=True)
+    rec = next(r for r in again["records"] if r.run_id == "sweep:g")
+    assert rec.status == "ok"
+    import json
+
+    man = json.loads((tmp_path / "one" / "mine" / "sweeps" / "g" / "manifest.json").read_text())
+    assert man["computed_this_session"] == 0 and man["finished_before"] == 9

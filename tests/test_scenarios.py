@@ -121,10 +121,13 @@ def test_a_user_file_loads(tmp_path):
     (GOOD.replace('name = "mine"', 'name = "../../x"'), r"key 'name' must be a lower-case slug .*got '../../x'"),
     (GOOD.replace('name = "mine"', 'name = "/tmp/x"'), r"key 'name' must be a lower-case slug"),
     ('name = "x"\n[[runs]]\nlabel = "no id"\n', r"runs\[0\] needs key 'id'"),
-    (GOOD + '[[sweeps]]\nid = "s"\nbases = ["a"]\naxis = "phi"\noffsets = [0.1]\nt_end = 0.1\ntolerance = 0.1\n'
-            'colour = 1\n', r"sweep 's': key 'colour' is unknown; expected one of id, bases"),
-    (GOOD + '[[sweeps]]\nid = "s"\nbases = ["a"]\naxis = "phi"\noffsets = [0.1]\nt_end = 0.1\ntolerance = 0.1\n'
-            'quick = { bases = ["a"] }\n', r"sweep 's': key 'quick' must be a table of offsets, t_end, tolerance"),
+    (GOOD + '[[sweeps]]\nid = "s"\nspec = "doa_matlab"\ncolour = 1\n',
+     r"sweep 's': key 'colour' is unknown; expected one of id, spec, num"),
+    (GOOD + '[[sweeps]]\nid = "s"\nspec = "doa_matlab"\nquick = { spec = "x" }\n',
+     r"sweep 's': key 'quick' must be a table of num"),
+    (GOOD + '[[sweeps]]\nid = "s"\nspec = "no_such_spec"\n', r"sweep 's': key 'spec' must be a shipped sweep spec .*"
+     r"got 'no_such_spec' \(no such file\)"),
+    (GOOD + '[[sweeps]]\nid = "s"\nspec = "doa_matlab"\nnum = 0\n', r"sweep 's': key 'num' must be an integer >= 1"),
     (GOOD + '[[sweeps]]\nid = "S!"\n', r"sweeps\[0\] key 'id' must be a lower-case slug, got 'S!'"),
 ])
 def test_bad_scenarios_are_refused_with_key_expected_and_found(tmp_path, body, match):

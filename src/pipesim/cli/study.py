@@ -79,7 +79,7 @@ def _cmd_scenarios(args) -> int:
 
     for name in builtin_scenarios():
         sc = load_scenario(name)
-        nsw = sum(len(sw.runs(sc)) for sw in sc.sweeps)
+        nsw = sum(len(sw.load().members) for sw in sc.sweeps)
         extra = f" + {nsw} sweep runs" if nsw else ""
         print(f"{name:16s} {len(sc.runs):3d} runs{extra}  {sc.title}")
         if args.verbose:

@@ -21,7 +21,7 @@ partial horizon mean:
 Nothing here runs a simulation: every number comes from the study's results, the scenario runs
 and the validation steps (:mod:`pipesim.study.steps`) that ``reproduce`` executed and saved, and
 (the horizon claim) from the closed-form references. Run references are ``"scenario/run id"``;
-``"scenario/sweep:ID"`` is the list of a sweep's runs.
+``"scenario/sweep:ID"`` is a sweep's summary (one row per member: its offsets, outcome, errors).
 
 Columns. "paper model": the analytic plant on Eqs. 14-16 as printed with controllers on the
 same equations (the paper's own MATLAB world); "corrected model": the analytic plant on the
@@ -51,10 +51,12 @@ NOT_RECOVERABLE = "not recoverable from the text"
 
 @dataclass(frozen=True)
 class Sweep:
-    """The recorded runs of one sweep: its spec (axis, offsets, tolerance, t_end) and ``[(base, offset, Result)]``."""
+    """The recorded summary of one sweep: its spec (:class:`pipesim.sweeps.SweepSpec`), the rows of
+    its ``summary.csv`` (dicts of strings, one per finished member) and whether every member finished."""
 
     spec: Any
-    items: Sequence[tuple[str, float, Any]]
+    rows: Sequence[Mapping[str, str]]
+    complete: bool = True
 
 
 @dataclass
@@ -62,7 +64,7 @@ class Study:
     """Results of a reproduction: ``results[scenario][run id]``, the scenarios, sweep outcomes.
 
     ``results`` holds the scenario runs and the validation steps' results alike;
-    ``sweeps[scenario][sweep id]`` is ``[(base id, offset [rad], Result or None)]``.
+    ``sweeps[scenario][sweep id]`` is a :class:`Sweep`.
     """
 
     results: Mapping[str, Mapping[str, object]]
@@ -78,11 +80,8 @@ class Study:
         scen, _, rid = ref.partition("/")
         if not rid.startswith("sweep:"):
             return self.get(scen, rid)
-        sid = rid.removeprefix("sweep:")
-        items = self.sweeps.get(scen, {}).get(sid)
-        sc = self.scenarios.get(scen)
-        spec = next((x for x in getattr(sc, "sweeps", ()) if x.id == sid), None)
-        return Sweep(spec, items) if items and spec is not None else None
+        sw = self.sweeps.get(scen, {}).get(rid.removeprefix("sweep:"))
+        return sw if sw is not None and sw.rows else None
 
 
 def _is_run(obj) -> bool:
@@ -215,11 +214,7 @@ def _unusable(ref: str, obj, judge_on: str) -> str:
     if obj is None:
         return f"{_name(ref)} not run"
     if isinstance(obj, Sweep):
-        stopped = [f"{off:g} rad" for _, off, r in obj.items if _machine_stop(r)]
-        if stopped:
-            return (f"{_name(ref)}: runs at {', '.join(stopped)} stopped by the wall-time safety net or Ctrl-C "
-                    "(a verdict never depends on the machine)")
-        return ""
+        return "" if obj.complete else f"{_name(ref)}: {len(obj.rows)} of {len(obj.spec.members)} members finished"
     if not _is_run(obj):
         return ""
     if _machine_stop(obj):
@@ -361,48 +356,111 @@ def _input_jump(r) -> float:
     return float(np.max(np.abs(np.diff(u, axis=0)) / np.where(rng > 0, rng, 1.0)))
 
 
-def _doa(sweep: Sweep, base: str):
-    """``(largest offset up to which every smaller one was attracted, largest offset tried, why the next was not)``.
+_FAILED = ("diverged", "lost wall", "slip", "singular limit", "failed")
 
-    Attracted: the run finishes, ``|e|`` ends below ``max(tolerance, 0.9 |e(0)|)`` and never
-    exceeds ``1.5 |e(0)| + tolerance`` (on the sweep's axis). None if the base has no runs.
-    """
-    spec = sweep.spec
-    k = 0 if spec.axis == "phi" else 1
-    pts = sorted((off, r) for b, off, r in sweep.items if b == base)
-    if not pts:
+
+def _num(v: str) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _converging(row: Mapping[str, str], tol: tuple[float, float]) -> bool:
+    """A member that finished and, on each axis, ends below ``max(tolerance, 0.9 |e(0)|)``
+    (``e(0)``: its initial offset): attracted, or on its way when the horizon ends."""
+    if row["status"] != "ok":
+        return False
+    for ax, t in zip(("phi", "alpha"), tol):
+        e0 = abs(_num(row.get(f"offset.{ax}", "0")) or 0.0)
+        if not abs(_num(row[f"{ax}_err_final"])) <= max(t, 0.9 * e0):
+            return False
+    return True
+
+
+def _variant_rows(sw: Sweep, variant: str) -> tuple[float, list[Mapping[str, str]]]:
+    """``(longest horizon [s], rows of ``variant`` at it)``; a sweep without a variant axis is one variant."""
+    rows = [r for r in sw.rows if r.get("variant", variant) == variant]
+    if not rows:
+        return math.nan, []
+    t = max(_num(r.get("t_end", "nan")) for r in rows) if "t_end" in rows[0] else math.nan
+    return t, [r for r in rows if not math.isfinite(t) or _num(r["t_end"]) == t]
+
+
+def _axis_extent(rows, ax: str, ok) -> tuple[float, float]:
+    """``(extent, grid edge)`` [rad] along ``ax`` through the origin (the other offset 0): the largest
+    ``|offset|`` up to which every member satisfies ``ok`` on both sides (``inf``: the whole axis,
+    0: not even the origin), and the largest ``|offset|`` of the grid."""
+    other = "alpha" if ax == "phi" else "phi"
+    line = sorted((_num(r[f"offset.{ax}"]), ok(r)) for r in rows if _num(r.get(f"offset.{other}", "0")) == 0.0)
+    if not line:
+        return math.nan, math.nan
+    edge = max(abs(v) for v, _ in line)
+    if all(g for _, g in line):
+        return math.inf, edge
+    if not any(g for v, g in line if v == 0.0):
+        return 0.0, edge
+    ext = math.inf
+    for side in (1, -1):
+        best = 0.0
+        for v, g in sorted((abs(v), g) for v, g in line if v * side > 0):
+            if not g:
+                break
+            best = v
+        ext = min(ext, best)
+    return ext, edge
+
+
+def _doa(sw: Sweep, variant: str) -> dict | None:
+    """Domain of attraction of ``variant`` at the sweep's longest horizon: the extents in phi and
+    alpha of the converging members (:func:`_converging`) and of those attracted within the
+    tolerances, the counts, and the horizon check (cells of the same outcome at half the horizon)."""
+    if sw is None:
         return None
-    best, why = 0.0, ""
-    for off, r in pts:
-        conv = False
-        if r is not None and r.ok and len(r.t):
-            e = np.abs(r.errors()[:, k])
-            conv = bool(e[-1] < max(spec.tolerance, 0.9 * e[0]) and np.max(e) <= 1.5 * e[0] + spec.tolerance)
-        if not conv:
-            if r is None:
-                why = f"{off:g} rad: no result"
-            elif not r.ok:
-                why = f"{off:g} rad: {r.failure_cause}"
-            else:
-                e = np.abs(r.errors()[:, k])
-                why = (f"{off:g} rad: |e| grew to {np.max(e):.2g} rad" if np.max(e) > 1.5 * e[0] + spec.tolerance
-                       else f"{off:g} rad: |e| = {e[-1]:.2g} rad at the end")
-            break
-        best = off
-    return best, pts[-1][0], why
+    t, rows = _variant_rows(sw, variant)
+    if not rows:
+        return None
+    tol = (sw.spec.phi_tolerance, sw.spec.alpha_tolerance)
+    conv = lambda r: _converging(r, tol)  # noqa: E731
+    att = lambda r: r["outcome"] == "attracted"  # noqa: E731
+    d = {"t_end": t, "cells": len(rows), "tol": tol,
+         "attracted": sum(att(r) for r in rows), "converging": sum(conv(r) for r in rows),
+         "failed": sum(r["outcome"] in _FAILED for r in rows),
+         "causes": sorted({r.get("failure_cause") or r["outcome"] for r in rows if r["outcome"] in _FAILED})}
+    for ax in ("phi", "alpha"):
+        d[f"{ax}_conv"], d[f"{ax}_edge"] = _axis_extent(rows, ax, conv)
+        d[f"{ax}_att"], _ = _axis_extent(rows, ax, att)
+    half = {(r["offset.phi"], r["offset.alpha"]): r["outcome"] for r in sw.rows
+            if r.get("variant", variant) == variant and "t_end" in r and _num(r["t_end"]) == t / 2}
+    if half:
+        d["horizon_same"] = sum(half.get((r["offset.phi"], r["offset.alpha"])) == r["outcome"] for r in rows)
+    return d
+
+
+def _ext(v: float, edge: float) -> str:
+    return f">= {edge:g} (whole grid)" if math.isinf(v) else f"{v:.3g}"
 
 
 def _doa_text(d) -> str:
     if d is None:
         return "not run"
-    best, top, why = d
-    return f">= {top:g} rad (attracted at every offset tried)" if best == top else f"{best:g} rad (next, {why})"
+    hz = (f"; same outcome at {d['t_end'] / 2:g} s in {d['horizon_same']}/{d['cells']} cells"
+          if "horizon_same" in d else "")
+    return (f"converging up to alpha {_ext(d['alpha_conv'], d['alpha_edge'])}, phi {_ext(d['phi_conv'], d['phi_edge'])} "
+            f"rad; within tolerance at {d['t_end']:g} s up to alpha {_ext(d['alpha_att'], d['alpha_edge'])}, phi "
+            f"{_ext(d['phi_att'], d['phi_edge'])} rad ({d['attracted']} attracted, {d['converging']} converging, "
+            f"{d['failed']} failed of {d['cells']} cells{hz})" + (f"; failures: {', '.join(d['causes'])}" if d["causes"] else ""))
 
 
-def _first_offset(sweep: Sweep, base: str):
-    """``(offset, Result)`` of the smallest offset of ``base`` in the sweep, or None."""
-    pts = [(off, r) for b, off, r in sweep.items if b == base]
-    return min(pts, key=lambda p: p[0]) if pts else None
+def _smallest_offset(sw: Sweep, variant: str, ax: str):
+    """The member of ``variant`` (longest horizon) at the smallest positive offset on ``ax``, the
+    other offset 0, or None."""
+    if sw is None:
+        return None
+    _, rows = _variant_rows(sw, variant)
+    other = "alpha" if ax == "phi" else "phi"
+    line = [r for r in rows if _num(r.get(f"offset.{ax}", "0")) > 0 and _num(r.get(f"offset.{other}", "0")) == 0.0]
+    return min(line, key=lambda r: _num(r[f"offset.{ax}"])) if line else None
 
 
 # ---- the claims ------------------------------------------------------------------------------------
@@ -479,57 +537,92 @@ def _crit_table2_lqr(groups, s):
                   "inertia of Gamma I_wheel = 6e-8 kg m^2).")
 
 
-def _doa_show(tag: str, base: str) -> Show:
-    return Show(tag, (_m("sweep:doa_alpha"), _m("sweep:doa_phi")),
-                lambda sa, sp: f"alpha {_doa_text(_doa(sa, base))}, phi {_doa_text(_doa(sp, base))}")
+def _doa_show(tag: str, sweep: str, variant: str) -> Show:
+    return Show(tag, (_m(f"sweep:{sweep}"),), lambda sw: _doa_text(_doa(sw, variant)))
+
+
+#: The DoA sweeps of the MATLAB study per column, and their variants (SMC, LQR Table 2, LQR computed).
+_DOA_SWEEPS = (("doa_paper", "paper"), ("doa", "corrected"), ("doa_mujoco", "mujoco"))
+_PAPER_LQR = ("not simulated (with continuous feedback the paper model's LQR runs take minutes of CPU each: "
+              "6 s at the origin, the 3e6 right-hand-side budget spent before 1.75 s from a 10 rad offset)")
+
+
+def _doa_column(sweep: str, model: str):
+    if model == "paper":
+        return (_doa_show("SMC", sweep, "smc_paper"), Show("LQR", (), lambda: _PAPER_LQR))
+    return (_doa_show("SMC", sweep, f"smc_{model}"), _doa_show("LQR Table 2", sweep, f"lqr_table2_{model}"),
+            _doa_show("LQR computed", sweep, f"lqr_computed_{model}"))
+
+
+def _factor2(v: float, paper: float) -> bool:
+    return math.isfinite(v) and paper / 2 <= v <= 2 * paper
 
 
 def _crit_doa(groups, s):
-    (sa_, sp_), = groups
-    la, lp = _doa(sa_, "lqr_table2_paper"), _doa(sp_, "lqr_table2_paper")
-    sa, sp = _doa(sa_, "smc_paper"), _doa(sp_, "smc_paper")
-    if None in (la, lp, sa, sp):
-        return None, "a sweep of the paper model is missing."
-    spec = sa_.spec
-    lqr_ok = 0.5 <= la[0] <= 1.5 and 7.5 <= lp[0] <= 30
-    smc_ok = sa[0] == sa[1] and sp[0] == sp[1]
-    return lqr_ok and smc_ok, (
-        f"on the paper model, LQR with the Table 2 gains is attracted up to {_doa_text(la)} in alpha and "
-        f"{_doa_text(lp)} in phi, SMC up to {_doa_text(sa)} and {_doa_text(sp)} (attracted: the {spec.t_end:g} s run "
-        f"finishes, |e| ends below max({spec.tolerance:g} rad, 0.9 |e(0)|) and never exceeds 1.5 |e(0)|; criterion: "
-        "LQR within a factor 2 of 1 and 15 rad, SMC attracted at every offset).")
+    (sw,), = groups
+    smc, lqr, t2 = (_doa(sw, f"{c}_corrected") for c in ("smc", "lqr_computed", "lqr_table2"))
+    if smc is None or lqr is None:
+        return None, "the corrected model's SMC or computed-LQR grid is missing."
+    smc_ok = smc["converging"] == smc["cells"]
+    lqr_ok = _factor2(lqr["alpha_conv"], 1.0) and _factor2(lqr["phi_conv"], 15.0)
+    t2_txt = "" if t2 is None else (f"; with the Table 2 gains LQR converges up to alpha "
+                                    f"{_ext(t2['alpha_conv'], t2['alpha_edge'])}, phi {_ext(t2['phi_conv'], t2['phi_edge'])} rad")
+    return smc_ok and lqr_ok, (
+        f"on the corrected model (grid of {smc['cells']} initial offsets up to {smc['phi_edge']:g} rad in phi and "
+        f"{smc['alpha_edge']:g} rad in alpha, {smc['t_end']:g} s), SMC converges from {smc['converging']} of "
+        f"{smc['cells']} cells ({smc['attracted']} within tolerance: the reference reaches the singular margin at "
+        f"3.74 s, so SMC's finite-rate reaching from a large phi offset cannot finish); LQR with computed gains "
+        f"converges up to alpha {_ext(lqr['alpha_conv'], lqr['alpha_edge'])}, phi {_ext(lqr['phi_conv'], lqr['phi_edge'])} "
+        f"rad{t2_txt} (converging: the run finishes and |e| ends below max(tolerance, 0.9 |e(0)|) on both axes); "
+        "criterion: SMC converges from every cell, LQR (computed gains, the LQR "
+        "that stabilises this model) within a factor 2 of 1 rad (alpha) and 15 rad (phi); the paper model's LQR "
+        "cannot be simulated at this cost.")
 
 
-def _overshoot_show(tag: str, base: str) -> Show:
-    def text(sw: Sweep) -> str:
-        fo = _first_offset(sw, base)
-        if fo is None:
-            return "not run"
-        off, r = fo
+def _overshoot_part(sw: Sweep, variant: str) -> str:
+    parts = []
+    for ax in ("phi", "alpha"):
+        r = _smallest_offset(sw, variant, ax)
         if r is None:
-            return f"no result from a {off:g} rad offset"
-        return f"overshoot {_f(analysis.overshoot(r, 'phi'), 'rad')} from a {off:g} rad offset" + _status(r)
+            continue
+        off = _num(r[f"offset.{ax}"])
+        if r["outcome"] != "attracted":
+            why = r["outcome"] + (f": {r['failure_cause']}" if r.get("failure_cause") else "")
+            parts.append(f"{ax} from {off:g} rad: not settled ({why})")
+        else:
+            parts.append(f"{ax} overshoot {_f(_num(r[f'{ax}_overshoot']), 'rad')} from {off:g} rad")
+    return "; ".join(parts) or "no offset member"
 
-    return Show(tag, (_m("sweep:doa_phi"),), text)
+
+def _overshoot_show(tag: str, sweep: str, variant: str) -> Show:
+    return Show(tag, (_m(f"sweep:{sweep}"),), lambda sw: _overshoot_part(sw, variant))
 
 
-_OVERDAMPED_PAIRS = (("smc_paper", "lqr_table2_paper"), ("smc_corrected", "lqr_computed_corrected"),
-                     ("smc_mujoco", "lqr_computed_mujoco"))
+def _overshoots(sw: Sweep, variant: str) -> list[float]:
+    """Overshoots [rad] of the settled smallest-offset members of ``variant`` (phi and alpha axes)."""
+    out = []
+    for ax in ("phi", "alpha"):
+        r = _smallest_offset(sw, variant, ax)
+        if r is not None and r["outcome"] == "attracted":
+            out.append(_num(r[f"{ax}_overshoot"]))
+    return out
 
 
 def _crit_overdamped(groups, s):
-    (sw,), = groups
-    firsts = {b: _first_offset(sw, b) for pair in _OVERDAMPED_PAIRS for b in pair}
-    done = {b: fo[1] for b, fo in firsts.items() if fo is not None and fo[1] is not None and fo[1].ok}
-    smc = [done[a] for a, _ in _OVERDAMPED_PAIRS if a in done]
-    lqr = [done[c] for _, c in _OVERDAMPED_PAIRS if c in done]
+    smc, lqr = [], []
+    for sweep, model in _DOA_SWEEPS[1:]:
+        sw = s.lookup(_m(f"sweep:{sweep}"))
+        if sw is not None:
+            smc += _overshoots(sw, f"smc_{model}")
+            lqr += _overshoots(sw, f"lqr_computed_{model}")
     if not smc or not lqr:
-        return None, "the sweep runs did not finish."
-    smc_od = all(analysis.overshoot(r, "phi") < 1e-3 for r in smc)
-    lqr_ud = all(analysis.overshoot(r, "phi") >= 1e-3 for r in lqr)
-    return smc_od and lqr_ud, (f"SMC {'never overshoots' if smc_od else 'overshoots'} and LQR "
-                               f"{'overshoots' if lqr_ud else 'does not always overshoot'} (criterion: 1e-3 rad) "
-                               "from the smallest phi offset.")
+        return None, "no SMC or LQR member settled from the smallest offsets."
+    smc_od = all(v < 1e-3 for v in smc)
+    lqr_ud = all(v >= 1e-3 for v in lqr)
+    return smc_od and lqr_ud, (f"SMC {'never overshoots' if smc_od else 'overshoots'} (largest {max(smc):.2g} rad) and "
+                               f"LQR with computed gains {'overshoots' if lqr_ud else 'does not always overshoot'} "
+                               f"(smallest {min(lqr):.2g} rad), criterion 1e-3 rad, from the smallest phi and alpha "
+                               "offsets of the corrected-model and MuJoCo grids that settle within the horizon.")
 
 
 def _wheel_text(r) -> str:
@@ -781,18 +874,17 @@ CLAIMS: tuple[Claim, ...] = (
           unavailable="the Table 2 LQR run did not run"),
     Claim("doa", "LQR's domain of attraction is about 1 rad in alpha and 15 rad in phi; SMC works over the whole "
           "workspace", "text on Figs. 13-14; conclusions", "1 rad (alpha), 15 rad (phi)",
-          ((_doa_show("SMC", "smc_paper"), _doa_show("LQR Table 2", "lqr_table2_paper"),
-            _doa_show("LQR computed", "lqr_computed_paper")),
-           (_doa_show("SMC", "smc_corrected"), _doa_show("LQR Table 2", "lqr_table2_corrected"),
-            _doa_show("LQR computed", "lqr_computed_corrected")),
-           (_doa_show("SMC", "smc_mujoco"), _doa_show("LQR computed", "lqr_computed_mujoco"))),
-          judged=((_m("sweep:doa_alpha"), _m("sweep:doa_phi")),), judge_on="present", criterion=_crit_doa,
-          unavailable="the domain-of-attraction sweeps did not run"),
+          tuple(_doa_column(sw, model) for sw, model in _DOA_SWEEPS),
+          judged=((_m("sweep:doa"),),), judge_on="present", criterion=_crit_doa,
+          unavailable="the corrected model's domain-of-attraction grid did not run"),
     Claim("overdamped", "from an initial error SMC converges over-damped, LQR under-damped", "text on Figs. 7-8",
           NOT_RECOVERABLE + " (qualitative)",
-          tuple((_overshoot_show("SMC", a), _overshoot_show("LQR", c)) for a, c in _OVERDAMPED_PAIRS),
-          judged=((_m("sweep:doa_phi"),),), judge_on="present", criterion=_crit_overdamped,
-          unavailable="the phi sweep did not run"),
+          ((_overshoot_show("SMC", "doa_paper", "smc_paper"), Show("LQR", (), lambda: "not simulated")),
+           (_overshoot_show("SMC", "doa", "smc_corrected"), _overshoot_show("LQR", "doa", "lqr_computed_corrected")),
+           (_overshoot_show("SMC", "doa_mujoco", "smc_mujoco"),
+            _overshoot_show("LQR", "doa_mujoco", "lqr_computed_mujoco"))),
+          judged=((_m("sweep:doa"),),), judge_on="present", criterion=_crit_overdamped,
+          unavailable="the corrected model's domain-of-attraction grid did not run"),
     Claim("wheel_path", "LQR's wheel path is about 0.5 m off after 10 s", "text on Fig. 15", "about 0.5 m at t = 10 s",
           (_wheel_col("paper"), _wheel_col("corrected"), _wheel_col("mujoco")),
           judged=(), criterion=_crit_wheel_path),

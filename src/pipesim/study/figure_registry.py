@@ -6,7 +6,8 @@ names its drawing function by import path (``module:function``), and :func:`figu
 imports it (and with it matplotlib) only when a figure is drawn.
 
 Every drawing function has the signature ``fn(scenario, results, out_dir) -> Path | None``
-(see :mod:`pipesim.study.figures`). Adding a figure: write the function there and add one
+(see :mod:`pipesim.study.figures`); ``results`` holds the scenario's runs by id and its sweeps'
+summaries as ``"sweep:ID"``. Adding a figure: write the function there and add one
 :class:`FigureKind` line below.
 """
 
@@ -65,6 +66,9 @@ FIGURES: dict[str, FigureKind] = {k.name: k for k in (
     FigureKind("fl_error_split", f"{_F}:fig_fl_error_split",
                "FL's RMS errors with and without drag, paper and corrected internal models, against SMC"),
     FigureKind("fluid_input", f"{_F}:fig_fluid_input", "phi and T_m with and without flow, SMC", ("16",)),
+    FigureKind("doa", f"{_F}:fig_doa",
+               "domains of attraction: outcome of each initial phi / alpha offset, per controller and plant",
+               ("13", "14")),
     FigureKind("bypass_wall", "pipesim.study.bypass_figures:fig_bypass_wall",
                "unrolled wall: deposits, stator lines, planned and recorded rotor-wheel paths, fixed against planned"),
     FigureKind("bypass_forces", "pipesim.study.bypass_figures:fig_bypass_forces",

@@ -540,3 +540,31 @@ def make_figures(scenario, results: Mapping[str, object], out_dir: str | Path) -
     """Draw every figure listed in ``scenario.figures``; returns ``{kind: PNG path or None if nothing to draw}``."""
     out = Path(out_dir)
     return {kind: figure_function(kind)(scenario, results, out) for kind in scenario.figures}
+
+
+def fig_doa(scenario, results, out_dir):
+    """Figs. 13-14: the scenario's domain-of-attraction sweeps (``results["sweep:ID"]``, summaries
+    over ``offset.phi`` x ``offset.alpha``), one heat map per variant at the sweep's longest horizon,
+    coloured by outcome; None if the scenario ran no such sweep."""
+    from pipesim.sweeps.doa import doa_maps, is_doa, map_label, plot_maps
+
+    panels = []
+    for sw in scenario.sweeps:
+        got = results.get(f"sweep:{sw.id}")
+        if got is None or not is_doa(got.spec):
+            continue
+        maps = list(doa_maps(got.spec, got.rows).values())
+        longest = {}
+        for m in maps:
+            o = dict(m["others"])
+            t = float(o.pop("t_end", "nan"))
+            k = tuple(sorted(o.items()))
+            if k not in longest or t > longest[k][0]:
+                longest[k] = (t, m)
+        panels += [(map_label(m), m) for _, m in longest.values()]
+    if not panels:
+        return None
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return plot_maps(panels, f"{scenario.title}: domains of attraction (outcome by initial offset)",
+                     out_dir / f"{scenario.name}_doa.png", pdf=True)

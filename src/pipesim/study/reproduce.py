@@ -5,7 +5,8 @@ Layout of ``out_dir``::
     report.md, report.html          claims table, open question, figures, run log
     runs.json                       status, horizon and wall time of every run
     <scenario>/<run id>/            results.csv, results.mat, manifest.json (Result.save)
-    <scenario>/sweeps/<run id>/     the domain-of-attraction runs
+    <scenario>/sweeps/<sweep id>/   each sweep of the scenario (pipesim.sweeps.engine: summary.csv,
+                                    manifest.json, members/), e.g. the domains of attraction
     <scenario>/validation/<id>/     the results of the scenario's validation steps (pipesim.study.steps)
     figures/<scenario>_<kind>.png   and .pdf
     videos/<scenario>.mp4           with videos=True (MuJoCo runs only)
@@ -22,11 +23,16 @@ interrupts is saved marked interrupted, ``runs.json`` lists what ran, and ``Keyb
 raised. Every output path is built from slugs and stays under ``out_dir``
 (:func:`pipesim.results.child_path`).
 
+A scenario's sweeps (``[[sweeps]]``: a sweep spec of :mod:`pipesim.sweeps`, e.g. the
+domains of attraction) run after its runs through :func:`pipesim.sweeps.run_sweep` on the same
+``workers`` / ``scheduler``; the claims read their ``summary.csv``.
+
 ``resume=True`` keeps every run folder whose manifest says the run finished (status ``ok``, or
 failed by the simulation itself: not interrupted, not stopped by the wall-time limit) with the same
 resolved description (``run_key``, :meth:`pipesim.runs.RunSpec.key`; a replay also needs its
 source kept) under the same step budget (``step_budget`` of its manifest: a run stopped by one
-budget is not the run another allows), loads it instead of running it, and runs the rest.
+budget is not the run another allows), loads it instead of running it, and runs the rest; a sweep
+keeps its finished members (the sweep engine's own resume).
 """
 
 from __future__ import annotations
@@ -156,12 +162,6 @@ def _jobs(loaded, paths, out: Path, wall_limit, resume: bool, step_budget: int) 
         for spec in sc.runs:
             jobs.append({"kind": "run", "scenario": name, "spec": spec, "out": paths[name, spec.id],
                          "wall_limit": wall_limit, "resume": resume, "step_budget": step_budget})
-        for sw in sc.sweeps:
-            for base, off, spec in sw.runs(sc):
-                jobs.append({"kind": "sweep", "scenario": name, "sweep": sw.id, "base": base, "offset": off,
-                             "spec": spec, "out": paths[name, "sweeps", spec.id],
-                             "wall_limit": None if wall_limit is None else wall_limit / 2.0, "resume": resume,
-                             "step_budget": step_budget // 2})
         for vspec in sc.validation:
             jobs.append({"kind": "step", "scenario": name, "sc": sc, "vspec": vspec, "out": out / name / "validation",
                          "wall_limit": wall_limit, "resume": resume, "step_budget": step_budget})
@@ -238,6 +238,31 @@ def _run_jobs(jobs: list[dict], done: dict, bar, workers: int, scheduler: str | 
             pending = [i for i in pending if i not in done]
 
 
+def _run_sweep(scen: str, sid: str, spec, out_dir: Path, workers: int, scheduler: str | None, resume: bool,
+               progress: bool):
+    """Run one sweep of a scenario into ``out_dir`` (its finished members kept with ``resume``);
+    ``(RunRecord, Sweep or None)``."""
+    import shutil
+
+    from pipesim.study.claims import Sweep
+    from pipesim.sweeps import read_summary, run_sweep
+
+    if out_dir.exists() and not resume:
+        shutil.rmtree(out_dir)        # --force: the sweep again from nothing
+    t0 = time.perf_counter()
+    try:
+        res = run_sweep(spec, out_dir, workers=workers, scheduler=scheduler, resume=True, progress=progress)
+    except PipesimError as exc:
+        return RunRecord(scen, f"sweep:{sid}", spec.title, "error", None, time.perf_counter() - t0,
+                         " ".join(str(exc).split())), None
+    counts = ", ".join(f"{k} {v}" for k, v in res.counts.items() if v)
+    status = "interrupted" if res.interrupted else "ok" if res.complete else "failed: incomplete"
+    rec = RunRecord(scen, f"sweep:{sid}", f"{spec.name}, {res.total} members", status, None,
+                    time.perf_counter() - t0, f"{res.done}/{res.total} members finished ({counts})")
+    rows = read_summary(out_dir / "summary.csv")
+    return rec, (Sweep(spec, rows, complete=res.complete) if rows else None)
+
+
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
               scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
               video_options: dict | None = None, resume: bool = False, step_budget: int | None = None,
@@ -305,12 +330,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         for spec in sc.runs:
             paths[name, spec.id] = child_path(out, name, spec.id, what="run id")
         for sw in sc.sweeps:
-            for _, _, spec in sw.runs(sc):
-                paths[name, "sweeps", spec.id] = child_path(out, name, "sweeps", spec.id, what="sweep run id")
+            paths[name, "sweeps", sw.id] = child_path(out, name, "sweeps", sw.id, what="sweep id")
         for vspec in sc.validation:
             child_path(out, name, "validation", vspec.id, what="validation step id")
-    total = sum(len(sc.runs) + sum(len(sw.runs(sc)) for sw in sc.sweeps) + len(sc.validation)
-                for sc in loaded.values())
+    # every sweep spec validated, with all its members, before anything runs
+    sweep_specs = {(name, sw.id): sw.load() for name, sc in loaded.items() for sw in sc.sweeps}
+    total = sum(len(sc.runs) + len(sc.validation) for sc in loaded.values())
     jobs = _jobs(loaded, paths, out, wall_limit, resume, step_budget)
     bar = _progress(total, progress)
     done: dict[int, tuple] = {}
@@ -326,7 +351,6 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     finally:
         bar.close()
     results: dict[str, dict] = {name: {} for name in loaded}
-    sweeps: dict[str, dict] = {name: {sw.id: [] for sw in sc.sweeps} for name, sc in loaded.items()}
     records: list[RunRecord] = []
     for i, job in enumerate(jobs):        # in the order of the scenarios, as one worker runs them
         res, recs = done[i]
@@ -334,19 +358,28 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         if job["kind"] == "run":
             if res is not None:
                 results[job["scenario"]][job["spec"].id] = res
-        elif job["kind"] == "sweep":
-            sweeps[job["scenario"]][job["sweep"]].append((job["base"], job["offset"], res))
         else:
             results[job["scenario"]].update(res)
+    sweeps: dict[str, dict] = {name: {} for name in loaded}
+    for (name, sid), spec in sweep_specs.items():
+        rec, grid = _run_sweep(name, sid, spec, paths[name, "sweeps", sid], workers, scheduler, resume, progress)
+        records.append(rec)
+        if grid is not None:
+            sweeps[name][sid] = grid
+        if rec.status == "interrupted":
+            (out / "runs.json").write_text(json.dumps([r.__dict__ for r in records], indent=2), encoding="utf-8")
+            raise KeyboardInterrupt
 
     figures: dict[str, dict] = {}
     from pipesim.study.figure_registry import figure_function
 
     for name, sc in loaded.items():
         figures[name] = {}
+        # a figure reads the scenario's runs by id and its sweeps as "sweep:ID"
+        available = {**results[name], **{f"sweep:{sid}": g for sid, g in sweeps[name].items()}}
         for kind in sc.figures:
             try:
-                figures[name][kind] = figure_function(kind)(sc, results[name], out / "figures")
+                figures[name][kind] = figure_function(kind)(sc, available, out / "figures")
             except Exception as exc:  # noqa: BLE001 - a figure that cannot be drawn is reported, not fatal
                 figures[name][kind] = None
                 records.append(RunRecord(name, f"figure:{kind}", "figure", "error", None, 0.0,

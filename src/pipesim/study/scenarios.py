@@ -9,6 +9,11 @@ applied after the scenario's ``[quick]``. The run keys are those of :class:`~pip
 earlier run whose recorded inputs ``u`` are replayed open loop) implies ``controller = "none"``.
 ``pipe`` may be a name, an inclination or a ``[defaults.pipe]`` / ``[runs.pipe]`` table.
 
+Each ``[[sweeps]]`` table names a sweep spec of :mod:`pipesim.sweeps` that the study runs (keys
+``id``, ``spec``: a shipped spec or a TOML file, ``num``: at most that many values per grid axis,
+``quick = { num = N }``; :class:`SweepSpec`); the domains of attraction (Figs. 13-14) are such
+sweeps, and the claims read their summaries as ``"scenario/sweep:ID"``.
+
 An optional array ``[[validation]]`` lists computations that are not one run (e.g. the steered
 comparison of the plants; keys ``id``, ``step``, ``base``, ``t_end``, ``quick``;
 :class:`ValidationSpec` and :mod:`pipesim.study.steps`). ``pipesim reproduce`` runs and records
@@ -44,7 +49,7 @@ _ID_RE = ID_RE
 
 _SCENARIO_KEYS = ("name", "title", "description", "paper_figures", "defaults", "quick", "outputs", "runs", "sweeps",
                   "validation")
-_SWEEP_KEYS = ("id", "bases", "axis", "offsets", "t_end", "tolerance", "quick")
+_SWEEP_KEYS = ("id", "spec", "num", "quick")
 _OUTPUT_KEYS = ("figures", "video_run")
 _VALIDATION_KEYS = ("id", "step", "base", "t_end", "quick")
 
@@ -203,7 +208,7 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
     vrun = outputs.get("video_run", runs[0].id)
     if not isinstance(vrun, str) or vrun not in seen:
         raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id, got {vrun!r}")
-    sweeps = _parse_sweeps(name, data.get("sweeps", []), {r.id: r for r in runs}, quick)
+    sweeps = _parse_sweeps(name, data.get("sweeps", []), source, quick)
     validation = _parse_validation(name, data.get("validation", []), {r.id: r for r in runs}, quick)
     return Scenario(name=name, title=data.get("title", name), description=data.get("description", ""),
                     paper_figures=tuple(figs), runs=tuple(runs), figures=tuple(ofigs), video_run=vrun,
@@ -212,36 +217,25 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """Initial-error sweep (domain of attraction, Figs. 13-14).
-
-    Each base run is repeated from ``x0 = reference(0) + offset`` on ``phi`` or ``alpha``
-    (``axis``) for every offset [rad], over ``t_end`` [s]; a run *converges* when it finishes and
-    ``|e|`` on that axis at ``t_end`` is below ``tolerance`` [rad].
-    """
+    """A sweep the study runs (domains of attraction, Figs. 13-14): a sweep spec of
+    :mod:`pipesim.sweeps` (``spec``: a shipped spec's name or a TOML file, relative to the scenario
+    file), its grid axes capped at ``num`` values (None: the spec's own; ``quick`` caps it again
+    and the spec's quick form applies). The spec is read by :meth:`load` when the study runs it,
+    not with the scenario (its base may name a run of this very scenario)."""
 
     id: str
-    bases: tuple[str, ...]
-    axis: str
-    offsets: tuple[float, ...]
-    t_end: float
-    tolerance: float
+    spec: str
+    num: int | None
+    quick: bool = False
 
-    def runs(self, scenario: "Scenario") -> list[tuple[str, float, RunSpec]]:
-        """``(base id, offset, RunSpec)`` for every base and offset; ids ``<sweep>_<base>_<k>``."""
-        from pipesim.references import make_reference
+    def load(self):
+        """The :class:`pipesim.sweeps.SweepSpec` of this sweep (validated with all its members)."""
+        from pipesim.sweeps import load_sweep
 
-        out = []
-        for b in self.bases:
-            base = scenario.run(b)
-            r0 = make_reference(base.reference).sample(0.0)
-            x0 = [float(r0[0]), float(r0[1]), float(r0[3]), float(r0[4])]
-            for k, off in enumerate(self.offsets):
-                x = list(x0)
-                x[0 if self.axis == "phi" else 2] += off
-                spec = base.replace(id=f"{self.id}_{b}_{k}", label=f"{base.label}, offset {off:g} rad",
-                                    x0=tuple(x), t_end=self.t_end, tags=base.tags + ("sweep",))
-                out.append((b, off, spec))
-        return out
+        try:
+            return load_sweep(self.spec, quick=self.quick, scenario_run=scenario_run_keys, max_num=self.num)
+        except ConfigError as exc:
+            raise ConfigError(f"sweep {self.id!r}: {exc}") from None
 
 
 def _id_tables(name: str, raw, array: str, label: str, keys: tuple[str, ...], quick_keys: tuple[str, ...],
@@ -273,28 +267,26 @@ def _id_tables(name: str, raw, array: str, label: str, keys: tuple[str, ...], qu
         yield tid, t
 
 
-def _parse_sweeps(name: str, raw, runs: Mapping[str, RunSpec], quick: bool) -> tuple[SweepSpec, ...]:
+def _parse_sweeps(name: str, raw, source: str, quick: bool) -> tuple[SweepSpec, ...]:
+    from pipesim.sweeps import builtin_sweeps
+
     out = []
-    for sid, sw in _id_tables(name, raw, "sweeps", "sweep", _SWEEP_KEYS, ("offsets", "t_end", "tolerance"), quick):
-        bases = sw.get("bases")
-        if not isinstance(bases, list) or not bases or not all(isinstance(b, str) for b in bases):
-            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'bases' must be a non-empty list of run ids, "
-                              f"got {bases!r}")
-        for b in bases:
-            if b not in runs:
-                raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'bases' names unknown run {b!r}")
-        axis = sw.get("axis")
-        if axis not in ("phi", "alpha"):
-            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'axis' must be 'phi' or 'alpha', got {axis!r}")
-        offs = sw.get("offsets")
-        if not isinstance(offs, list) or not offs or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in offs):
-            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'offsets' must be a non-empty list of "
-                              f"numbers [rad], got {offs!r}")
-        t_end = _check_number(name, sid, "t_end", sw.get("t_end"), positive=True)
-        tol = _check_number(name, sid, "tolerance", sw.get("tolerance"), positive=True)
-        out.append(SweepSpec(id=sid, bases=tuple(bases), axis=axis, offsets=tuple(float(v) for v in sorted(offs)),
-                             t_end=t_end, tolerance=tol))
+    for sid, sw in _id_tables(name, raw, "sweeps", "sweep", _SWEEP_KEYS, ("num",), quick):
+        spec = sw.get("spec")
+        if not isinstance(spec, str) or not spec:
+            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'spec' must be a shipped sweep spec "
+                              f"({', '.join(builtin_sweeps())}) or a TOML file, got {spec!r}")
+        if spec not in builtin_sweeps():
+            path = Path(spec) if Path(spec).is_absolute() or source.startswith("built-in") else Path(source).parent / spec
+            if not path.is_file():
+                raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'spec' must be a shipped sweep spec "
+                                  f"({', '.join(builtin_sweeps())}) or a TOML file, got {spec!r} (no such file)")
+            spec = str(path)
+        num = sw.get("num")
+        if num is not None and (isinstance(num, bool) or not isinstance(num, int) or num < 1):
+            raise ConfigError(f"scenario {name!r}, sweep {sid!r}: key 'num' must be an integer >= 1 (values per grid "
+                              f"axis), got {num!r}")
+        out.append(SweepSpec(id=sid, spec=spec, num=num, quick=quick))
     return tuple(out)
 
 

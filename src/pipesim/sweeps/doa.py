@@ -21,7 +21,8 @@ import numpy as np
 
 from pipesim.sweeps.metrics import OUTCOMES
 
-__all__ = ["is_doa", "doa_maps", "doa_extents", "horizon_agreement", "draw_doa", "PAPER_EXTENTS"]
+__all__ = ["is_doa", "doa_maps", "doa_extents", "horizon_agreement", "draw_doa", "plot_maps", "map_label",
+           "PAPER_EXTENTS"]
 
 #: The paper's domains of attraction [rad] (Figs. 13-14): LQR ~1 rad in alpha, 15 rad in phi;
 #: SMC the whole workspace (inf).
@@ -104,8 +105,11 @@ def _paper(label: str) -> str:
     return ""
 
 
-def draw_doa(spec, summary: str | Path, out_dir: str | Path) -> Path:
-    """``doa.png`` and ``doa_extent.csv`` into ``out_dir`` from the sweep's ``summary.csv``."""
+def plot_maps(maps: list[tuple[str, dict[str, Any]]], title: str, path: str | Path, cols: int = 3,
+              pdf: bool = False) -> Path:
+    """Heat maps ``[(label, map)]`` (maps of :func:`doa_maps`) coloured by outcome, one panel each,
+    the measured extents (:func:`doa_extents`) and the paper's in each title, one legend; PNG at
+    ``path`` (and a PDF beside it with ``pdf``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -113,36 +117,53 @@ def draw_doa(spec, summary: str | Path, out_dir: str | Path) -> Path:
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    from pipesim.sweeps.engine import read_summary
-
-    out_dir = Path(out_dir)
-    maps = doa_maps(spec, read_summary(summary))
     n = len(maps)
-    cols = min(3, n)
+    cols = min(cols, n)
     nrows = math.ceil(n / cols)
-    fig, axs = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.6 * nrows), squeeze=False)
+    fig, axs = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.6 * nrows + 0.6), squeeze=False)
     cmap = ListedColormap([_COLOURS[o] for o in OUTCOMES])
-    ext_rows = []
     fmt = lambda v: "all" if math.isinf(v) else f"{v:.3g}"  # noqa: E731
-    for ax, m in zip(axs.flat, maps.values()):
+    for ax, (label, m) in zip(axs.flat, maps):
         code = np.vectorize(lambda o: OUTCOMES.index(o) if o in OUTCOMES else np.nan, otypes=[float])(m["outcome"])
         ax.pcolormesh(m["phi"], m["alpha"], code, cmap=cmap, vmin=-0.5, vmax=len(OUTCOMES) - 0.5, shading="nearest")
-        label = ", ".join(f"{v}" if k == "variant" else f"{k} {v}" for k, v in m["others"].items())
         pe, ae = doa_extents(m)
-        ext_rows.append({**m["others"], "phi_extent": pe, "alpha_extent": ae, "paper": _paper(label)})
         ax.set_title(f"{label}\nmeasured: phi {fmt(pe)}, alpha {fmt(ae)} rad\n{_paper(label)}", fontsize=8)
         ax.set_xlabel("initial phi offset [rad]")
         ax.set_ylabel("initial alpha offset [rad]")
     for ax in list(axs.flat)[n:]:
         ax.axis("off")
-    present = sorted({o for m in maps.values() for o in m["outcome"].ravel() if o}, key=OUTCOMES.index)
+    present = sorted({o for _, m in maps for o in m["outcome"].ravel() if o}, key=OUTCOMES.index)
     fig.legend(handles=[Patch(color=_COLOURS[o], label=o) for o in present], loc="lower center", ncol=len(present),
                fontsize=8)
-    fig.suptitle(f"{spec.title}: outcome by initial offset", fontsize=10)
-    fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    path = out_dir / "doa.png"
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.6 / (3.6 * nrows + 0.6), 1, 0.97))
+    path = Path(path)
     fig.savefig(path, dpi=110)
+    if pdf:
+        fig.savefig(path.with_suffix(".pdf"))
     plt.close(fig)
+    return path
+
+
+def map_label(m: dict[str, Any]) -> str:
+    """``"smc_corrected, t_end 3.5 s"``: a map's other axes."""
+    return ", ".join(f"{v}" if k == "variant" else f"{k} {v} s" if k == "t_end" else f"{k} {v}"
+                     for k, v in m["others"].items())
+
+
+def draw_doa(spec, summary: str | Path, out_dir: str | Path) -> Path:
+    """``doa.png`` and ``doa_extent.csv`` into ``out_dir`` from the sweep's ``summary.csv`` (and
+    ``doa_horizon.csv`` with a ``t_end`` axis of a horizon and its double)."""
+    from pipesim.sweeps.engine import read_summary
+
+    out_dir = Path(out_dir)
+    maps = doa_maps(spec, read_summary(summary))
+    ext_rows = []
+    for m in maps.values():
+        pe, ae = doa_extents(m)
+        ext_rows.append({**m["others"], "phi_extent": pe, "alpha_extent": ae, "paper": _paper(map_label(m))})
+    path = plot_maps([(map_label(m), m) for m in maps.values()], f"{spec.title}: outcome by initial offset",
+                     out_dir / "doa.png")
     with open(out_dir / "doa_extent.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=list(ext_rows[0]), lineterminator="\n")
         w.writeheader()
