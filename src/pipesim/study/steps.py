@@ -40,7 +40,6 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from pipesim.controllers.base import Controller
 from pipesim.errors import ConfigError
 
 __all__ = ["StepKind", "STEPS", "STEP_NAMES", "run_step", "steered_comparison", "inverse_dynamics"]
@@ -83,48 +82,13 @@ def _params(base):
     return build_params(base)
 
 
-class ProfileSteering(Controller):
-    """Controller of the steered comparison: ``T_m`` the open-loop profile, ``T_s`` the steering law.
-
-    ``torque_model`` (the corrected model) sets the profile's holding torque; ``steering_model``
-    supplies ``m_alpha``, ``h_alpha`` of the steering law. The reference sample is ignored.
-    """
-
-    name = "profile_steering"
-
-    def __init__(self, torque_model, steering_model):
-        import functools
-
-        from pipesim.controllers.steering import SteeringHold
-        from pipesim.study.validation import profile_motor_torque
-
-        self._torque_model = torque_model
-        self._steer = SteeringHold(steering_model, motor_torque=functools.partial(profile_motor_torque, torque_model))
-
-    def call_scalar(self, t, x, r) -> tuple[float, float]:
-        from pipesim.study.validation import alpha_sample, profile_alpha_ref
-
-        u = self._steer.call_scalar(t, x, alpha_sample(profile_alpha_ref(t)))
-        return float(u[0]), float(u[1])
-
-    def __call__(self, t, x, r) -> np.ndarray:
-        return np.array(self.call_scalar(t, np.asarray(x, dtype=float), r))
-
-    def reset(self) -> None:
-        """No internal state."""
-
-    def describe(self) -> dict:
-        return {"controller": self.name, "torque_profile": "profile_motor_torque (corrected model's hold)",
-                "steering": f"SteeringHold on the {self._steer.model.name} model, omega {self._steer.omega:g} rad/s"}
-
-
 def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, step_budget: int | None = None,
                        metadata: Mapping | None = None) -> dict[str, object]:
     """Parts ``mujoco``, ``paper``, ``corrected`` (see module docstring); ``base`` gives params, pipe, gravity, dt."""
     from pipesim.dynamics import make_model
     from pipesim.plants import make_plant
     from pipesim.simulate import simulate
-    from pipesim.study.validation import profile_alpha_ref
+    from pipesim.study.validation import ProfileAlphaReference, profile_alpha_ref, profile_steering
 
     params = _params(base)
     cm = make_model("corrected", params, pipe=base.pipe, gravity=base.gravity)
@@ -139,7 +103,8 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, s
                                control_dt=base.control_dt)
             steering_model = plant.model
         meta = dict(metadata or {}, part=part)
-        out[part] = simulate(plant, ProfileSteering(cm, steering_model), None, t_end=t_end, wall_limit=wall_limit,
+        out[part] = simulate(plant, profile_steering(cm, steering_model), ProfileAlphaReference(), t_end=t_end,
+                             wall_limit=wall_limit,
                              step_budget=step_budget, x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
     return out
 

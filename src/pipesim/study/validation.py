@@ -25,17 +25,19 @@ from typing import Callable
 
 import numpy as np
 
-from pipesim.controllers.steering import SteeringHold
+from pipesim.controllers.steering import DEFAULT_STEERING_OMEGA, SteeringHold
 from pipesim.loads.laws import Eq60Drag
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.params import RobotParams, with_overrides
 from pipesim.pipe import Pipe
+from pipesim.references import Reference
 from pipesim.plants.analytic import AnalyticPlant
 from pipesim.plants.mujoco_plant import MujocoPlant
 
 __all__ = [
     "alpha_sample", "kinematic_ratio", "rolling_resistance", "dynamics_comparison", "rest_normal_forces",
     "drag_torque_check", "open_loop_sensitivity", "profile_alpha_ref", "profile_motor_torque",
+    "ProfileAlphaReference", "profile_steering",
 ]
 
 
@@ -112,6 +114,53 @@ def profile_alpha_ref(t: float, a0: float = 0.3, a1: float = 0.6, t0: float = 0.
     """Smooth step of ``alpha`` from ``a0`` to ``a1`` between ``t0`` and ``t1`` [rad]."""
     tau = min(max((t - t0) / (t1 - t0), 0.0), 1.0)
     return a0 + (a1 - a0) * tau * tau * (3.0 - 2.0 * tau)
+
+
+class ProfileAlphaReference(Reference):
+    """:func:`profile_alpha_ref` as a reference: ``alpha_d`` and its derivatives, ``phi`` entries zero.
+
+    What the steering hold (:class:`~pipesim.controllers.steering.SteeringHold`) of the steered
+    comparison tracks; arguments as :func:`profile_alpha_ref` [rad, s].
+    """
+
+    name = "profile_alpha_step"
+
+    def __init__(self, a0: float = 0.3, a1: float = 0.6, t0: float = 0.5, t1: float = 1.5):
+        self.a0, self.a1, self.t0, self.t1 = float(a0), float(a1), float(t0), float(t1)
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        span, da = self.t1 - self.t0, self.a1 - self.a0
+        tau = np.clip((t - self.t0) / span, 0.0, 1.0)
+        inside = (t > self.t0) & (t < self.t1)
+        out = np.zeros(t.shape + (6,))
+        out[..., 3] = self.a0 + da * tau * tau * (3.0 - 2.0 * tau)      # as profile_alpha_ref
+        out[..., 4] = np.where(inside, da * 6.0 * tau * (1.0 - tau) / span, 0.0)
+        out[..., 5] = np.where(inside, da * (6.0 - 12.0 * tau) / span**2, 0.0)
+        return out
+
+    def sample_scalar(self, t: float) -> tuple[float, ...]:
+        """One sample as a tuple (the loop's fast path); ``alpha_d`` by :func:`profile_alpha_ref` itself."""
+        out = self.sample(float(t)).tolist()
+        out[3] = profile_alpha_ref(float(t), self.a0, self.a1, self.t0, self.t1)
+        return tuple(out)
+
+    def describe(self) -> dict:
+        return {"name": self.name, "alpha": f"smooth step {self.a0:g} -> {self.a1:g} rad over "
+                                           f"[{self.t0:g}, {self.t1:g}] s", "phi": "unused (zero)"}
+
+
+def profile_steering(torque_model: CorrectedModel, steering_model, *,
+                     omega: float = DEFAULT_STEERING_OMEGA) -> SteeringHold:
+    """The steered comparison's controller: the ``steer`` controller with ``T_m`` the open-loop profile.
+
+    ``T_m`` = :func:`profile_motor_torque` of ``torque_model`` (the corrected model's holding
+    torque); ``T_s`` the steering law on ``steering_model``'s ``m_alpha``, ``h_alpha``, tracking
+    :class:`ProfileAlphaReference`'s ``alpha_d`` (pass that reference to the loop).
+    """
+    motor = functools.partial(profile_motor_torque, torque_model)
+    motor.source = "profile_motor_torque (corrected model's holding torque + steps)"
+    return SteeringHold(steering_model, omega=omega, motor_torque=motor)
 
 
 def profile_motor_torque(model: CorrectedModel, t: float) -> float:
