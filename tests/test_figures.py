@@ -121,3 +121,24 @@ def test_helix_3d_panel_takes_half_the_figure(tmp_path, caught):
     w, h = fig.get_size_inches()
     assert pos.width * w > 4.0 and pos.height * h > 4.0, (pos, w, h)    # was 2.9 in x 2.3 in
     assert all(ax.get_ylabel() for ax in fig.axes)
+
+
+def test_custom_runs_that_differ_in_a_parameter_get_their_own_colour_and_label(tmp_path, caught):
+    sc = scenario_from_mapping({
+        "name": "mine", "title": "Payload study",
+        "defaults": {"params": "table1", "t_end": 0.3},
+        "runs": [{"id": "light", "controller": "smc"},
+                 {"id": "heavy", "controller": "smc", "set": {"rotor_mass": 3.0}},
+                 {"id": "named", "controller": "smc", "label": "my own label"}],
+        "outputs": {"figures": ["states"]},
+    })
+    png = figures.fig_states(sc, _results(sc), tmp_path)
+    assert png is not None
+    fig = caught["mine_states"]
+    runs = [ln for ln in fig.axes[0].get_lines() if ln.get_label() != "reference"]
+    labels = [ln.get_label() for ln in runs]
+    base = figures._auto_labels(sc)
+    assert labels == [base["light"], base["heavy"], "my own label"]
+    assert "rotor_mass = 3" in labels[1] and "rotor_mass = 3" not in labels[0] and "rotor_mass" in labels[0]
+    looks = {(ln.get_color(), ln.get_linestyle()) for ln in runs}
+    assert len(looks) == 3                                  # three runs, three looks

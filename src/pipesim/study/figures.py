@@ -71,8 +71,75 @@ def _group(spec) -> str:
     return {"mujoco": "mujoco"}.get(spec.plant, spec.model if spec.plant == "analytic" else "runs")
 
 
-def _label(spec, res) -> str:
-    lab = spec.label
+#: Colours for runs that the controller table would draw alike (a study of one's own).
+_CYCLE = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
+          "tab:cyan", "tab:gray")
+#: Run keys that say which controller runs on which plant (shown as the run's short description).
+_WHO = ("controller", "controller_model", "plant", "model")
+
+
+def _colors(scenario) -> dict[str, str]:
+    """Colour of each run: one per controller kind (:func:`_color`), except where two runs of one
+    plant group would be drawn alike (same colour and line style): those get colours of their own."""
+    out = {s.id: _color(s.id) for s in scenario.runs}
+    groups: dict[str, list] = {}
+    for s in scenario.runs:
+        groups.setdefault(_group(s), []).append(s)
+    for items in groups.values():
+        seen: dict[tuple, str] = {}
+        clash = []
+        for s in items:
+            look = (out[s.id], _linestyle(s))
+            if look in seen:
+                clash.append(s)
+            else:
+                seen[look] = s.id
+        used = {out[s.id] for s in items if s not in clash}
+        free = [c for c in _CYCLE if c not in used] or list(_CYCLE)
+        for k, s in enumerate(clash):
+            out[s.id] = free[k % len(free)]
+    return out
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    text = str(v)
+    return text if len(text) <= 30 else text[:27] + "..."
+
+
+def _auto_labels(scenario) -> dict[str, str]:
+    """Legend label of each run: its own ``label``; where it has none (the id), the id and what
+    differs between the scenario's runs: controller and plant, the parameters ``set`` changes (their
+    resolved values in every run), any other run key."""
+    from pipesim.study.scenarios import build_params
+
+    runs = [s for s in scenario.runs if not s.inputs_from]
+    dicts = {s.id: s.as_dict() for s in runs}
+    keys = [k for k in (dicts[runs[0].id] if runs else {}) if k not in ("id", "label", "tags")]
+    differ = [k for k in keys if len({repr(d[k]) for d in dicts.values()}) > 1]
+    set_keys = sorted({k for s in runs for k in (s.set or {})}) if "set" in differ else []
+    params = {}
+    out = {}
+    for s in scenario.runs:
+        if s.label and s.label != s.id:
+            out[s.id] = s.label
+            continue
+        parts = []
+        if s in runs:
+            if any(k in differ for k in _WHO):
+                parts.append(s.short())
+            for k in set_keys:
+                if s.id not in params:
+                    params[s.id] = build_params(s)
+                parts.append(f"{k} = {_fmt(getattr(params[s.id], k, None))}")
+            parts += [f"{k} = {_fmt(dicts[s.id][k])}" for k in differ if k not in _WHO and k != "set"]
+        out[s.id] = f"{s.id}: {', '.join(parts)}" if parts else s.id
+    return out
+
+
+def _label(spec, res, labels: dict | None = None) -> str:
+    lab = (labels or {}).get(spec.id) or spec.label or spec.id
     if res is not None and not res.ok:
         lab += f" (failed at t = {res.failure_time:.3g} s)"
     return lab
@@ -158,6 +225,7 @@ def _series_figure(scenario, results, out_dir, stem, title, rows, *, log=False, 
         if not groups:
             return None
         fig, axes = _grid(len(rows), len(groups))
+        colors, labels = _colors(scenario), _auto_labels(scenario)
         for j, (g, items) in enumerate(groups):
             for i, (ylabel, fn, ref_fn) in enumerate(rows):
                 ax = axes[i, j]
@@ -172,8 +240,8 @@ def _series_figure(scenario, results, out_dir, stem, title, rows, *, log=False, 
                     if log:
                         y = np.abs(y)
                         y = np.where(y > 0, y, np.nan)
-                    ax.plot(res.t, y, color=_color(spec.id), linestyle=_linestyle(spec),
-                            linewidth=max(0.9, 2.6 - 0.45 * k), label=_label(spec, res))
+                    ax.plot(res.t, y, color=colors[spec.id], linestyle=_linestyle(spec),
+                            linewidth=max(0.9, 2.6 - 0.45 * k), label=_label(spec, res, labels))
                     if res.ok:
                         span.append(y)
                 if not span:
@@ -269,6 +337,7 @@ def fig_helix(scenario, results, out_dir):
         if not groups:
             return None
         n = len(groups)
+        colors, labels = _colors(scenario), _auto_labels(scenario)
         fig = plt.figure(figsize=(13.0, max(6.5, 2.4 * n + 1.0)), layout="constrained")
         gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.0])
         ax3 = fig.add_subplot(gs[:, 0], projection="3d")
@@ -281,8 +350,8 @@ def fig_helix(scenario, results, out_dir):
             for spec, res in items:
                 if spec.controller == "smc" and res.ok:
                     xs, ys, zs, _ = analysis.wheel_wall_path(res.x[:, 0], res.channels["z"], R)
-                    ax3.plot(xs, ys, zs, color=_color(spec.id), linestyle=_GROUP_LINESTYLE.get(g, "-"),
-                             linewidth=1.4, alpha=0.9, label=f"{spec.label}")
+                    ax3.plot(xs, ys, zs, color=colors[spec.id], linestyle=_GROUP_LINESTYLE.get(g, "-"),
+                             linewidth=1.4, alpha=0.9, label=_label(spec, None, labels))
                     z_all.append(np.asarray(zs, dtype=float))
                     break
         zc = np.concatenate(z_all)
@@ -307,8 +376,8 @@ def fig_helix(scenario, results, out_dir):
             _, zr = analysis.reference_axial(r.ref, r.t, R)
             ax.plot(R * r.ref[:, 0], zr, **_REF_STYLE)
             for spec, res in items:
-                ax.plot(R * res.x[:, 0], res.channels["z"], color=_color(spec.id), linestyle=_linestyle(spec),
-                        label=_label(spec, res))
+                ax.plot(R * res.x[:, 0], res.channels["z"], color=colors[spec.id], linestyle=_linestyle(spec),
+                        label=_label(spec, res, labels))
             ax.set_xlabel("arc on the wall R phi [m]")
             ax.set_ylabel("axial position z [m]")
             ax.set_title(f"unrolled wall, {_GROUP_TITLE.get(g, g)} (Fig. 15)")
