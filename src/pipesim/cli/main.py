@@ -175,6 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     from pipesim.cli import view as cli_view
 
     cli_view.register(sub)
+    from pipesim.cli import robustness as cli_robustness
+
+    cli_robustness.register(sub)
     return parser
 
 

@@ -38,6 +38,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from pipesim.study import analysis
+from pipesim.study.sensitivity import Sensitivity, dependence, dependence_text
 
 __all__ = ["ClaimRow", "Claim", "Show", "Study", "Sweep", "evaluate_claims", "evaluate_claim", "CLAIMS",
            "open_question_rows", "COLUMNS", "REPRODUCED", "NOT_REPRODUCED", "NOT_CHECKABLE"]
@@ -137,6 +138,9 @@ class Claim:
     ``judged`` (tuples of Results / Sweeps in the order of ``judged``); None: not checkable.
     ``unavailable``: why the claim cannot be judged when the runs it needs are not usable.
     ``window`` [s]: the span of each judged run the criterion reads (None: the whole run).
+    ``sensitivity``: the criterion on one member per controller of the committed one-at-a-time
+    sweeps of the values the paper does not give (:mod:`pipesim.study.sensitivity`): the row's
+    ``depends`` says where over their plausible ranges the verdict flips.
     """
 
     key: str
@@ -150,6 +154,7 @@ class Claim:
     use: str = "all"
     judge_on: str = "finished"
     window: float | None = None
+    sensitivity: Sensitivity | None = None
 
     def __post_init__(self):
         if self.use not in ("all", "any"):
@@ -171,6 +176,7 @@ class ClaimRow:
     values: tuple[str, str, str]
     verdict: str
     why: str
+    depends: str = ""
 
 
 # ---- the one evaluator -----------------------------------------------------------------------------
@@ -226,8 +232,24 @@ def _unusable(ref: str, obj, judge_on: str) -> str:
     return ""
 
 
+def _depends(claim: Claim) -> str:
+    """What the verdict depends on, from the committed one-at-a-time sweeps ('' for a claim without)."""
+    if claim.sensitivity is None:
+        return ""
+    return f"{claim.sensitivity.scenario}, {claim.sensitivity.label}: {dependence_text(dependence(claim.sensitivity))}"
+
+
 def evaluate_claim(claim: Claim, study: Study) -> ClaimRow:
     """The row of ``claim`` on ``study`` (see module docstring)."""
+    row = _evaluate(claim, study)
+    if claim.sensitivity is not None:
+        from dataclasses import replace
+
+        row = replace(row, depends=_depends(claim))
+    return row
+
+
+def _evaluate(claim: Claim, study: Study) -> ClaimRow:
     values = tuple(_column(c, study) for c in claim.columns)
     usable, left_out = [], []
     for group in claim.judged:
@@ -837,6 +859,32 @@ def _crit_bypass(groups, s):
         f"criterion: the fixed pitch hits one or more deposits, both planned runs keep half the planned clearance "
         f"and reach the goal; {where}.")
 
+# ---- the claims' criteria on the committed one-at-a-time sweeps (one row per controller) ----------
+
+def _cell(m, variant: str, col: str) -> float:
+    """A summary cell of a finished member (NaN if it did not finish)."""
+    r = m[variant]
+    return float(r[col]) if r["status"] == "ok" else math.nan
+
+
+def _sens_ratio(m) -> float:
+    return _cell(m, "smc", "phi_err_rms") / _cell(m, "fl", "phi_err_rms")
+
+
+def _sens_fl_error(m) -> float:
+    r = m["fl"]
+    return math.inf if r["status"] != "ok" else max(float(r["phi_err_max"]), float(r["alpha_err_max"]))
+
+
+def _sens_smc_accuracy(m) -> float:
+    return max(_cell(m, "smc", "phi_err_rms"), _cell(m, "smc", "alpha_err_rms"))
+
+
+_SENS_RATIO = Sensitivity(_sens_ratio, lambda v: 0.05 <= v <= 0.2, "RMS phi error SMC/FL [-]", (0.05, 0.2))
+_SENS_FL = Sensitivity(_sens_fl_error, lambda v: v > 0.1, "FL max |e| [rad] (inf: the run stops)", (0.1, None))
+_SENS_SMC = Sensitivity(_sens_smc_accuracy, lambda v: v < 0.05, "SMC's larger RMS error, phi or alpha [rad]",
+                        (None, 0.05))
+
 _SMC = ("smc_paper", "smc_corrected", "smc_mujoco")
 _T2 = "K1 = [2.2618, 0.0180, -10.6091, 0.0063], K2 = [3.0803, 0.0184, 0.7177, 0.0887]"
 
@@ -848,7 +896,8 @@ CLAIMS: tuple[Claim, ...] = (
            _one(_m, ["smc_mujoco"], _acc_text) + _one(_a, ["smc_corrected"], _acc_text,
                                                        tag="ADAMS study (Table 3, Eq. 60 drag)")),
           judged=((_m("smc_corrected"),), (_m("smc_mujoco"),), (_a("smc_corrected"),)), use="any",
-          criterion=_crit_smc_accuracy, unavailable="the SMC runs on the corrected model and MuJoCo did not finish"),
+          criterion=_crit_smc_accuracy, unavailable="the SMC runs on the corrected model and MuJoCo did not finish",
+          sensitivity=_SENS_SMC),
     Claim("smc_inputs", "SMC needs inputs near 2 N m", "text on Figs. 9-10", "about 2 N m",
           tuple(_one(_m, [rid], _inputs_text) for rid in _SMC),
           judged=tuple((_m(rid),) for rid in _SMC), use="any", criterion=_crit_smc_inputs,
@@ -908,14 +957,15 @@ CLAIMS: tuple[Claim, ...] = (
            (Show("", (_a("smc_corrected"), _a("fl_corrected")), _ratio_text, whole=True),
             Show("with paper internal models", (_a("smc_paper"), _a("fl_paper")), _ratio_text, whole=True))),
           judged=((_a("smc_corrected"), _a("fl_corrected")),), criterion=_crit_adams_ratio,
-          unavailable="the MuJoCo SMC or FL run with corrected internal models did not finish"),
+          unavailable="the MuJoCo SMC or FL run with corrected internal models did not finish",
+          sensitivity=_SENS_RATIO),
     Claim("fl_fails", "FL fails in the presence of the drag, SMC handles it", "control design section",
           "fails (no number)",
           (_one(_a, ["fl_analytic_paper"], _max_err_text), _one(_a, ["fl_analytic_corrected"], _max_err_text),
            _one(_a, ["fl_corrected"], _max_err_text) + _one(_a, ["fl_paper"], _max_err_text,
                                                            tag="paper internal model")),
           judged=((_a("fl_corrected"),),), judge_on="present", criterion=_crit_fl_fails,
-          unavailable="the MuJoCo FL run did not run"),
+          unavailable="the MuJoCo FL run did not run", sensitivity=_SENS_FL),
     Claim("model_vs_adams", "the model (Eqs. 14-16) is verified against ADAMS [32]", "text after Fig. 6",
           NOT_RECOVERABLE + " (verified, no number)",
           (_model_vs_adams_col("paper"), _model_vs_adams_col("corrected"),

@@ -1,0 +1,116 @@
+"""``pipesim robustness DIR [DIR ...]``: figures and tables of finished sweeps, from their summaries
+only (no simulation).
+
+* A Monte Carlo sweep (random axes, e.g. ``montecarlo_adams``): success rates per controller with
+  95 % intervals, error and input distributions, rank sensitivity of each output to each input
+  (:mod:`pipesim.sweeps.robustness`), written to ``--out`` (default ``DIR/robustness``).
+* One-at-a-time sweeps ``sensitivity_NAME`` (one chosen value varied): for each claim that reads
+  them, its verdict at every value and where it flips, one figure per claim, and the controllers'
+  RMS phi error against each value (:mod:`pipesim.study.sensitivity`), written to ``--out``
+  (default: the folder holding the first such sweep).
+
+A ``DIR`` is a sweep folder (with ``summary.csv``) or a summary CSV file; a folder that holds the
+``sensitivity_NAME`` sweeps as subfolders or CSVs is read whole. Exit status: 0 ok; 2 a folder
+without a readable summary, one line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pipesim.errors import ConfigError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    """Add ``robustness`` to an argparse subparsers object (``func`` set)."""
+    p = sub.add_parser("robustness", help="figures and tables of finished Monte Carlo / one-at-a-time sweeps "
+                                          "(success rates, sensitivity, where the verdicts flip)")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="sweep folders or summary CSVs")
+    p.add_argument("--out", default=None, help="output folder (default: DIR/robustness for a Monte Carlo sweep, "
+                                               "the sweeps' folder for one-at-a-time sweeps)")
+    p.set_defaults(func=_cmd)
+
+
+def _spec(path: Path) -> dict:
+    """The sweep's spec.toml beside its summary ({} if none)."""
+    spec = path / "spec.toml" if path.is_dir() else path.parent / "spec.toml"
+    if spec.is_file():
+        import tomllib
+
+        try:
+            return tomllib.loads(spec.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, OSError):
+            pass
+    return {}
+
+
+def _title(path: Path) -> str:
+    return str(_spec(path).get("name", path.stem if path.is_file() else path.name))
+
+
+def _random(path: Path, table) -> bool:
+    """A Monte Carlo sweep: its spec has random axes (without a spec: the summary looks like one)."""
+    from pipesim.sweeps.robustness import is_montecarlo
+
+    spec = _spec(path)
+    if spec:
+        return any(isinstance(a, dict) and "dist" in a for a in spec.get("axes", []))
+    return is_montecarlo(table)
+
+
+def _sensitivity_name(path: Path) -> str | None:
+    from pipesim.study.sensitivity import SENSITIVITY_SWEEPS
+
+    name = _title(path)
+    return name if name in SENSITIVITY_SWEEPS else None
+
+
+def _cmd(args) -> int:
+    from pipesim.study.sensitivity import (SENSITIVITY_SWEEPS, draw_claim_sensitivity, draw_lqr_vs_smc, dependence,
+                                           dependence_text)
+    from pipesim.sweeps.robustness import draw_montecarlo, is_one_at_a_time, read_table, success_stats
+
+    oat: dict[str, object] = {}
+    oat_home: Path | None = None
+    for d in args.dirs:
+        path = Path(d)
+        if path.is_dir() and not (path / "summary.csv").is_file():
+            subs = [path / n for n in SENSITIVITY_SWEEPS if (path / n / "summary.csv").is_file()
+                    or (path / f"{n}.csv").is_file()]
+            if not subs:
+                raise ConfigError(f"DIR must be a sweep folder (with summary.csv), a summary CSV or a folder of "
+                                  f"sensitivity_NAME sweeps, got {d!r}")
+            for s in subs:
+                src = s if s.is_dir() else path / f"{s.name}.csv"
+                oat[s.name.removeprefix("sensitivity_")] = read_table(src)
+            oat_home = oat_home or path
+            continue
+        t = read_table(path)
+        name = _title(path)
+        if _random(path, t):
+            out = Path(args.out) if args.out else (path if path.is_dir() else path.parent) / "robustness"
+            paths = draw_montecarlo(t, out, title=name)
+            for s in success_stats(t):
+                print(f"{name} {s['variant']}: {s['successes']}/{s['n']} succeed ({100 * s['rate']:.1f} %, 95 % Wilson "
+                      f"[{100 * s['wilson_lo']:.1f}, {100 * s['wilson_hi']:.1f}] %); median RMS phi error "
+                      f"{s['phi_err_rms_q50']:.3g} rad")
+            print(f"figures -> {', '.join(str(p) for k, p in paths.items())}")
+        elif is_one_at_a_time(t) and _sensitivity_name(path):
+            oat[_sensitivity_name(path).removeprefix("sensitivity_")] = t
+            oat_home = oat_home or (path.parent if path.is_dir() else path.parent)
+        else:
+            raise ConfigError(f"DIR {d!r} holds neither a Monte Carlo sweep (random axes) nor one of the "
+                              f"one-at-a-time sweeps {', '.join(SENSITIVITY_SWEEPS)}")
+    if oat:
+        from pipesim.study.claims import CLAIMS
+
+        out = Path(args.out) if args.out else oat_home
+        for c in CLAIMS:
+            if c.sensitivity is None:
+                continue
+            png = draw_claim_sensitivity(c.key, c.claim, c.sensitivity, out, oat)
+            print(f"{c.key}: {dependence_text(dependence(c.sensitivity, oat))}\n  -> {png}")
+        print(f"controllers -> {draw_lqr_vs_smc(out, oat)}")
+    return 0
