@@ -39,11 +39,12 @@ def _md_escape(text: str) -> str:
 def claims_markdown(rows: Sequence[ClaimRow], *, smoke: bool = False) -> str:
     """The claims table as GitHub markdown; ``smoke`` (a ``--quick`` run): verdicts marked as a smoke
     check and not bold, since short horizons do not decide the paper's claims."""
-    head = ["#", "claim", "where", "paper", *COLUMNS, "smoke-check verdict" if smoke else "verdict", "why"]
+    head = ["#", "claim", "where", "paper", *COLUMNS, "smoke-check verdict" if smoke else "verdict", "why",
+            "depends on (values the paper does not give)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for k, r in enumerate(rows, 1):
         verdict = f"({r.verdict}, smoke check)" if smoke else f"**{r.verdict}**"
-        cells = [str(k), r.claim, r.source, r.paper_value, *r.values, verdict, r.why]
+        cells = [str(k), r.claim, r.source, r.paper_value, *r.values, verdict, r.why, r.depends]
         lines.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
     return "\n".join(lines)
 
@@ -119,8 +120,18 @@ def own_claims(scenarios) -> list:
     return [c for c in CLAIMS if c.judged and all(rid.split("/")[0] in scenarios for group in c.judged for rid in group)]
 
 
+def _image(out_dir: Path, embed: bool):
+    def img(png: Path, alt: str) -> str:
+        if embed:
+            return f"![{alt}](data:image/png;base64,{base64.b64encode(Path(png).read_bytes()).decode('ascii')})"
+        return f"![{alt}]({Path(png).relative_to(out_dir).as_posix()})"
+
+    return img
+
+
 def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], records: Sequence[RunRecord],
-              out_dir: Path, *, wall_time: float, embed: bool) -> tuple[str, list[ClaimRow]]:
+              out_dir: Path, *, wall_time: float, embed: bool,
+              robustness: Mapping[str, Path] | None = None) -> tuple[str, list[ClaimRow]]:
     paper = any(name in PAPER_SCENARIOS for name in study.scenarios)
     own = own_claims(study.scenarios)
     rows = evaluate_claims(study) if paper else evaluate_claims(study, own) if own else []
@@ -174,6 +185,10 @@ def _build_md(study: Study, figures: Mapping[str, Mapping[str, Path | None]], re
               "collects int s dt e-folds of it along its recorded path, against the fewest e-folds after which the "
               "envelope's holds of the same table and pipe, over the run's alpha range, left the wall (from the same "
               "start on the axis). Inside: fewer; the margin is the difference.", "", envelope_markdown(study), ""]
+    if paper and robustness:
+        from pipesim.study.robustness_report import robustness_markdown
+
+        parts += [robustness_markdown(robustness, _image(out_dir, embed)), ""]
     parts += ["## Figures", ""]
     for scen, figs in figures.items():
         sc = study.scenarios.get(scen)
@@ -282,10 +297,20 @@ def _md_to_html(md: str) -> str:
 
 def write_report(out_dir: str | Path, study: Study, figures: Mapping[str, Mapping[str, Path | None]],
                  records: Sequence[RunRecord], *, wall_time: float = 0.0) -> tuple[Path, Path, list[ClaimRow]]:
-    """Write ``report.md`` (figures linked) and ``report.html`` (figures embedded); returns both paths and the rows."""
+    """Write ``report.md`` (figures linked) and ``report.html`` (figures embedded); returns both paths and the rows.
+
+    A study of the paper's scenarios also gets the *Robustness* and *Sensitivity* sections when the
+    package holds committed results (:mod:`pipesim.study.robustness_report`; figures in
+    ``out_dir/robustness/``, drawn from the committed tables, no simulation); a ``--quick`` study
+    (a smoke test of its own runs) leaves them out."""
     out = Path(out_dir)
-    md, rows = _build_md(study, figures, records, out, wall_time=wall_time, embed=False)
+    robust = None
+    if any(name in PAPER_SCENARIOS for name in study.scenarios) and not study.quick:
+        from pipesim.study.robustness_report import robustness_figures
+
+        robust = robustness_figures(out / "robustness")
+    md, rows = _build_md(study, figures, records, out, wall_time=wall_time, embed=False, robustness=robust)
     (out / "report.md").write_text(md, encoding="utf-8")
-    md_embedded, _ = _build_md(study, figures, records, out, wall_time=wall_time, embed=True)
+    md_embedded, _ = _build_md(study, figures, records, out, wall_time=wall_time, embed=True, robustness=robust)
     (out / "report.html").write_text(_md_to_html(md_embedded), encoding="utf-8")
     return out / "report.md", out / "report.html", rows

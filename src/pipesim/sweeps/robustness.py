@@ -140,7 +140,8 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+    lo, hi = max(0.0, centre - half), min(1.0, centre + half)
+    return (0.0 if k == 0 else lo), (1.0 if k == n else hi)
 
 
 def clopper_pearson_interval(k: int, n: int, conf: float = 0.95) -> tuple[float, float]:
@@ -318,7 +319,7 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
     ax = axs[0, 0]
     xs = np.arange(len(stats))
     rate = np.array([s["rate"] for s in stats])
-    err = np.array([[s["rate"] - s["wilson_lo"] for s in stats], [s["wilson_hi"] - s["rate"] for s in stats]])
+    err = np.clip([[s["rate"] - s["wilson_lo"] for s in stats], [s["wilson_hi"] - s["rate"] for s in stats]], 0, None)
     ax.bar(xs, 100 * rate, color="#9ecae1", yerr=100 * err, capsize=6, label="success, 95 % Wilson interval")
     for x, s in zip(xs, stats):
         ax.text(x, 100 * s["wilson_lo"] - 3, f"{s['successes']}/{s['n']}\n[{100 * s['wilson_lo']:.1f}, "
