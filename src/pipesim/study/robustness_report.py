@@ -62,8 +62,60 @@ def robustness_figures(out_dir: str | Path) -> dict[str, Path] | None:
     return figs or None
 
 
+def _md(text: str) -> str:
+    """A table cell: '|' escaped."""
+    return str(text).replace("|", "\\|")
+
+
 def _g(v: float) -> str:
     return "n/a" if not math.isfinite(v) else f"{v:.3g}"
+
+
+def _groups_markdown(t) -> list[str]:
+    """Two physical groupings of the inputs: the axle friction torque Gamma b mu F_N (Eq. 13) and the
+    traction mu_wall F_N, against the phi error, the failures and SMC against computed LQR."""
+    import numpy as np
+    from scipy.stats import spearmanr
+
+    from pipesim.params import load_params
+
+    need = ("set.axle_friction", "set.normal_force", "set.wall_friction")
+    if not all(c in t.inputs for c in need) or not {"smc", "lqr_computed"} <= set(t.variants):
+        return []
+    p = load_params("table3")
+    out = []
+    rows = t.of("smc")
+    torque = np.array([p.n_wheels * p.leg_length * float(r["set.axle_friction"]) * float(r["set.normal_force"])
+                       for r in rows])
+    traction = np.array([float(r["set.wall_friction"]) * float(r["set.normal_force"]) for r in rows])
+    e_s, e_l = t.column("phi_err_rms", "smc"), t.column("phi_err_rms", "lqr_computed")
+    ok = np.isfinite(e_s) & np.isfinite(e_l) & np.array([r["status"] == "ok" for r in rows])
+    rho = float(spearmanr(torque[ok], e_s[ok]).statistic)
+    lqr_wins = ok & (e_l < e_s)
+    out.append(f"**Physical groupings.** SMC's RMS phi error is a function of the axle friction torque "
+               f"Gamma b mu F_N (Eq. 13; Spearman {rho:.3f} over the {int(ok.sum())} finished draws, against "
+               f"{_spearman(t, 'set.axle_friction', 'smc'):.2f} for mu alone). The computed LQR has the smaller RMS "
+               f"phi error at {int(lqr_wins.sum())} of {int(ok.sum())} draws: every draw with Gamma b mu F_N above "
+               f"{torque[ok & ~lqr_wins].max():.3g} N m, none below {torque[lqr_wins].min():.3g} N m (at the chosen "
+               f"values it is {p.n_wheels * p.leg_length * p.axle_friction * p.normal_force:.3g} N m).")
+    fail = np.array([r["outcome"] != "attracted" for r in rows])
+    draws = {v: {j for j, r in enumerate(t.of(v)) if r["outcome"] != "attracted"} for v in t.variants}
+    same = len({frozenset(d) for d in draws.values()}) == 1
+    if fail.any() and (~fail).any():
+        out.append(("The failures are the same draws for every controller" if same else "SMC's failures")
+                   + ": each draw with a traction mu_wall F_N "
+                   f"up to {traction[fail].max():.3g} N slips ({int(fail.sum())} draws), each from "
+                   f"{traction[~fail].min():.3g} N up succeeds.")
+    return [" ".join(out)]
+
+
+def _spearman(t, col: str, variant: str) -> float:
+    import numpy as np
+    from scipy.stats import spearmanr
+
+    x, y = t.column(col, variant), t.column("phi_err_rms", variant)
+    ok = np.isfinite(x) & np.isfinite(y) & np.array([r["status"] == "ok" for r in t.of(variant)])
+    return float(spearmanr(x[ok], y[ok]).statistic)
 
 
 def _mc_markdown(figs: Mapping[str, Path], img: Callable[[Path, str], str]) -> list[str]:
@@ -91,6 +143,16 @@ def _mc_markdown(figs: Mapping[str, Path], img: Callable[[Path, str], str]) -> l
             f"{other} | {_g(s['phi_err_rms_q50'])} / {_g(s['phi_err_rms_q95'])} / {_g(s['phi_err_rms_max'])} | "
             f"{_g(s['alpha_err_rms_q50'])} / {_g(s['alpha_err_rms_q95'])} | {_g(s['T_m_max_q50'])} / "
             f"{_g(s['T_m_max_q95'])} | {_g(s['T_s_max_q50'])} / {_g(s['T_s_max_q95'])} |")
+    failed = [r for r in t.rows if r["outcome"] != "attracted"]
+    if failed and len(failed) <= 20:
+        params = list(t.parameters)
+        lines += ["", "The members that did not succeed, with their draws:", "",
+                  "| controller | member | outcome | at t [s] | cause | " + " | ".join(p.removeprefix("set.") for p in params)
+                  + " |", "|---|---|---|---|---|" + "---|" * len(params)]
+        for r in failed:
+            lines.append(f"| {r['variant']} | {r['member']} | {r['outcome']} | {_g(float(r['failure_time']))} | "
+                         f"{r['failure_cause'] or '-'} | " + " | ".join(_g(float(r[p])) for p in params) + " |")
+    lines += ["", *_groups_markdown(t)]
     lines += ["", "What drives each output: the standardised rank regression coefficient (SRRC) of each input on a "
               "plain Monte Carlo sample of independent inputs (SRRC^2 is the input's share of the output's rank "
               "variance; the rank R^2 says how much of it a monotone additive model explains, the rest being "
@@ -104,7 +166,7 @@ def _mc_markdown(figs: Mapping[str, Path], img: Callable[[Path, str], str]) -> l
             rows.sort(key=lambda r: -abs(r["srrc"]))
             lab = "failure" if o == "failure" else OUTPUTS[o][0]
             top = "; ".join(f"{r['parameter'].removeprefix('set.')} {r['srrc']:+.2f} ({r['prcc']:+.2f})" for r in rows[:3])
-            lines.append(f"| {s['variant']} | {lab} | {rows[0]['rank_r2']:.2f} | {top} |")
+            lines.append(f"| {s['variant']} | {_md(lab)} | {rows[0]['rank_r2']:.2f} | {top} |")
     lines.append("")
     for k, alt in (("distributions", "success rates and distributions"), ("sensitivity_png", "rank sensitivity"),
                    ("scatter", "strongest driver of the phi error")):
@@ -127,7 +189,8 @@ def _sens_markdown(figs: Mapping[str, Path], img: Callable[[Path, str], str]) ->
              "| claim | measure | where the verdict flips |", "|---|---|---|"]
     for c in CLAIMS:
         if c.sensitivity is not None:
-            lines.append(f"| {c.key}: {c.claim} | {c.sensitivity.label} | {dependence_text(dependence(c.sensitivity, tables))} |")
+            lines.append(f"| {c.key}: {_md(c.claim)} | {_md(c.sensitivity.label)} | "
+                         f"{_md(dependence_text(dependence(c.sensitivity, tables)))} |")
     lines.append("")
     rows = lqr_vs_smc(tables)
     both = [r for r in rows if math.isfinite(r[2]) and math.isfinite(r[3])]

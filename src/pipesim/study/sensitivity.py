@@ -159,10 +159,11 @@ def dependence_text(deps: Sequence[Dependence], yes: str = "reproduced", no: str
     together at the end, with the verdict they keep."""
     if not deps:
         return "no sensitivity sweep committed"
-    parts, steady = [], []
+    parts, steady = [], {}
     for d in deps:
         if not d.flips:
-            steady.append(f"{d.parameter} {_fmt(d.values[0])}-{_fmt(d.values[-1])}")
+            v = d.verdicts[0] if d.verdicts else None
+            steady.setdefault(v, []).append(f"{d.parameter} {_fmt(d.values[0])}-{_fmt(d.values[-1])}")
             continue
         runs = []
         start = 0
@@ -174,11 +175,9 @@ def dependence_text(deps: Sequence[Dependence], yes: str = "reproduced", no: str
                 start = i
         where = ", ".join(f"between {_fmt(f.low)} and {_fmt(f.high)}" for f in d.flips)
         parts.append(f"{d.parameter} (chosen {_fmt(d.chosen)}): {', '.join(runs)}; flips {where}")
-    text = "; ".join(parts)
-    if steady:
-        v = next((x for d in deps if not d.flips for x in d.verdicts), None)
-        text += ("; " if text else "") + f"{_word(v, yes, no)} over all of {', '.join(steady)} (no flip)"
-    return text
+    for v, names in steady.items():
+        parts.append(f"{_word(v, yes, no)} over all of {', '.join(names)} (no flip)")
+    return "; ".join(parts)
 
 
 def _row_ok(r: Mapping[str, str]) -> bool:
@@ -206,6 +205,7 @@ def draw_claim_sensitivity(key: str, title: str, sens: Sensitivity, out_dir: str
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     deps = dependence(sens, tables)
     n = len(deps)
@@ -215,12 +215,19 @@ def draw_claim_sensitivity(key: str, title: str, sens: Sensitivity, out_dir: str
     for ax, d in zip(axs.flat, deps):
         x, y = np.array(d.values), np.array(d.metrics, dtype=float)
         ax.plot(x, y, "-", color="#888", lw=1)
-        for ok, c, lab in ((True, "#2ca02c", "reproduced"), (False, "#d62728", "not reproduced"),
-                           (None, "#7f7f7f", "not decidable")):
+        for ok, c, lab in ((True, "#2ca02c", "reproduced"), (False, "#d62728", "not reproduced")):
             sel = np.array([v is ok for v in d.verdicts])
-            if sel.any():
-                yy = np.where(np.isfinite(y[sel]), y[sel], np.nan)
-                ax.plot(x[sel], yy, "o", color=c, label=lab)
+            fin_sel = sel & np.isfinite(y)
+            if fin_sel.any():
+                ax.plot(x[fin_sel], y[fin_sel], "o", color=c, label=lab)
+            off = sel & ~np.isfinite(y)          # e.g. FL stopped: the claim holds, no finite metric
+            if off.any():
+                ax.plot(x[off], [0.97] * int(off.sum()), "^", color=c, transform=ax.get_xaxis_transform(),
+                        label=f"{lab} (run stopped)")
+        nd = np.array([v is None for v in d.verdicts])
+        if nd.any():
+            ax.plot(x[nd], [0.03] * int(nd.sum()), "x", color="#555", transform=ax.get_xaxis_transform(),
+                    label="not decidable (a run stopped)")
         lo, hi = sens.band
         ax.axhspan(lo if lo is not None else (1e-12 if sens.log else -1e12), hi if hi is not None else 1e12,
                    color="#2ca02c", alpha=0.12, label="claim's criterion")
@@ -238,15 +245,19 @@ def draw_claim_sensitivity(key: str, title: str, sens: Sensitivity, out_dir: str
                         max(fin.max(), hi if hi is not None else fin.max()) + pad)
         ax.set_xlabel(PARAMETER_LABELS.get(d.parameter, d.parameter))
         ax.set_ylabel(sens.label)
-        flip = ", ".join(f"{f.low:.3g}-{f.high:.3g}" for f in d.flips) or "none"
-        ax.set_title(f"{d.parameter}: flips between {flip}", fontsize=9)
+        flip = ", ".join(f"{f.low:.3g} and {f.high:.3g}" for f in d.flips)
+        ax.set_title(f"{d.parameter}: " + (f"flips between {flip}" if flip else "no flip"), fontsize=9)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     for ax in list(axs.flat)[n:]:
         ax.axis("off")
-    fig.suptitle(f"What the verdict of '{title}' depends on (ADAMS study, MuJoCo; one value swept at a time)",
-                 fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    import textwrap
+
+    fig.suptitle("\n".join(textwrap.wrap(f"What the verdict of '{title}' depends on (ADAMS study on MuJoCo, one "
+                                          "chosen value swept at a time, the others as chosen)", 130)), fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"sensitivity_{key}.png"
@@ -261,6 +272,7 @@ def draw_lqr_vs_smc(out_dir: str | os.PathLike, tables: Mapping[str, Table] | No
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     rows = lqr_vs_smc(tables)
     params = list(dict.fromkeys(r[0] for r in rows))
@@ -281,6 +293,8 @@ def draw_lqr_vs_smc(out_dir: str | os.PathLike, tables: Mapping[str, Table] | No
         ax.set_xlabel(PARAMETER_LABELS.get(p, p))
         ax.set_ylabel("RMS phi error [rad]")
         ax.set_title(p, fontsize=9)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     for ax in list(axs.flat)[len(params):]:

@@ -303,6 +303,7 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
+    from matplotlib.ticker import NullFormatter
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -332,23 +333,27 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
     ax.legend(fontsize=7, loc="lower right")
     for ax, c in zip([axs[0, 1], axs[0, 2], axs[1, 0], axs[1, 1], axs[1, 2]], OUTPUTS):
         lab, unit = OUTPUTS[c]
+        shown = []
         for s in stats:
             rows = t.of(s["variant"])
             ok = np.array([r["status"] == "ok" for r in rows])
             x = t.column(c, s["variant"])[ok]
+            shown.append(x)
             _ecdf(ax, x, f"{s['variant']} (median {np.nanmedian(x):.3g} {unit})" if len(x) else s["variant"])
-        fin = np.concatenate([t.column(c, s["variant"]) for s in stats])
+        fin = np.concatenate(shown) if shown else np.zeros(0)
         fin = fin[np.isfinite(fin) & (fin > 0)]
         if len(fin) and fin.max() > 20 * fin.min():
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
         else:
             ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
         ax.set_xlabel(f"{lab} [{unit}]")
         ax.set_ylabel("fraction of members <= x")
-        ax.set_title(f"ECDF of {lab} (members that reached the horizon)", fontsize=9)
+        ax.set_title(f"ECDF of {lab}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"{title}: {n} draws per controller, paired (the same draws for each)", fontsize=11)
+    fig.suptitle(f"{title}: {n} draws per controller, paired (the same draws for each); ECDFs over the members "
+                 "that reached the horizon", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     paths["distributions"] = out / "robustness_distributions.png"
     fig.savefig(paths["distributions"], dpi=100)
