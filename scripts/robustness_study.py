@@ -55,7 +55,6 @@ sweep("montecarlo_adams")
 for name in SENSITIVITY_SWEEPS:
     shutil.copyfile(runs / name / "summary.csv", data / "sensitivity" / f"{name}.csv")
 shutil.copyfile(runs / "montecarlo_adams" / "summary.csv", data / "robustness" / "montecarlo_adams.csv")
-shutil.copyfile(runs / "montecarlo_adams" / "manifest.json", data / "robustness" / "montecarlo_adams.manifest.json")
 
 docs.mkdir(parents=True, exist_ok=True)
 from pipesim.study.robustness_report import robustness_figures, robustness_markdown  # noqa: E402
