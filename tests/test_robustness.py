@@ -163,6 +163,19 @@ def test_committed_sensitivity_sweeps_cover_every_chosen_value():
         assert chosen[p] in vals, p      # each sweep passes through the chosen value
 
 
+def test_shipped_sensitivity_specs_sweep_one_chosen_value_for_three_controllers():
+    from pipesim.study.scenarios import scenario_run_keys
+    from pipesim.sweeps import load_sweep
+
+    chosen = sens_mod._chosen("table3")
+    for name in sens_mod.SENSITIVITY_SWEEPS:
+        spec = load_sweep(name, scenario_run=scenario_run_keys)
+        p = name.removeprefix("sensitivity_")
+        assert [a.key for a in spec.axes] == ["variant", f"set.{p}"]
+        assert spec.axes[0].values == ("smc", "fl", "lqr_computed") and chosen[p] in spec.axes[1].values
+        assert spec.base.t_end == 4.0 and spec.base.plant == "mujoco"
+
+
 @pytest.mark.mujoco
 def test_a_committed_member_is_what_the_plant_computes_today():
     """The chosen-value SMC member of the committed axle-friction sweep, run again (4 s on MuJoCo)."""
@@ -198,7 +211,7 @@ def test_report_has_robustness_and_sensitivity_sections_when_results_exist(tmp_p
     md, html, _ = write_report(tmp_path / "with", study, {}, [])
     text = md.read_text()
     assert "## Robustness: Monte Carlo on the MuJoCo plant" in text and "## Sensitivity: what the verdicts" in text
-    assert "| smc | 500 |" in text and "Wilson" in text
+    assert "| smc | 500 |" in text and "Wilson" in text and "depends on (values the paper does not give)" in text
     assert "robustness/sensitivity_adams_ratio.png" in text and (tmp_path / "with/robustness/robustness_scatter.png").is_file()
     assert html.read_text().count("data:image/png;base64,") >= 7
     # without committed results: no section, no figure folder

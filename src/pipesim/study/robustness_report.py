@@ -53,6 +53,9 @@ def robustness_figures(out_dir: str | Path) -> dict[str, Path] | None:
     if mc is not None:
         p = draw_montecarlo(mc, out, title=_MC_SPEC)
         figs.update({k: v for k, v in p.items() if v.suffix == ".png"})
+        g = draw_groups(mc, out)
+        if g is not None:
+            figs["groups"] = g
     tables = sensitivity_tables()
     if tables:
         for c in CLAIMS:
@@ -107,6 +110,65 @@ def _groups_markdown(t) -> list[str]:
                    f"up to {traction[fail].max():.3g} N slips ({int(fail.sum())} draws), each from "
                    f"{traction[~fail].min():.3g} N up succeeds.")
     return [" ".join(out)]
+
+
+def _grouped(t):
+    """``(axle friction torque [N m], traction [N])`` per draw (member order of one variant), or None."""
+    import numpy as np
+
+    from pipesim.params import load_params
+
+    need = ("set.axle_friction", "set.normal_force", "set.wall_friction")
+    if not all(c in t.inputs for c in need):
+        return None
+    p = load_params("table3")
+    rows = t.of(t.variants[0])
+    mu, fn, mw = (np.array([float(r[c]) for r in rows]) for c in need)
+    return p.n_wheels * p.leg_length * mu * fn, mw * fn
+
+
+def draw_groups(t, out_dir: str | Path) -> Path | None:
+    """``robustness_groups.png``: each controller's RMS phi error against the axle friction torque
+    Gamma b mu F_N, and the outcome against the traction mu_wall F_N (None without those inputs)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    g = _grouped(t)
+    if g is None:
+        return None
+    torque, traction = g
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.2), gridspec_kw={"width_ratios": [1.6, 1]})
+    for v, c in zip(t.variants, ("C0", "C1", "C2", "C3")):
+        ok = np.array([r["status"] == "ok" for r in t.of(v)])
+        a1.scatter(torque[ok], t.column("phi_err_rms", v)[ok], s=6, color=c, label=v)
+    a1.set_yscale("log")
+    a1.set_xlabel("axle friction torque Gamma b mu F_N [N m]")
+    a1.set_ylabel("RMS phi error [rad]")
+    a1.set_title("RMS phi error of the finished runs against the axle friction torque (Eq. 13)", fontsize=9)
+    a1.grid(alpha=0.3, which="both")
+    a1.legend(fontsize=8, markerscale=2)
+    v0 = t.variants[0]
+    fail = np.array([r["outcome"] != "attracted" for r in t.of(v0)])
+    jitter = np.random.default_rng(0).uniform(-0.3, 0.3, len(fail))
+    a2.scatter(traction[~fail], jitter[~fail], s=6, color="#2ca02c", label="succeeds (every controller)"
+               if len({frozenset(j for j, r in enumerate(t.of(v)) if r["outcome"] != "attracted")
+                       for v in t.variants}) == 1 else f"succeeds ({v0})")
+    a2.scatter(traction[fail], 1 + jitter[fail], s=14, color="#ff7f0e", label="slips")
+    a2.set_yticks([0, 1], ["succeeds", "fails"])
+    a2.set_ylim(-0.6, 1.6)
+    a2.set_xlabel("traction mu_wall F_N [N]")
+    a2.set_title("outcome against the traction", fontsize=9)
+    a2.grid(alpha=0.3, axis="x")
+    a2.legend(fontsize=8, loc="center right")
+    fig.suptitle(f"{_MC_SPEC}: the inputs grouped as the physics groups them", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    path = Path(out_dir) / "robustness_groups.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def _spearman(t, col: str, variant: str) -> float:
@@ -169,7 +231,7 @@ def _mc_markdown(figs: Mapping[str, Path], img: Callable[[Path, str], str]) -> l
             lines.append(f"| {s['variant']} | {_md(lab)} | {rows[0]['rank_r2']:.2f} | {top} |")
     lines.append("")
     for k, alt in (("distributions", "success rates and distributions"), ("sensitivity_png", "rank sensitivity"),
-                   ("scatter", "strongest driver of the phi error")):
+                   ("scatter", "strongest driver of the phi error"), ("groups", "inputs grouped")):
         if k in figs:
             lines += [img(figs[k], alt), ""]
     return lines

@@ -276,6 +276,16 @@ def _short(c: str) -> str:
     return c.removeprefix("set.")
 
 
+#: Units of the inputs the shipped specs vary (others: "-" if unknown).
+_UNITS = {"mass": "kg", "normal_force": "N", "friction": "-", "rotor_damping": "N m s", "steer_damping": "N m s",
+          "drag_coefficient": "-", "flow_speed": "m/s", "spring_stiffness": "N/m", "inertia": "kg m^2",
+          "offset.phi": "rad", "offset.alpha": "rad", "t_end": "s"}
+
+
+def _unit(c: str) -> str:
+    return next((u for k, u in _UNITS.items() if k in c), "-")
+
+
 # ---- figures ----------------------------------------------------------------------------------------
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -397,27 +407,28 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
     fig.savefig(paths["sensitivity_png"], dpi=100)
     plt.close(fig)
 
-    # 3. the top parameter of the phi error against the error, coloured by outcome
-    top = max(params, key=lambda c: max((abs(r["srrc"]) for r in sens if r["parameter"] == c
-                                         and r["output"] == "phi_err_rms" and math.isfinite(r["srrc"])), default=0))
-    fig, axs = plt.subplots(1, len(stats), figsize=(4.3 * len(stats), 3.8), squeeze=False, sharey=True)
+    # 3. each controller's strongest driver of the phi error against the error, coloured by outcome
+    fig, axs = plt.subplots(1, len(stats), figsize=(4.3 * len(stats), 3.9), squeeze=False, sharey=True)
     present: set[str] = set()
     for ax, s in zip(axs[0], stats):
+        mine = [r for r in sens if r["variant"] == s["variant"] and r["output"] == "phi_err_rms"
+                and math.isfinite(r["srrc"])]
+        top = max(mine, key=lambda r: abs(r["srrc"]))["parameter"] if mine else params[0]
+        sr = next((r["srrc"] for r in mine if r["parameter"] == top), math.nan)
         rows = t.of(s["variant"])
         x, y = t.column(top, s["variant"]), t.column("phi_err_rms", s["variant"])
         col = [_COLOURS.get(r["outcome"], "#7f7f7f") for r in rows]
         present |= {r["outcome"] for r in rows}
         ax.scatter(x, y, c=col, s=8)
-        pr = next((r["srrc"] for r in sens if r["variant"] == s["variant"] and r["output"] == "phi_err_rms"
-                   and r["parameter"] == top), math.nan)
         ax.set_yscale("log")
-        ax.set_xlabel(_short(top))
-        ax.set_title(f"{s['variant']}: SRRC {pr:.2f}", fontsize=9)
+        ax.set_xlabel(f"{_short(top)} [{_unit(top)}]")
+        ax.set_title(f"{s['variant']}: strongest driver {_short(top)} (SRRC {sr:+.2f})", fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axs[0, 0].set_ylabel("RMS phi error [rad]")
     fig.legend(handles=[Patch(color=_COLOURS.get(o, "#7f7f7f"), label=o) for o in sorted(present)],
                loc="lower center", ncol=len(present), fontsize=8)
-    fig.suptitle(f"{title}: RMS phi error against its strongest driver ({_short(top)}), by outcome", fontsize=10)
+    fig.suptitle(f"{title}: RMS phi error against each controller's strongest driver, by outcome (a failed run: "
+                 "RMS until it stopped)", fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.93))
     paths["scatter"] = out / "robustness_scatter.png"
     fig.savefig(paths["scatter"], dpi=100)
