@@ -147,7 +147,7 @@ def test_armature_and_scrub_against_corrected_model_vertical():
 
 @pytest.mark.parametrize("plant_name", ["analytic", pytest.param("mujoco", marks=pytest.mark.mujoco)])
 def test_limits_are_applied_and_recorded(plant_name):
-    """The runner applies the parameters' torque-speed band on either plant and records every
+    """The plant and the runner apply the parameters' torque-speed band on either plant and records every
     clipped sample (nothing is clipped unrecorded): the applied u is the band at the sampled state
     applied to the demand, exactly; the manifest names the limits. SMC on Eq. 61 asks for more than
     a 0.1 N m rotor motor gives."""
@@ -166,5 +166,24 @@ def test_limits_are_applied_and_recorded(plant_name):
     assert res.channels["T_m_saturated"].sum() > 0
     np.testing.assert_array_equal(res.channels["T_m_saturated"], (res.u[:, 0] != demand[:, 0]).astype(float))
     assert res.manifest["motor_limits"] == {"torque_max": [0.1, 0.8], "no_load_speed": [20.0, 15.0]}
+    # the plant applied the same band (idempotent) and counted the same intervals (the last row's u is not applied)
+    assert plant.saturated == [int(res.channels["T_m_saturated"][:-1].sum()), int(res.channels["T_s_saturated"][:-1].sum())]
+    assert res.manifest["plant"]["motor_limits"]["saturated_intervals"] == plant.saturated
     if plant_name == "mujoco":
         np.testing.assert_allclose(res.channels["motor_torque"], res.u[:, 0], rtol=0, atol=0)
+
+
+@pytest.mark.mujoco
+def test_plants_clip_inputs_given_directly():
+    """Stepped without the runner (as the envelope's hold loop does), both plants clip to the band
+    and count: 9 N m asked at rest gives the 5 N m of a 50:1 gear on a 0.1 N m motor."""
+    p = load_params("table3_actuated")
+    for plant in (MujocoPlant(p, pipe="horizontal", gravity=False),
+                  AnalyticPlant(CorrectedModel(p, pipe="horizontal", gravity=False))):
+        plant.reset(np.zeros(4))
+        plant.step((9.0, 0.0))
+        assert plant.saturated == [1, 0]
+        if isinstance(plant, MujocoPlant):
+            assert plant.data.ctrl[0] == 5.0
+        else:   # phi_ddot = 5 N m / m_phi(0), less K_f phi_dot (0.16 % over the interval)
+            assert plant.state[1] == pytest.approx(5.0 / plant.model.mass_phi(0.0) * plant.control_dt, rel=5e-3)

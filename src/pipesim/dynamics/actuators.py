@@ -13,9 +13,12 @@ zero at the no-load speed; braking against it the full ``T_max`` is there). With
 speed the band is the box; without a stall torque the drive is unlimited. ``phi_dot`` is the
 rotor drive's joint speed, ``alpha_dot`` the steering drive's.
 
-:func:`pipesim.simulate.simulate` applies these limits to every plant whose parameters have them
-(as it applies its ``torque_limits``) and records the demand and each clipped sample
-(``T_m_demand``, ``T_m_saturated``, ...), so nothing is clipped unrecorded.
+Both plants apply these limits to every input they are given (at the state the interval starts
+from) and count the intervals at the edge of the band (``plant.saturated``: clipped by the plant
+or already by the runner; and ``motor_limits`` in their
+``describe()``, hence in a run's manifest); :func:`pipesim.simulate.simulate` applies the same
+band before the plant does and records the demand and each clipped sample (``T_m_demand``,
+``T_m_saturated``, ...). Nothing is clipped unrecorded.
 """
 
 from __future__ import annotations
@@ -66,16 +69,31 @@ class MotorLimits:
         lo0, hi0, lo1, hi1 = self.band_scalar(x[1], x[3])
         return min(max(u[0], lo0), hi0), min(max(u[1], lo1), hi1)
 
-    def apply_array(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The same for a batch: ``x`` (n, 4), ``u`` (n, 2) -> (n, 2)."""
-        x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
-        out = np.empty(np.broadcast_shapes(u.shape, x.shape[:-1] + (2,)))
-        for j, (tmax, q0, qd) in enumerate(((self.torque[0], self.speed[0], x[..., 1]),
-                                            (self.torque[1], self.speed[1], x[..., 3]))):
+    def clip_scalar(self, x, u) -> tuple[float, float, bool, bool]:
+        """``(T_m, T_s, at_m, at_s)``: :meth:`apply_scalar` and whether each input is at the edge of
+        its band (saturated: clipped here, or already clipped to it by the caller)."""
+        lo0, hi0, lo1, hi1 = self.band_scalar(x[1], x[3])
+        a0, a1 = min(max(u[0], lo0), hi0), min(max(u[1], lo1), hi1)
+        return a0, a1, not lo0 < a0 < hi0, not lo1 < a1 < hi1
+
+    def _bands(self, x: np.ndarray):
+        for tmax, q0, qd in ((self.torque[0], self.speed[0], x[..., 1]), (self.torque[1], self.speed[1], x[..., 3])):
             lo, hi = np.full(qd.shape, -tmax), np.full(qd.shape, tmax)
             if q0 != math.inf:
                 hi = np.minimum(hi, tmax * (1.0 - qd / q0))
                 lo = np.maximum(lo, -tmax * (1.0 + qd / q0))
+            yield lo, hi
+
+    def at_edge_array(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Whether each input of ``u`` (n, 2) at states ``x`` (n, 4) is at the edge of its band, (n, 2)."""
+        x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+        return np.stack([~((lo < u[..., j]) & (u[..., j] < hi)) for j, (lo, hi) in enumerate(self._bands(x))], axis=-1)
+
+    def apply_array(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The same for a batch: ``x`` (n, 4), ``u`` (n, 2) -> (n, 2)."""
+        x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+        out = np.empty(np.broadcast_shapes(u.shape, x.shape[:-1] + (2,)))
+        for j, (lo, hi) in enumerate(self._bands(x)):
             out[..., j] = np.clip(u[..., j], lo, hi)
         return out
 

@@ -51,6 +51,11 @@ turning). The wheels' own spin inertia along their rolling direction is left out
 ``friction_need_stator`` (force needed over ``F_N``: the coefficient rolling needs). Without
 zones nothing is checked.
 
+With motor limits in the parameters (:mod:`pipesim.dynamics.actuators`) every input is clipped to
+the motors' torque-speed band at the interval's start state and the intervals at the band's edge
+are counted (``saturated``, and in :meth:`describe`); the runner
+records each clipped sample too.
+
 The run fails (:class:`~pipesim.errors.SimulationFailure`) when the state stops being finite or
 ``|alpha|`` reaches ``alpha_limit`` (default pi/2 - 1e-3 rad: the screw's singularity). In a
 batch such a member is frozen at its last state and reported by :meth:`AnalyticPlant.take_faults`;
@@ -151,6 +156,11 @@ class AnalyticPlant(Plant):
         self._t = 0.0
         self._k = 0
         self._t0 = 0.0
+        # the parameters' motor band (pipesim.dynamics.actuators), applied to every input and counted
+        from pipesim.dynamics.actuators import MotorLimits
+
+        self._motor = MotorLimits(model.params) if model.params.has_motor_limits else None
+        self.saturated = [0, 0]
         #: right-hand-side evaluations since reset: the deterministic measure of the work done, for
         #: the step budget of simulate(); RK4 makes 4 per substep, solve_ivp reports its own
         self.work = 0
@@ -280,6 +290,7 @@ class AnalyticPlant(Plant):
         self._need_rows = []
         self._k = 0
         self.work = 0
+        self.saturated = [0, 0]
         self._t = float(t0)
 
     @property
@@ -336,6 +347,10 @@ class AnalyticPlant(Plant):
             if self._profile is not None:
                 self._follow_profile()
             u0, u1 = float(u[0]), float(u[1])
+            if self._motor is not None:
+                u0, u1, s0, s1 = self._motor.clip_scalar(self._y, (u0, u1))
+                self.saturated[0] += s0
+                self.saturated[1] += s1
             if self._zones is not None:
                 self._check_friction(self._y[:4], u0)
 
@@ -354,6 +369,11 @@ class AnalyticPlant(Plant):
         ub = np.array(np.broadcast_to(np.asarray(u, dtype=float), (self._yb[1].shape[0], 2)))
         frozen = self._frozen
         ub[frozen] = 0.0                       # a frozen member's input may be NaN: keep the arithmetic quiet
+        if self._motor is not None:
+            ub = self._motor.apply_array(np.stack(self._yb[:4], axis=-1), ub)
+            edge = self._motor.at_edge_array(np.stack(self._yb[:4], axis=-1), ub) & ~frozen[:, None]
+            self.saturated[0] += int(np.count_nonzero(edge[:, 0]))
+            self.saturated[1] += int(np.count_nonzero(edge[:, 1]))
         old = self._yb
         with np.errstate(all="ignore"):
             new = self._rk4_batch(ub, t0)
@@ -397,6 +417,8 @@ class AnalyticPlant(Plant):
             self._follow_profile()
         if self._batch:
             raise ConfigError("continuous feedback (step_feedback) is for single runs, not batches")
+        if self._motor is not None:       # the band at every stage (not counted: stages are not samples)
+            law = (lambda band, inner: (lambda t, x: band(x, inner(t, x))))(self._motor.apply_scalar, law)
         if self._zones is not None:
             y = self._y
             self._check_friction(y[:4], float(law(self._t, (y[0], y[1], y[2], y[3]))[0]))
@@ -443,6 +465,8 @@ class AnalyticPlant(Plant):
                   "rtol": self.rtol if self.integrator != "rk4" else None,
                   "atol": self.atol if self.integrator != "rk4" else None,
                   "alpha_limit": self.alpha_limit, "loads": [ld.describe() for ld in self.loads]})
+        if self._motor is not None:
+            d["motor_limits"] = {**self._motor.describe(), "saturated_intervals": list(self.saturated)}
         return d
 
     # -- right-hand sides -----------------------------------------------------------------------

@@ -80,6 +80,7 @@ from pipesim.loads.laws import Load, check_loads
 from pipesim.multibody.applied_loads import LoadApplier
 from pipesim.dynamics.corrected import CorrectedModel
 from pipesim.errors import ConfigError, RunStopped, SimulationFailure
+from pipesim.dynamics.actuators import MotorLimits
 from pipesim.multibody.mjcf import (
     DEFAULT_TIMESTEP, ContactSettings, ModelIndex, build_model, leg_slide_offset, model_pipe_radius,
     model_radius_profile, rolling_qvel, wall_poses,
@@ -327,6 +328,9 @@ class MujocoPlant(Plant):
         self._reset_warnings = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                                 int(mujoco.mjtWarning.mjWARN_BADQACC))
         self._act_limited = bool(m.actuator_forcelimited.any())
+        # the parameters' motor band (pipesim.dynamics.actuators), applied to every input and counted
+        self._motor = MotorLimits(params) if params.has_motor_limits else None
+        self.saturated = [0, 0]
         self._act_tm = float(m.actuator_forcerange[0, 1]) if m.actuator_forcelimited[0] else math.inf
         self._gear0 = float(m.actuator_gear[0, 0])
         self._stuck_watch = "stuck" in self.stop_on
@@ -428,6 +432,13 @@ class MujocoPlant(Plant):
         self._ud = memoryview(self.data.userdata)
         self._counter = OFFSETS["counter"]
 
+    def _limit(self, u):
+        """``u`` clipped to the motors' torque-speed band at the current state; intervals at its edge counted."""
+        a0, a1, s0, s1 = self._motor.clip_scalar(self.state_tuple(), u)
+        self.saturated[0] += s0
+        self.saturated[1] += s1
+        return a0, a1
+
     def _scrub_law(self) -> tuple[float, float]:
         """``(c, omega_s)`` of the contact patches' torsional friction on the steering (``(0, inf)``
         without patches): below its bound MuJoCo's soft torsional friction is the linear creep law
@@ -481,6 +492,7 @@ class MujocoPlant(Plant):
         """
         if not _settle_only:
             self._warnings_from = len(_WARNINGS)     # the run's own MuJoCo warnings start here
+            self.saturated = [0, 0]                  # control intervals with T_m, T_s at the motor band's edge
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
         if x0.shape != (4,):
             raise ConfigError(f"x0 must have shape (4,), got {x0.shape}")
@@ -698,6 +710,8 @@ class MujocoPlant(Plant):
         if self._failed is not None:
             raise self._failed
         m, d = self.model, self.data
+        if self._motor is not None:
+            u = self._limit(u)
         if self._stuck_watch:   # the row (t, z_dot, T_m) this interval starts from, as recorded
             self._stuck_row = (d.time, self._v_mv[self._adr_zd], u[0])
         ctrl = self._ctrl_mv
@@ -1021,6 +1035,8 @@ class MujocoPlant(Plant):
             "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},
             "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
+            **({"motor_limits": {**self._motor.describe(), "saturated_intervals": list(self.saturated)}}
+               if self._motor is not None else {}),
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
                                    "slip_rel": self.slip_rel, "slip_time": self.slip_time,
                                    "whirl_amplitude": self.whirl_amplitude},
