@@ -97,7 +97,10 @@ def test_armature_against_corrected_model(pipe, gravity):
 @pytest.mark.mujoco
 def test_armature_open_loop_steering():
     """Open loop (the analytic run's T_s replayed): the armature slows the steering's growth
-    (34 -> 2 1/s at 10 rad/s), so even Table 3 replays within 3 %. Measured: <= 0.1 %."""
+    (34 -> 2 1/s at 10 rad/s; the corrected model amplifies a 1e-6 rad change of alpha(0) 5.0-fold
+    over the 2 s, against 13170-fold without it), so even Table 3 replays within 3 %. Measured:
+    phi 0.04, phi_dot 0.07, alpha 0.10, z 0.02 %."""
+    assert mv.open_loop_sensitivity(with_overrides(T3, ARMATURE), "horizontal", gravity=False) < 10
     r = mv.dynamics_comparison(with_overrides(T3, ARMATURE), "horizontal", gravity=False, steering="open")
     for key in ("phi_rrms", "phi_dot_rrms", "alpha_rrms", "z_rrms"):
         assert r[key] < 0.03, (key, r[key])
@@ -187,3 +190,38 @@ def test_plants_clip_inputs_given_directly():
             assert plant.data.ctrl[0] == 5.0
         else:   # phi_ddot = 5 N m / m_phi(0), less K_f phi_dot (0.16 % over the interval)
             assert plant.state[1] == pytest.approx(5.0 / plant.model.mass_phi(0.0) * plant.control_dt, rel=5e-3)
+
+
+def _csv_rows(name):
+    import csv
+    from pathlib import Path
+
+    with open(Path(__file__).resolve().parent.parent / "docs" / name) as f:
+        return list(csv.DictReader(f))
+
+
+def test_growth_table_sample():
+    """docs/actuators_growth.csv (scripts/actuators_study.py): the corrected model's steering growth
+    of two rows again, to the 4 digits written."""
+    rows = {(r["variant"], r["omega"], r["alpha"]): r for r in _csv_rows("actuators_growth.csv")}
+    from pipesim.study.actuators import steering_growth
+
+    r = rows[("table3", "10", "0.3")]
+    assert steering_growth(T3, 10.0, 0.3)["growth"] == pytest.approx(float(r["growth_model"]), rel=1e-3)
+    r = rows[("table3_actuated", "10", "0.8")]
+    p = load_params("table3_actuated")
+    got = steering_growth(p, 10.0, 0.8)   # growth without scrub and breakaway do not depend on the creep
+    assert got["growth_no_scrub"] == pytest.approx(float(r["growth_model_no_scrub"]), rel=1e-3)
+    assert got["breakaway"] == pytest.approx(float(r["breakaway"]), rel=1e-3)
+
+
+@pytest.mark.mujoco
+def test_budget_table_sample():
+    """docs/actuators_budget.csv: the ADAMS study's SMC on MuJoCo with table3_actuated again
+    (peak and RMS T_s, phi error RMS to the 4 digits written; the run is deterministic)."""
+    from pipesim.study.actuators import controller_budget
+
+    r = next(r for r in _csv_rows("actuators_budget.csv") if r["variant"] == "table3_actuated" and r["controller"] == "smc")
+    got = controller_budget(load_params("table3_actuated"), "smc")
+    for key in ("Ts_peak", "Ts_rms", "phi_err_rms"):
+        assert got[key] == pytest.approx(float(r[key]), rel=1e-3), key

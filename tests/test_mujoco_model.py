@@ -139,9 +139,10 @@ def _mass_matrix(params, alpha):
     return m, idx, M
 
 
-@pytest.mark.parametrize("params_name", ["table1", "table3"])
+@pytest.mark.parametrize("params_name", ["table1", "table3", "table3_actuated"])
 def test_lumped_quantities_equal_the_compiled_model(params_name):
-    """v^T M v of the compiled model against the corrected model's lumped quantities.
+    """v^T M v of the compiled model against the corrected model's lumped quantities (with the
+    motors' armatures on table3_actuated: the joints' armature against the model's n^2 J_m).
 
     Tolerance rtol 1e-9: both sides are the same algebra of the same numbers (MuJoCo sums body
     inertias in double precision); any modelling difference (a wrong axis, a missing body, an
@@ -154,7 +155,7 @@ def test_lumped_quantities_equal_the_compiled_model(params_name):
         v_phi = rolling_qvel(m, idx, p, 1.0, alpha)
         v_alpha = rolling_qvel(m, idx, p, 0.0, alpha, alpha_dot=1.0)
         assert v_phi @ M @ v_phi == pytest.approx(float(cm.mass_phi(alpha)), rel=1e-9), f"m_phi at alpha={alpha}"
-        assert v_alpha @ M @ v_alpha == pytest.approx(p.steer_total_inertia, rel=1e-9)
+        assert v_alpha @ M @ v_alpha == pytest.approx(p.steer_total_inertia + p.steer_armature, rel=1e-9)
         # the corrected model's mass matrix is diagonal in (phi, alpha): cross term 0 (to 1e-12 of the diagonal)
         assert abs(v_phi @ M @ v_alpha) < 1e-12 * cm.mass_phi(alpha)
     a = idx.stator_dof + 2

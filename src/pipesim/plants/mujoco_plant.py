@@ -348,6 +348,9 @@ class MujocoPlant(Plant):
         self._calibrate_springs()
         self.reset(np.zeros(4))
         self.scrub_damping, self.scrub_velocity = self._scrub_law()
+        if self.scrub_damping > 0:   # the companion's scrub law is the plant's own (steering holds use it)
+            self.analytic = CorrectedModel(params, pipe=pipe.at(params, params.ring_spacing), gravity=gravity,
+                                           scrub_velocity=self.scrub_velocity)
 
     def _cache_views(self) -> None:
         """Persistent numpy views into MjData and work buffers (each attribute access costs ~0.1-7 us)."""
