@@ -286,3 +286,21 @@ def test_a_contact_patchs_torsional_friction_follows_the_zone(wall_update):
     fr = pl.model.geom_friction[pl._wall_geoms]
     np.testing.assert_allclose(fr[:3], [[0.4, 2 / 3 * 0.4 * 0.003, 0.0]] * 3, rtol=1e-12)
     np.testing.assert_allclose(fr[3:], [[1.5, 2 / 3 * 1.5 * 0.003, 0.0]] * 3, rtol=1e-12)
+
+
+def test_zones_are_drawn_on_the_visual_pipe_and_collide_with_nothing():
+    """With the visual pipe (trimesh) each zone is a blue shell just outside the wall, on the half
+    the cameras see: group 1, no collision; a zone wholly on the cut-away side is not drawn."""
+    pytest.importorskip("trimesh")
+    from pipesim.multibody.mjcf import ZONE_RGBA, build_model
+
+    pipe = {"friction_zones": [{"z": 0.3, "length": 0.1, "wall_friction": 0.3},
+                               {"z": 0.5, "length": 0.05, "wall_friction": 0.8, "angle": 2.4, "width": 0.5},
+                               {"z": 0.7, "length": 0.05, "wall_friction": 0.8, "angle": -0.8, "width": 0.5}]}
+    m = build_model(P, pipe=pipe, visual_pipe=True)
+    for i in (0, 1):
+        g = m.geom(f"friction_zone_{i}")
+        assert (g.contype[0], g.conaffinity[0], g.group[0]) == (0, 0, 1)
+        np.testing.assert_allclose(g.rgba, ZONE_RGBA)
+    with pytest.raises(KeyError):
+        m.geom("friction_zone_2")          # angle -0.8 rad: the cut-away half, facing the cameras

@@ -239,6 +239,29 @@ def _pipe_mesh(radius: float) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32)
 
 
+#: Colour of a friction zone on the visual pipe (a wet patch: blue).
+ZONE_RGBA = (0.2, 0.45, 0.9, 0.55)
+
+
+def _zone_mesh(zone, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """A friction zone drawn on the cut-away pipe: a thin shell (0.5-1 mm outside the wall of
+    radius ``radius``) over the zone's axial and angular extent, in the half the cameras see;
+    None if none of it lies there. Returns ``(vertices, faces)`` like :func:`_pipe_mesh`."""
+    trimesh = require("trimesh", "the visual pipe shell (visual_pipe=True)")
+    mesh = trimesh.creation.annulus(r_min=radius + 0.0005, r_max=radius + 0.001, height=zone.length, sections=192)
+    mesh.apply_translation([0.0, 0.0, zone.z])
+    c = mesh.triangles_center
+    az = np.arctan2(c[:, 1], c[:, 0])
+    keep = np.cos(az + np.pi / 4) < 0.0
+    if not zone.full_circle:
+        keep &= np.abs(np.remainder(az - zone.angle + np.pi, 2 * np.pi) - np.pi) <= 0.5 * zone.width
+    if not keep.any():
+        return None
+    mesh.update_faces(keep)
+    mesh.remove_unreferenced_vertices()
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int32)
+
+
 def _set_body(spec: mujoco.MjSpec, name: str, mass: float, inertia, pos=None) -> None:
     b = spec.body(name)
     b.explicitinertial = True
@@ -525,6 +548,16 @@ def build_spec(
             name="pipe_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="pipe_shell",
             default=spec.find_default("pipe_visual"),
         )
+        for i, zone in enumerate(pipe.friction_zones):   # the zones on the shell, visual only
+            zm = _zone_mesh(zone, pipe.radius_at(params, zone.z))
+            if zm is None:
+                continue
+            mz = spec.add_mesh(name=f"friction_zone_{i}_shell", uservert=zm[0].ravel().tolist(),
+                               userface=zm[1].ravel().tolist())
+            mz.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+            spec.worldbody.add_geom(name=f"friction_zone_{i}", type=mujoco.mjtGeom.mjGEOM_MESH,
+                                    meshname=f"friction_zone_{i}_shell", default=spec.find_default("pipe_visual"),
+                                    rgba=list(ZONE_RGBA))
     return spec
 
 
