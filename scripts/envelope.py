@@ -232,7 +232,8 @@ def summary(rows) -> str:
                     cell += " (all)"
                 cells.append(cell)
             out.append(f"| {name} | {lab} | " + " | ".join(cells) + " |")
-    out += ["", "e-folds at failure (predicted growth x time on the wall), min-max over speeds, per alpha:", "",
+    out += ["", "e-folds at failure (predicted growth x time on the wall) of the holds that ended as unstable, "
+            "min-max over speeds, per alpha:", "",
             "| table | pipe | " + " | ".join(f"alpha {a:g}" for a in ALPHAS) + " |", "|---|---|" + "---|" * len(ALPHAS)]
     for name in TABLES:
         for pipe in PIPES:
@@ -240,14 +241,14 @@ def summary(rows) -> str:
             cells = []
             for a in ALPHAS:
                 ef = [r["growth_creep"] * r["failure_time"] for r in rows if r["params"] == name and r["pipe"] == lab
-                      and r["alpha"] == a and not r["on_wall"] and np.isfinite(r["growth_creep"])]
+                      and r["alpha"] == a and r["cause"] == "unstable" and np.isfinite(r["growth_creep"])]
                 cells.append(f"{min(ef):.1f}-{max(ef):.1f}" if ef else "")
             out.append(f"| {name} | {lab} | " + " | ".join(cells) + " |")
-    fails = [r for r in rows if not r["on_wall"]]
+    fails = [r for r in rows if r["cause"] == "unstable"]
     ratio = np.array([r["growth_measured"] / r["growth_creep"] for r in fails
                       if np.isfinite(r["growth_creep"]) and r["growth_creep"] > 0])
     stay = [r for r in rows if r["on_wall"]]
-    out += ["", f"points {len(rows)}, on the wall {len(stay)}, left it {len(fails)}; causes: "
+    out += ["", f"points {len(rows)}, on the wall {len(stay)}, left it {len(rows) - len(stay)}; causes: "
             + ", ".join(f"{c or 'none'} {sum(r['cause'] == c for r in rows)}" for c in sorted({r['cause'] for r in rows})),
             f"measured / creep-model growth over the failures: median {np.median(ratio):.3f}, "
             f"5-95 % {np.percentile(ratio, 5):.3f}-{np.percentile(ratio, 95):.3f}, min {ratio.min():.3f}, max {ratio.max():.3f}"]

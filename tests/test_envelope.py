@@ -42,7 +42,8 @@ def _shipped(params: str, pipe: str, omega: float, alpha: float) -> dict:
 @pytest.mark.parametrize("params, pipe, omega, alpha", [
     ("table1", "30 deg", 1.0, 0.3),        # inside: on the wall for 5 s
     ("table3", "horizontal", 10.0, 0.3),   # outside: the whirl unloads a wheel at 0.6 s
-    ("table3", "vertical", 40.0, 1.2),     # outside by another cause: a screw slip at 6 ms
+    ("table3", "horizontal", 40.0, 1.2),   # outside at 33 ms, still through the whirl (not a slip, not lost_wall)
+    ("table3", "vertical", 40.0, 1.2),     # outside by another cause: a screw slip at 13 ms (friction limit)
 ])
 def test_shipped_envelope_points_are_what_the_plant_does(params, pipe, omega, alpha):
     """Three rows of the shipped table re-simulated: the same outcome, failure time to one control

@@ -65,15 +65,21 @@ def test_the_report_places_each_mujoco_run_from_the_table_and_simulates_nothing(
 
     monkeypatch.setattr(pipesim.simulate, "simulate", forbidden)
     monkeypatch.setattr(pipesim.plants, "make_plant", forbidden)
+    import dataclasses
+
+    stopped = dataclasses.replace(_mujoco_run(10.0, 0.8), status="failed", failure_time=2.0, failure_cause="unstable")
     st = Study(results={"adams_study": {"slow": _mujoco_run(2.0, 0.3), "fast": _mujoco_run(10.0, 0.8),
-                                        "analytic": _mujoco_run(10.0, 0.8, plant="analytic")}}, scenarios={})
+                                        "analytic": _mujoco_run(10.0, 0.8, plant="analytic"), "stopped": stopped}},
+               scenarios={})
     md = envelope_markdown(st, _rows())
     lines = [ln for ln in md.splitlines() if ln.startswith("| adams_study")]
-    assert len(lines) == 2                                   # the analytic run is not placed
-    slow, fast = lines
+    assert len(lines) == 3                                   # the analytic run is not placed
+    slow, fast, failed = lines
+    assert "| 2 (failed: unstable) |" in failed
     assert "| slow |" in slow and "inside, margin 8.0 e-folds" in slow and "2 rad/s, 0.3: on the wall" in slow
     assert "| fast |" in fast and "outside, by 15.0 e-folds" in fast and "left at 0.50 s" in fast
-    assert "| 0.1 |" in slow                                 # the recorded stator offset, in mm
+    assert "| 100 |" in slow                                 # the recorded stator offset, in um
+    assert "| 2 |" in slow and "| 0.30 to 0.30 |" in slow     # recorded horizon, alpha range
 
 
 def test_the_shipped_table_covers_both_tables_three_pipes_and_the_grid():
@@ -82,12 +88,11 @@ def test_the_shipped_table_covers_both_tables_three_pipes_and_the_grid():
     assert {r["pipe"] for r in rows} == {"horizontal", "30 deg", "vertical"}
     assert len(rows) == 2 * 3 * 10 * 8
     # every hold that left the wall did so through the whirl (cause "unstable"), none as a bare
-    # "lost_wall" or a divergence; the exceptions are the screw slips within 11 ms of Table 3 at
-    # alpha 1.2 from 30 rad/s (docs/envelope.md)
+    # "lost_wall" or a divergence; the exceptions are the screw slips at the friction limit of
+    # Table 3 climbing at alpha 1.2 from 30 rad/s (docs/envelope.md)
     others = sorted((r["params"], r["pipe"], r["omega"], r["alpha"], r["cause"]) for r in rows
                     if r["cause"] not in ("", "unstable"))
-    assert others == [("table3", "30 deg", 40.0, 1.2, "slip"), ("table3", "horizontal", 40.0, 1.2, "slip"),
-                      ("table3", "vertical", 30.0, 1.2, "slip"), ("table3", "vertical", 40.0, 1.2, "slip")]
+    assert others == [("table3", "vertical", 30.0, 1.2, "slip"), ("table3", "vertical", 40.0, 1.2, "slip")]
 
 
 def test_the_packaged_table_is_the_one_in_docs():

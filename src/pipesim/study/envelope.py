@@ -3,7 +3,8 @@
 At each operating point (rotor speed ``omega`` [rad/s], ``alpha`` [rad], pipe, gravity on) the
 plant and the corrected model run the same loop (a PI speed loop on the corrected model,
 ``T_m = h_phi + m_phi (50 e + 600 int e)``, ``e = omega - phi_dot``, as
-:func:`pipesim.stability.measured.plant_hold`, and the steering hold
+:func:`pipesim.stability.measured.plant_hold` but with ``m_phi``, ``h_phi`` of the steady motion
+(held ``alpha``, ``alpha_dot = 0``; :func:`hold_run`), and the steering hold
 :class:`~pipesim.controllers.steering.SteeringHold`), started from the same state on the axis.
 Recorded: whether MuJoCo ran to the end, else the failure's time and cause (``unstable``,
 ``slip``, ``lost_wall``, ``diverged``: :mod:`pipesim.plants.mujoco_plant`); where it ran to the
@@ -35,7 +36,8 @@ _KP, _KI = 50.0, 600.0   # the PI speed loop of plant_hold [1/s, 1/s^2]
 
 
 def hold_run(plant, omega: float, alpha: float, t_end: float) -> dict:
-    """Hold ``omega`` and ``alpha`` on ``plant`` for ``t_end`` s from ``(0, omega, alpha, 0)``.
+    """Hold ``omega`` and ``alpha`` on ``plant`` for ``t_end`` s from ``(0, omega, alpha, 0)``: the PI
+    speed loop with the steady motion's feed-forward (module docstring) and the steering hold.
 
     Returns ``t`` (n,), ``phi_dot``, ``z`` [m] up to the end or the failure, and ``failure``
     (``None`` or the :class:`~pipesim.errors.SimulationFailure`)."""
@@ -53,7 +55,12 @@ def hold_run(plant, omega: float, alpha: float, t_end: float) -> dict:
             x = plant.state
             e = omega - x[1]
             integ += e * dt
-            m_phi, _, h_phi, _ = cm.terms_scalar(x[1], x[2], x[3])
+            # feed-forward of the steady motion (held alpha, alpha_dot = 0): on the measured alpha_dot
+            # its h_phi term (~ tan(alpha) sec^2(alpha) phi_dot alpha_dot) turns the steering's start-up
+            # jitter into torque spikes at high speed and alpha (11 N m against 1.2 at 40 rad/s,
+            # alpha 1.2, horizontal) that slip the wheels within ms; on the measured alpha (alpha_dot = 0)
+            # a wheel still unloads at 19 ms there ("lost_wall")
+            m_phi, _, h_phi, _ = cm.terms_scalar(x[1], alpha, 0.0)
             plant.step((h_phi + m_phi * (_KP * e + _KI * integ), steer(plant.t, x, ref)[1]))
             xs, zk, _, _ = plant.sample()
             t[k], phid[k], z[k] = plant.t, xs[1], zk

@@ -9,7 +9,7 @@ recorded ``phi_dot(t)``, ``alpha(t)`` and its manifest (table, pipe).
 The whirl of steady screw motion grows by ``s(phi_dot, alpha)`` per second (``docs/stability.md``),
 so a run that follows a varying ``(phi_dot, alpha)`` collects ``N = int s dt`` e-folds of it
 (quasi-steady: the exponent is a rate per radian of rotor angle, ``kappa(alpha)``). The
-envelope's holds that left the wall in the same table and pipe did so after
+envelope's holds that left the wall through the whirl in the same table and pipe did so after
 ``s * t_fail`` e-folds (from the same start on the axis); the fewest of those over the run's
 ``alpha`` range is the run's *budget*. A run is *inside* when ``N`` is below the budget; the
 margin is ``budget - N`` e-folds (the whirl could grow by ``e**margin`` more before the first
@@ -62,8 +62,9 @@ def read_envelope(path: str | Path | None = None) -> list[dict]:
 @dataclass
 class EnvelopeSlice:
     """The envelope of one table and pipe: grids ``speeds`` (m,), ``alphas`` (k,), and (k, m) arrays
-    ``on_wall``, ``t_wall`` [s] (the hold's length where it stayed), ``growth`` [1/s] (creep model,
-    the rolling model where the creep one is missing), ``reverse`` [1/s] (rotor turning backwards)."""
+    ``on_wall``, ``whirl`` (the hold left the wall through the whirl: cause ``unstable``), ``t_wall``
+    [s] (the hold's length where it stayed), ``growth`` [1/s] (creep model, the rolling model where
+    the creep one is missing), ``reverse`` [1/s] (rotor turning backwards)."""
 
     params: str
     pipe: str
@@ -71,6 +72,7 @@ class EnvelopeSlice:
     speeds: np.ndarray
     alphas: np.ndarray
     on_wall: np.ndarray
+    whirl: np.ndarray
     t_wall: np.ndarray
     growth: np.ndarray
     reverse: np.ndarray
@@ -86,15 +88,17 @@ class EnvelopeSlice:
         speeds = np.array(sorted({r["omega"] for r in mine}))
         alphas = np.array(sorted({r["alpha"] for r in mine}))
         shape = (len(alphas), len(speeds))
-        on, tw, g, rv = np.zeros(shape, bool), np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+        on, wh = np.zeros(shape, bool), np.zeros(shape, bool)
+        tw, g, rv = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
         for r in mine:
             i, j = int(np.searchsorted(alphas, r["alpha"])), int(np.searchsorted(speeds, r["omega"]))
             on[i, j] = r["on_wall"]
+            wh[i, j] = r.get("cause") == "unstable"
             tw[i, j] = r["t_end"] if r["on_wall"] else r["failure_time"]
             gc = r.get("growth_creep", math.nan)
             g[i, j] = gc if math.isfinite(gc) else r["growth_rolling"]
             rv[i, j] = r.get("growth_rolling_reverse", math.nan)
-        return cls(params, mine[0]["pipe"], inc, speeds, alphas, on, tw, g, rv)
+        return cls(params, mine[0]["pipe"], inc, speeds, alphas, on, wh, tw, g, rv)
 
     def _interp(self, table: np.ndarray, speed: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         a = np.clip(alpha, self.alphas[0], self.alphas[-1])
@@ -123,12 +127,13 @@ class EnvelopeSlice:
         return np.where(backwards, rev, fwd)
 
     def budget(self, alpha_lo: float, alpha_hi: float) -> float:
-        """The fewest whirl e-folds (``s * t_fail``) after which a hold of this slice left the wall, over
-        the grid's ``alpha`` nearest to ``[alpha_lo, alpha_hi]``; inf if none in that range left it."""
+        """The fewest whirl e-folds (``s * t_fail``) after which a hold of this slice left the wall through
+        the whirl (cause ``unstable``), over the grid's ``alpha`` nearest to ``[alpha_lo, alpha_hi]``; inf
+        if none in that range did."""
         i0 = int(np.argmin(np.abs(self.alphas - alpha_lo)))
         i1 = int(np.argmin(np.abs(self.alphas - alpha_hi)))
         sel = slice(min(i0, i1), max(i0, i1) + 1)
-        ef = np.where(~self.on_wall[sel], self.growth[sel] * self.t_wall[sel], np.inf)
+        ef = np.where(self.whirl[sel], self.growth[sel] * self.t_wall[sel], np.inf)
         return float(np.min(ef)) if ef.size else math.inf
 
     def hold_at(self, speed: float, alpha: float) -> tuple[float, float, bool, float]:

@@ -79,7 +79,7 @@ def envelope_markdown(study: Study, rows: Sequence[dict] | None = None) -> str:
         return f"*The operating envelope's table could not be read ({exc}).*"
     out = ["| scenario | run | table, pipe | recorded [s] | peak rotor speed [rad/s] | alpha [rad] | "
            "whirl e-folds of the run | e-folds at which the envelope's holds left the wall | where | "
-           "5 s hold at the peak | stator offset max [mm] |", "|" + "---|" * 11]
+           "5 s hold at the peak | stator offset max [um] |", "|" + "---|" * 11]
     n = 0
     for scen, runs in study.results.items():
         for rid, res in runs.items():
@@ -98,9 +98,11 @@ def envelope_markdown(study: Study, rows: Sequence[dict] | None = None) -> str:
             hold = f"{w:g} rad/s, {a:g}: " + ("on the wall" if on else f"left at {tw:.2f} s")
             budget = "none left it" if site["budget"] == float("inf") else f"{site['budget']:.1f}"
             off = site["stator_offset_max"]
-            cells = (scen, rid, f"{site['params']}, {site['pipe']}", f"{site['duration']:.3g}",
-                     f"{site['speed_max']:.3g}", f"{site['alpha_min']:.2f}-{site['alpha_max']:.2f}",
-                     f"{site['efolds']:.2f}", budget, where, hold, "n/a" if off != off else f"{off * 1e3:.3g}")
+            rec = f"{site['duration']:.3g}" + ("" if getattr(res, "ok", True) else
+                                               f" (failed: {getattr(res, 'failure_cause', '') or 'failed'})")
+            cells = (scen, rid, f"{site['params']}, {site['pipe']}", rec,
+                     f"{site['speed_max']:.3g}", f"{site['alpha_min']:.2f} to {site['alpha_max']:.2f}",
+                     f"{site['efolds']:.2f}", budget, where, hold, "n/a" if off != off else f"{off * 1e6:.3g}")
             out.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
     if not n:
         return "*No recorded MuJoCo run of a table the envelope holds.*"
