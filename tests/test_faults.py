@@ -103,7 +103,7 @@ def test_sigint_mid_run_saves_the_rows_marked_interrupted_and_exits_130(tmp_path
     # 3 s at 1 kHz, 1 ms of wall time an instant: the signal comes at 0.1 s of 3 s or more
     p = subprocess.Popen([sys.executable, str(driver), str(flag), "run", "--t-end", "3", "--out", str(out),
                           "--no-progress"], cwd=tmp_path, env=_env(), text=True,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_sigint_default)
     deadline = time.monotonic() + 120
     while not flag.exists():
         if p.poll() is not None or time.monotonic() > deadline:
@@ -120,6 +120,10 @@ def test_sigint_mid_run_saves_the_rows_marked_interrupted_and_exits_130(tmp_path
     assert 0.1 < man["t_end_reached"] < 3
     _complete(out)
     _no_temp_left(tmp_path)
+
+
+def _sigint_default():               # runs in the child: a shell's background job inherits SIGINT ignored
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _limit_file_size():              # runs in the child: writes beyond 20 kB fail with EFBIG
