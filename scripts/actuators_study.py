@@ -81,6 +81,12 @@ def budget_table() -> list[dict]:
             r["variant"] = label
             rows.append(r)
             print("budget", label, ctrl, r["status"], fmt(r["Ts_peak"]), fmt(r["Ts_rms"]), fmt(r["phi_err_rms"]), flush=True)
+    # the controllers' model with the corrected model's near-dry default creep instead of the plant's
+    for ctrl in ("smc", "fl"):
+        r = controller_budget(ACT, ctrl, scrub_velocity=0.05)
+        r["variant"] = "table3_actuated, model omega_s 0.05"
+        rows.append(r)
+        print("budget", r["variant"], ctrl, r["status"], fmt(r["Ts_peak"]), fmt(r["alpha_err_rms"]), flush=True)
     return rows
 
 

@@ -225,3 +225,20 @@ def test_budget_table_sample():
     got = controller_budget(load_params("table3_actuated"), "smc")
     for key in ("Ts_peak", "Ts_rms", "phi_err_rms"):
         assert got[key] == pytest.approx(float(r[key]), rel=1e-3), key
+
+
+@pytest.mark.mujoco
+def test_run_builds_the_controller_model_with_the_plants_scrub_creep():
+    """A run on MuJoCo with contact patches gives the controller's corrected model the plant's own
+    creep rate (MuJoCo's soft torsional friction): with the model's near-dry default 0.05 rad/s the
+    ADAMS study's SMC over-cancels the scrub at small alpha_dot and alpha drifts (measured: 0.36 rad
+    in 1 s; docs/actuators.md)."""
+    from pipesim.runs.execute import build_run
+    from pipesim.runs.spec import RunSpec
+
+    built = build_run(RunSpec(params="table3_actuated", plant="mujoco", controller="smc", reference="eq61",
+                              t_end=0.01))
+    assert built.controller.model.scrub_velocity == built.plant.scrub_velocity == pytest.approx(0.478, rel=1e-2)
+    analytic = build_run(RunSpec(params="table3_actuated", plant="analytic", controller="smc", reference="eq61",
+                                 t_end=0.01))
+    assert analytic.controller.model.scrub_velocity == analytic.plant.model.scrub_velocity == 0.05

@@ -27,10 +27,14 @@ MODEL_NAMES = MODELS.names
 
 
 def make_model(name: str, params: RobotParams, *, pipe: Pipe | str | float = "vertical",
-               gravity: bool = True) -> AnalyticModel:
+               gravity: bool = True, scrub_velocity: float | None = None) -> AnalyticModel:
     """Build the analytic model called ``name`` (a name of :data:`MODELS`) in ``pipe``
-    (a :class:`~pipesim.pipe.Pipe` or any spelling of :meth:`~pipesim.pipe.Pipe.parse`)."""
+    (a :class:`~pipesim.pipe.Pipe` or any spelling of :meth:`~pipesim.pipe.Pipe.parse`).
+    ``scrub_velocity``: the corrected model's contact-patch creep rate [rad/s] (None: its default;
+    the paper model, as printed, has no contact patches and ignores it)."""
     entry = MODELS.get(name, "model")
     check_instance(params, "make_model(params=...)", RobotParams, "a RobotParams (e.g. load_params('table1'))")
     gravity = check_bool(gravity, "make_model(gravity=...)")
+    if scrub_velocity is not None and entry.factory is CorrectedModel:
+        return CorrectedModel(params, pipe=pipe, gravity=gravity, scrub_velocity=scrub_velocity)
     return entry.factory(params, pipe=pipe, gravity=gravity)

@@ -47,11 +47,12 @@ to it; the wheel's spin is about the axle, in the wall's tangent plane), so the 
 (:attr:`RobotParams.scrub_torque_max`): a Coulomb law regularised by a linear creep below the
 bound, which is what MuJoCo's torsional friction is (a soft constraint: measured on Table 3 with
 a 1 mm patch, ``T_s = c alpha_dot`` to 4 digits from 0.005 to 0.044 N m, ``c = sum_k B / R_k``
-of the torsional rows, then sliding at the bound). ``omega_s`` (``scrub_velocity``) is the rate
+of the torsional rows, up to the friction cone's bound). ``omega_s`` (``scrub_velocity``) is the rate
 at which the bound is reached, ``Gamma T_sc / c``; a plant's MuJoCo value is
-:attr:`pipesim.plants.mujoco_plant.MujocoPlant.scrub_velocity` (0.57 rad/s on
+:attr:`pipesim.plants.mujoco_plant.MujocoPlant.scrub_velocity` (0.478 rad/s on
 ``table3_actuated``; MuJoCo's ``c`` grows with ``impratio`` and the square of the torsional
-coefficient). The default 0.05 rad/s stands nearer dry friction. The elliptic friction cone
+coefficient), which a run on MuJoCo gives the controller's model too. The default 0.05 rad/s
+stands nearer dry friction. The elliptic friction cone
 shares the bound with the wheel's tangential forces, which this model ignores (exact where the
 wheels carry no axial load, e.g. zero gravity).
 

@@ -130,7 +130,11 @@ def build_run(spec: RunSpec, results: Mapping[str, Any] | None = None, *, max_st
         # the controller's model knows the robot, not the pipe's deposits, beads or profile: it
         # sees the uniform pipe of the rotor ring's starting radius
         cpipe = pipe.at(params, params.ring_spacing) if pipe.features() else pipe
-        cmodel = make_model(spec.controller_model, params, pipe=cpipe, gravity=spec.gravity)
+        # with contact patches on MuJoCo, the model's scrub law has the plant's own creep rate
+        # (MuJoCo's soft torsional friction; see pipesim.dynamics.corrected)
+        creep = getattr(plant, "scrub_velocity", math.inf)
+        cmodel = make_model(spec.controller_model, params, pipe=cpipe, gravity=spec.gravity,
+                            scrub_velocity=creep if math.isfinite(creep) else None)
         controller = make_controller(spec.controller, model=cmodel, loads=loads, compensate=spec.compensate,
                                      params=params, control_dt=spec.control_dt, **opts)
     kwargs = {"t_end": spec.t_end, "x0": x0, "torque_limits": spec.torque_limits,
