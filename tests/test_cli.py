@@ -355,3 +355,34 @@ def test_view_without_a_display_says_so_in_one_line(capsys, monkeypatch):
     assert status == 3 and err.count("\n") == 1 and "needs a display" in err
     assert main(["view", "--plant", "analytic"]) == 2       # the viewer shows the MuJoCo plant only
     assert "shows the MuJoCo plant" in capsys.readouterr().err
+
+
+def _xvfb_gl() -> str:
+    """Why a window cannot be opened under Xvfb here ('' if it can): no xvfb-run, or no GLFW/OpenGL window."""
+    import shutil
+
+    if shutil.which("xvfb-run") is None:
+        return "xvfb-run is not installed (apt-get install xvfb)"
+    probe = ("import glfw, sys; ok = glfw.init(); w = ok and glfw.create_window(64, 64, 'probe', None, None); "
+             "sys.exit(0 if w else 1)")
+    try:
+        r = subprocess.run(["xvfb-run", "-a", sys.executable, "-c", probe], capture_output=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        return "xvfb-run did not answer in 60 s"
+    return "" if r.returncode == 0 else f"no GLFW window under Xvfb: {r.stderr.decode(errors='replace')[-200:]}"
+
+
+def test_view_opens_the_viewer_under_xvfb_and_closes_at_the_runs_end(tmp_path):
+    # the viewer on a short run: the window closes by itself at t_end and the command exits 0, cleanly
+    # (no crash at exit: it waits for the viewer's thread to end before the model is freed)
+    why = _xvfb_gl()
+    if why:
+        pytest.skip(why)
+    import os
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    r = subprocess.run(["xvfb-run", "-a", sys.executable, "-m", "pipesim", "view", "--controller", "smc",
+                        "--t-end", "0.3", "--speed", "2"], capture_output=True, timeout=240, env=env, cwd=tmp_path)
+    out = r.stdout.decode()
+    assert r.returncode == 0, (r.returncode, out[-300:], r.stderr.decode()[-500:])
+    assert "ok, 0.3 s simulated" in out

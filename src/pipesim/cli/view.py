@@ -5,15 +5,17 @@ The run is described by the same flags as ``pipesim run`` (``--scenario``, ``--c
 :func:`pipesim.simulate.simulate` as any run, the wall update and the controller in the loop; an
 observer hands every control instant to ``mujoco.viewer.launch_passive`` and paces it to
 ``--speed`` times real time. The viewer's own keys work (space pauses, and the simulation waits
-while paused; ``--speed 0.1`` is slow motion). Closing the
-window ends the run (status interrupted, nothing saved). Without a display it says so in one
-line (exit 3).
+while paused; ``--speed 0.1`` is slow motion). The window closes by itself when the run reaches
+its ``--t-end`` (or fails), and the command ends with the run's summary line (exit 0 if the run
+is ok, 1 if not); closing the window first ends the run (status interrupted, nothing saved).
+Without a display it says so in one line (exit 3).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 
 from pipesim.errors import ConfigError
@@ -21,6 +23,8 @@ from pipesim.errors import ConfigError
 __all__ = ["register", "has_display"]
 
 EXIT_NO_DISPLAY = 3
+#: How long to wait for the viewer's window to close after the run [s].
+VIEWER_CLOSE_TIMEOUT = 10.0
 
 
 def has_display() -> bool:
@@ -87,9 +91,14 @@ def _cmd_view(args) -> int:
 
     built = build_run(spec)
     plant = built.plant
+    before = set(threading.enumerate())
     with mujoco.viewer.launch_passive(plant.model, plant.data) as viewer:
         res = simulate(plant, built.controller, built.reference, observers=(_Pacer(viewer, speed),),
                        **built.simulate_kwargs)
+    # closing only asks the viewer's (daemon) thread to stop: wait for it, or the interpreter frees the
+    # model and data under its last frame at exit (a segmentation fault under Xvfb)
+    for thread in set(threading.enumerate()) - before:
+        thread.join(timeout=VIEWER_CLOSE_TIMEOUT)
     print(res.summary_line())
     return 0 if res.ok else 1
 
