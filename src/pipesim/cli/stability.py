@@ -100,7 +100,8 @@ def _cmd_stability(args) -> int:
             (x, y), (tx, ty) = st["offset"], st["tilt"]
             print(f"steady motion: stator offset ({x * 1e3:.4f}, {y * 1e3:.4f}) mm, tilt ({tx * 1e3:.4f}, "
                   f"{ty * 1e3:.4f}) mrad, axial speed {st['axial_speed'] * 1e3:.4g} mm/s, roll rate "
-                  f"{st['roll_rate'] * 1e3:.3g} mrad/s, T_m {st['T_m']:.4g} N m")
+                  f"{st['roll_rate'] * 1e3:.3g} mrad/s, T_m {st['T_m']:.4g} N m, legs "
+                  + ("within" if st["within_travel"] else "beyond") + " their travel")
         print("exponents [1/s] (growth rate, frequency), fastest growth first:")
         for rate, kind in list(zip(r.rates, r.kinds))[:12]:
             print(f"  {rate.real:+10.4f} {rate.imag:+10.4f}j  {kind}")

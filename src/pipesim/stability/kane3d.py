@@ -52,6 +52,12 @@ iterations; the linearisation is centred differences of the full nonlinear state
 (positions ``X``, rotation vector ``theta``, ``phi``, speeds), with the cyclic ``z`` and ``phi``
 removed. The differential's input gear turns with the rotor when ``alpha`` is held (in MuJoCo it
 is free; it is isotropic, 1e-8 kg m^2, and carries no mode).
+
+Where gravity acts across the pipe the steady motion is strictly a periodic orbit (the three
+rotor legs turn past gravity); it is taken as the equilibrium at rotor angle ``phi``: on Table
+3 at 2 rad/s, ``alpha`` 0.3, the leading exponent changes by 4e-5 (relative) and the sag by
+0.4 % between ``phi`` = 0, 0.5 and 1 rad (1e-7 and 0.1 % at 10 rad/s). The legs' travel is not
+a force here: the steady state reports whether every leg is within it (``within_travel``).
 """
 
 from __future__ import annotations
@@ -196,7 +202,8 @@ class ScrewLinearisation:
     the lateral slips, -1e4 to -1e6 1/s), ``neutral`` (``|rate| < 1e-6`` 1/s). ``A`` is the state matrix over
     ``labels``. ``steady``: stator offset ``(x, y)`` [m], tilt ``(theta_x, theta_y)`` [rad],
     roll rate [rad/s], axial speed [m/s], the holding torque ``T_m`` [N m], the leg extensions
-    (6,) [m] and the lateral slips (6,) [m/s] of the steady motion.
+    (6,) [m], whether they are within the leg travel, and the lateral slips (6,) [m/s] of the
+    steady motion.
     """
 
     contact: str
@@ -527,6 +534,7 @@ class Kane3D:
                   "axial_speed": float(w[2]), "T_m": float(y[-1]) if hold[0] == "servo" else float("nan"),
                   "leg_extensions": np.array([s for _, s, _ in fr.legs]),
                   "lateral_slips": np.array([lat @ JP @ w for JP, lat, _ in fr.contact]),
+                  "within_travel": bool(all(abs(s) <= self.params.leg_travel for _, s, _ in fr.legs)),
                   "residual": steady_res}
         return ScrewLinearisation(contact=self.contact, omega=omega, alpha=alpha, rates=ev[order].astype(complex),
                                   vectors=vec[:, order], kinds=[kinds[i] for i in order], labels=labels,
