@@ -15,8 +15,10 @@
 * ``kane3d_kalker.csv``: wheels with a rolling-speed creep law (Kalker) at ``k / C`` 2 and 5 times
   the quasi-static threshold: the largest growth of the 3-D model against speed (the critical
   speed where inertia destabilises what the creep model without inertia calls stable).
+* ``kane3d_critical.csv``: that critical speed (``alpha`` 0.3, ``C`` fixed) against leg
+  stiffness, preload and leg damping.
 
-About 20 minutes on one core (MuJoCo's shooting where gravity acts across the pipe dominates).
+About 25 minutes on one core (MuJoCo's shooting where gravity acts across the pipe dominates).
 
     PYTHONPATH=src python scripts/kane3d_study.py [--quick] [--out DIR] [--only sweep,timeconst,speed]
 """
@@ -269,13 +271,56 @@ def _read(path):
         return list(csv.DictReader(fh))
 
 
+def critical_vs_legs(out_csv, alpha=0.3, factor=2.0):
+    """Critical speed of the Kalker-creep robot (C fixed at ``factor`` times the nominal
+    threshold's k / C) against leg stiffness, leg damping and preload, by bisection of the 3-D
+    model's largest growth between 10 and 2000 rad/s (``inf``: stable up to 2000)."""
+    from pipesim.params import with_overrides
+
+    p0 = load_params("table3")
+    geo = RollingGeometry.from_params(p0)
+    v = np.array([geo.R / math.cos(alpha)] * 3 + [geo.R * abs(math.tan(alpha))] * 3)
+    C = p0.spring_stiffness / (factor * rolling_speed_creep_threshold(geo, alpha, p0.normal_force / p0.spring_stiffness))
+    variants = [("nominal", {}, 1.0), ("spring_stiffness x0.3", {"spring_stiffness": 900.0}, 1.0),
+                ("spring_stiffness x3", {"spring_stiffness": 9000.0}, 1.0),
+                ("normal_force x0.5", {"normal_force": 7.5}, 1.0), ("normal_force x2", {"normal_force": 30.0}, 1.0),
+                ("leg damping x0.2", {}, 0.2), ("leg damping x5", {}, 5.0), ("leg damping 0", {}, 0.0)]
+    rows = []
+    for name, over, damp in variants:
+        p = with_overrides(p0, {k: str(val) for k, val in over.items()}) if over else p0
+        k3 = Kane3D(p, contact="creep", creep=C / v)
+        k3.bd = replace(k3.bd, leg_damping=tuple(d * damp for d in k3.bd.leg_damping))
+
+        def top(w):
+            k3.creep = C / (v * w)
+            return k3.screw(float(w), alpha).largest_growth()
+
+        lo, hi = 10.0, 2000.0
+        if top(lo) > 0:
+            crit = float("nan")
+        elif top(hi) < 0:
+            crit = math.inf
+        else:
+            for _ in range(14):
+                mid = math.sqrt(lo * hi)
+                lo, hi = (mid, hi) if top(mid) < 0 else (lo, mid)
+            crit = math.sqrt(lo * hi)
+        thr = rolling_speed_creep_threshold(geo, alpha, p.normal_force / p.spring_stiffness)
+        row = {"variant": name, "alpha": alpha, "C": C, "k_over_C": p.spring_stiffness / C,
+               "k_over_C_threshold": thr, "leg_damping_rotor": k3.bd.leg_damping[0], "critical_speed": crit}
+        rows.append(row)
+        _print(row)
+    _write(rows, out_csv)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="Table 3, alpha 0.3, 10 rad/s only")
     ap.add_argument("--out", default="docs")
     ap.add_argument("--resume", action="store_true", help="sweep: keep the rows already in kane3d_sweep.csv")
-    ap.add_argument("--only", default="sweep,timeconst,speed,kalker",
-                    help="comma-separated parts: sweep, timeconst, speed, kalker, figure (redraw only)")
+    ap.add_argument("--only", default="sweep,timeconst,speed,kalker,critical",
+                    help="comma-separated parts: sweep, timeconst, speed, kalker, critical, figure (redraw only)")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -291,6 +336,8 @@ def main():
         speed_sweep((0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 40, 100, 200, 400), out / "kane3d_speed.csv")
     if "speed" in parts or "figure" in parts:
         figure(_read(out / "kane3d_speed.csv"), _read(out / "kane3d_sweep.csv"), out / "figures" / "kane3d_eigenvalues.png")
+    if "critical" in parts:
+        critical_vs_legs(out / "kane3d_critical.csv")
     if "kalker" in parts:
         rows = kalker((10, 50, 100, 120, 140, 160, 180, 200, 300, 400), out / "kane3d_kalker.csv")
         for (alpha, ratio), w in critical_speed(rows).items():

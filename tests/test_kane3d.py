@@ -159,3 +159,30 @@ def test_committed_sweep_sample_is_reproduced():
             mt = np.hypot(float(r["mujoco_tilt_x"]), float(r["mujoco_tilt_y"]))
             kt = np.hypot(float(r["kane_tilt_x"]), float(r["kane_tilt_y"]))
             assert abs(mt / kt - 1.0) < 0.04, r
+
+
+def test_kalker_creep_brings_a_critical_speed():
+    """A creep force that falls with the rolling speed (c_i = C / v_i) with k / C twice the
+    quasi-static threshold: the creep model without inertia decays at every speed, the 3-D model
+    decays at 100 rad/s and grows at 160 (critical speed 128 rad/s, docs/kane3d_kalker.csv; the
+    values there reproduced to 1e-6)."""
+    import csv
+    from pathlib import Path
+
+    from pipesim.stability.rolling import rolling_speed_creep_threshold
+
+    p = load_params("table3")
+    geo = RollingGeometry.from_params(p)
+    thr = rolling_speed_creep_threshold(geo, 0.3, p.normal_force / p.spring_stiffness)
+    C = p.spring_stiffness / (2.0 * thr)
+    v = np.array([geo.R / math.cos(0.3)] * 3 + [geo.R * math.tan(0.3)] * 3)
+    path = Path(__file__).resolve().parents[1] / "docs" / "kane3d_kalker.csv"
+    with open(path, newline="") as fh:
+        table = {float(r["speed"]): float(r["kane_growth"]) for r in csv.DictReader(fh)
+                 if r["alpha"] == "0.3" and abs(float(r["k_over_C"]) / (2.0 * thr) - 1.0) < 1e-9}
+    for w, sign in ((100.0, -1.0), (160.0, 1.0)):
+        c = C / (v * w)
+        s = Kane3D(p, contact="creep", creep=c).screw(w, 0.3).largest_growth()
+        assert sign * s > 1.0
+        assert abs(s / table[w] - 1.0) < 1e-6
+        assert creep_exponents(geo, 0.3, w, p.spring_stiffness, p.normal_force, c)[0].real < -20.0
