@@ -26,12 +26,13 @@ def test_body_data_are_the_parameter_sets():
     assert math.isclose(bd.total_mass(), p.translating_mass, rel_tol=1e-12)
 
 
-@pytest.mark.parametrize("table", ["table1", "table3"])
+@pytest.mark.parametrize("table", ["table1", "table3", "table3_actuated"])
 def test_on_the_axis_kanes_equations_are_the_corrected_models(table):
     """Stator on the axis, no tilt, rolling without slip, phi and alpha free, vertical pipe with
     gravity: the mass matrix is diag(m_phi, m_alpha) and the forcing (T_m - h_phi, T_s - h_alpha)
     of the corrected 4-state model, to 1e-10 (measured 1e-12: the velocity-product terms come
-    from Richardson-extrapolated differences)."""
+    from Richardson-extrapolated differences); table3_actuated adds the motors' reflected
+    inertias and the contact patches' scrub (linear at alpha_dot 0.4, saturated at 2 rad/s)."""
     p = load_params(table)
     k3 = Kane3D(p, contact="rolling", pipe="vertical", gravity=True)
     cm = CorrectedModel(p, pipe="vertical", gravity=True)

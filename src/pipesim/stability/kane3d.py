@@ -127,6 +127,8 @@ class BodyData:
     leg_damping: tuple          # (rotor legs, stator legs) [N s/m]
     rotor_damping: float        # K_f [N m s]
     steer_damping: float        # c_s [N m s]
+    rotor_armature: float = 0.0  # motor inertia reflected to phi [kg m^2] (joint armature)
+    steer_armature: float = 0.0  # ... to alpha [kg m^2]
 
     def total_mass(self) -> float:
         return (self.stator[0] + self.rotor[0] + self.gear[0]
@@ -177,6 +179,8 @@ def body_data(params: RobotParams) -> BodyData:
         leg_damping=(dof_damping("rotor_leg_0_slide"), dof_damping("stator_leg_0_slide")),
         rotor_damping=dof_damping("rotor_hinge"),
         steer_damping=dof_damping("steer_input_hinge"),
+        rotor_armature=float(m.dof_armature[m.joint("rotor_hinge").dofadr[0]]),
+        steer_armature=float(m.dof_armature[m.joint("steer_input_hinge").dofadr[0]]),
     )
 
 
@@ -186,6 +190,7 @@ class _Frame:
 
     bodies: list          # (mass, Jv (3, 14), Jw (3, 14), I_world (3, 3))
     contact: list         # (J_P (3, 14), l (3,), m (3,)) per wheel: contact point velocity, lateral, rolling dirs
+    normal_rate: list     # (14,) per wheel: the wheel's angular velocity about the contact normal e_r
     legs: list            # (J_rho (14,), extension s [m], kind 0 rotor / 1 stator)
 
 
@@ -250,10 +255,15 @@ class Kane3D:
         ``(-g cos(incl), 0, -g sin(incl))`` (the MJCF scene's).
     friction_velocity : float
         ``omega_f`` of Eq. 13's smooth sign [rad/s] (the corrected model's default).
+    scrub_velocity : float
+        ``omega_s`` of the contact patches' scrub law [rad/s] (the corrected model's default; the
+        patch, ``params.contact_patch_radius > 0``, acts on all six wheels as in the MJCF). The
+        motors' reflected inertias (``params`` actuator options) are the MJCF's joint armature.
     """
 
     def __init__(self, params: RobotParams, *, contact: str = "rolling", creep=None,
-                 pipe: str | float = "horizontal", gravity: bool = False, friction_velocity: float = 1e-2):
+                 pipe: str | float = "horizontal", gravity: bool = False, friction_velocity: float = 1e-2,
+                 scrub_velocity: float = 0.05):
         if contact not in CONTACTS:
             raise ConfigError(f"contact must be one of {', '.join(CONTACTS)}, got {contact!r}")
         if params.n_wheels != _N:
@@ -275,6 +285,10 @@ class Kane3D:
         self.gravity = np.array([-g * math.cos(incl), 0.0, -g * math.sin(incl)])
         self.gravity[np.abs(self.gravity) < 1e-12] = 0.0
         self.friction_velocity = float(friction_velocity)
+        if not (math.isfinite(scrub_velocity) and scrub_velocity > 0):
+            raise ConfigError(f"scrub_velocity must be a finite rate > 0 rad/s, got {scrub_velocity}")
+        self.scrub_velocity = float(scrub_velocity)
+        self._scrub = params.scrub_torque_max if params.contact_patch_radius > 0 else 0.0
         self.geo = RollingGeometry.from_params(params)
         self.bd = body_data(params)
         self._rho0 = (params.pipe_radius - params.wheel_radius, params.pipe_radius - params.stator_wheel_radius)
@@ -299,7 +313,7 @@ class Kane3D:
         Jv_r = Jv_s.copy()
         Jv_r[:, 3:6] = -_skew(lever)
         bodies.append((mr, Jv_r, Jw_r, rtr * I3 + (rax - rtr) * np.outer(e, e)))
-        contact, legs = [], []
+        contact, legs, normal_rate = [], [], []
         wheels = self.geo.wheels_at(X, Rs, phi, alpha)
         n0 = wheels[0][1]
         mg, jg = bd.gear
@@ -335,8 +349,9 @@ class Kane3D:
             lat = a - (a @ er) * er
             lat /= np.linalg.norm(lat)
             contact.append((JP, lat, _cross(er, lat)))
+            normal_rate.append(er @ Jw_wh)
             legs.append((Jrho, float(lev @ n) - self._rho0[0 if is_rotor else 1], 0 if is_rotor else 1))
-        return _Frame(bodies=bodies, contact=contact, legs=legs)
+        return _Frame(bodies=bodies, contact=contact, legs=legs, normal_rate=normal_rate)
 
     def _independent(self, alpha_free: bool) -> list[int]:
         ind = [_PHI] + ([_ALPHA] if alpha_free else [])
@@ -361,7 +376,7 @@ class Kane3D:
     def _velocities(self, X, Rs, phi, alpha, u, alpha_free):
         fr = self.frame(X, Rs, phi, alpha)
         w = self.null_space(fr, alpha_free) @ u
-        return np.concatenate([np.concatenate([Jv @ w, Jw @ w]) for _, Jv, Jw, _ in fr.bodies])
+        return np.concatenate([np.concatenate([Jv @ w, Jw @ w]) for _, Jv, Jw, _ in fr.bodies] + [w])
 
     # ---- Kane's equations ---------------------------------------------------------------------
     def equations(self, X, Rs, phi: float, alpha: float, u: np.ndarray, *, T_m: float = 0.0, T_s: float = 0.0,
@@ -401,6 +416,18 @@ class Kane3D:
         if self.contact == "creep":
             for c, (JP, lat, _) in zip(self.creep, fr.contact):
                 Qw -= c * (lat @ JP @ w) * (JP.T @ lat)
+        # the motors' reflected inertias: energy J q_dot^2 / 2 in the joint's own rate (armature)
+        wd0 = a0[6 * len(fr.bodies):]                   # d/dt (N u) at fixed u
+        for j, arm in ((_PHI, bd.rotor_armature), (_ALPHA, bd.steer_armature)):
+            if arm:
+                M += arm * np.outer(N[j], N[j])
+                f -= arm * N[j] * wd0[j]
+        # contact patches: scrub torque about each contact normal, the corrected model's
+        # saturated-linear law (bound T_sc at omega_s)
+        if self._scrub:
+            for Jn in fr.normal_rate:
+                wn = (Jn @ w) / self.scrub_velocity
+                Qw -= self._scrub * min(1.0, max(-1.0, wn)) * Jn
         f += N.T @ Qw
         return M, f, w, fr
 
