@@ -339,6 +339,7 @@ def fig_helix(scenario, results, out_dir):
         n = len(groups)
         colors, labels = _colors(scenario), _auto_labels(scenario)
         fig = plt.figure(figsize=(13.0, max(6.5, 2.4 * n + 1.0)), layout="constrained")
+        fig.get_layout_engine().set(wspace=0.1)     # room for the 3-D z axis, which the layout does not see
         gs = fig.add_gridspec(n, 2, width_ratios=[1.0, 1.0])
         ax3 = fig.add_subplot(gs[:, 0], projection="3d")
         ref_res = _longest([sr for _, items in groups for sr in items])
@@ -348,10 +349,10 @@ def fig_helix(scenario, results, out_dir):
         z_all = [np.asarray(z, dtype=float)]
         for g, items in groups:
             for spec, res in items:
-                if spec.controller == "smc" and res.ok:
+                if spec.controller == "smc":           # failed or not: drawn as far as it got, the label says
                     xs, ys, zs, _ = analysis.wheel_wall_path(res.x[:, 0], res.channels["z"], R)
                     ax3.plot(xs, ys, zs, color=colors[spec.id], linestyle=_GROUP_LINESTYLE.get(g, "-"),
-                             linewidth=1.4, alpha=0.9, label=_label(spec, None, labels))
+                             linewidth=1.4, alpha=0.9, label=_label(spec, res, labels))
                     z_all.append(np.asarray(zs, dtype=float))
                     break
         zc = np.concatenate(z_all)
@@ -366,10 +367,10 @@ def fig_helix(scenario, results, out_dir):
         ax3.set_box_aspect((1.0, 1.0, 1.3), zoom=1.05)       # a tall box whatever the climb (said in the title)
         ax3.set_xlabel("x [m]")
         ax3.set_ylabel("y [m]")
-        ax3.set_zlabel("axial position z [m]", labelpad=8)
+        ax3.set_zlabel("z [m]", labelpad=2)
         ax3.set_title(f"wheel on the pipe wall (Fig. 3)\npipe radius {R * 1e3:.3g} mm, climb {span * 1e3:.3g} mm"
                       + ("" if abs(span - 2.6 * R) < 0.5 * R else " (z axis not to scale)"))
-        ax3.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, frameon=False)
+        ax3.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, frameon=False)
         for j, (g, items) in enumerate(groups):
             ax = fig.add_subplot(gs[j, 1])
             r = _longest(items)
