@@ -84,7 +84,7 @@ def main() -> None:
                 for col, y in ((1, s["x_model"][:, 1]), (2, s["x_model"][:, 2]), (3, s["z_model"])):
                     axes[row, col].plot(t, y, **st)
             for col, key in ((1, "phi_dot_rrms"), (2, "alpha_rrms"), (3, "z_rrms")):
-                txt = "\n".join(f"{m}: {100 * r[key]:.2g} %" for m, r in rrms.items())
+                txt = "\n".join(f"{m}: {100 * r[key]:.3g} %" for m, r in rrms.items())
                 axes[row, col].text(0.02, 0.97, "rel. RMS vs MuJoCo\n" + txt, transform=axes[row, col].transAxes,
                                     va="top", fontsize=7, bbox={"facecolor": "white", "edgecolor": "0.8",
                                                                 "alpha": 0.85})
