@@ -203,20 +203,39 @@ def test_committed_montecarlo_summary_is_the_shipped_spec():
 
 # ---- the report ----------------------------------------------------------------------------------
 
+def test_sections_read_the_committed_results():
+    from pipesim.study.robustness_report import robustness_markdown
+
+    md = robustness_markdown({"distributions": Path("d.png")}, lambda p, alt: f"![{alt}]({p})")
+    assert "| smc | 500 | 497 | 99.4 % | 98.3-99.8 % |" in md and "![success rates and distributions](d.png)" in md
+    assert "every draw with Gamma b mu F_N above" in md and "traction mu_wall F_N up to 10.9 N slips" in md
+    assert "adams_ratio: " in md and "flips between 0.125 and 0.15" in md
+    assert "the computed LQR has the smaller RMS phi error at 37" in md
+    assert robustness_markdown(None, lambda p, alt: "") == ""
+
+
 def test_report_has_robustness_and_sensitivity_sections_when_results_exist(tmp_path, monkeypatch):
+    """write_report draws the sections' figures (here from a 30-draw part of the committed sample and
+    one of the sweeps, to keep the test short) and embeds them; without results there is no section."""
+    from pipesim.study import robustness_report
     from pipesim.study.report import write_report
 
+    full = sens_mod.montecarlo_table()
+    part = Table(rows=tuple(r for v in full.variants for r in full.of(v)[:30]), inputs=full.inputs, source=full.source)
+    monkeypatch.setattr(robustness_report, "montecarlo_table", lambda: part)
+    monkeypatch.setattr(robustness_report, "sensitivity_tables",
+                        lambda: {"axle_friction": sens_mod.sensitivity_tables()["axle_friction"]})
     study = Study(results={}, scenarios={"adams_study": object()})
     (tmp_path / "with").mkdir()
     md, html, _ = write_report(tmp_path / "with", study, {}, [])
     text = md.read_text()
     assert "## Robustness: Monte Carlo on the MuJoCo plant" in text and "## Sensitivity: what the verdicts" in text
-    assert "| smc | 500 |" in text and "Wilson" in text and "depends on (values the paper does not give)" in text
+    assert "| smc | 30 |" in text and "Wilson" in text and "depends on (values the paper does not give)" in text
     assert "robustness/sensitivity_adams_ratio.png" in text and (tmp_path / "with/robustness/robustness_scatter.png").is_file()
-    assert html.read_text().count("data:image/png;base64,") >= 7
-    # without committed results: no section, no figure folder
-    monkeypatch.setattr("pipesim.study.robustness_report.montecarlo_table", lambda: None)
-    monkeypatch.setattr("pipesim.study.robustness_report.sensitivity_tables", lambda: {})
+    assert html.read_text().count("data:image/png;base64,") >= 8
+    # without committed results: no section
+    monkeypatch.setattr(robustness_report, "montecarlo_table", lambda: None)
+    monkeypatch.setattr(robustness_report, "sensitivity_tables", lambda: {})
     (tmp_path / "without").mkdir()
     md2, _, _ = write_report(tmp_path / "without", study, {}, [])
     assert "## Robustness" not in md2.read_text() and "## Sensitivity" not in md2.read_text()
