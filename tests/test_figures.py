@@ -41,14 +41,15 @@ def _results(sc, failed=()):
 
 @pytest.fixture
 def caught(monkeypatch):
-    """Figures drawn in the test, by file stem (saved as usual too)."""
+    """Figures drawn in the test, by file stem (kept open for inspection)."""
     got = {}
-    save = figures._save
 
-    def catch(fig, out_dir, stem):
+    def catch(fig, out_dir, stem):      # the PNG only, at a low resolution: the test looks at the artists
         got[stem] = fig
-        fig.canvas.draw()               # lay out now, so positions are the saved ones
-        return save(fig, out_dir, stem)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        png = out_dir / f"{stem}.png"
+        fig.savefig(png, dpi=30, bbox_inches="tight")      # lays the figure out as the saved one
+        return png
 
     monkeypatch.setattr(figures, "_save", catch)
     return got
