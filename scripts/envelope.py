@@ -204,46 +204,49 @@ def figure(rows, path: Path, paths: list[dict] | None = None) -> None:
     fig.savefig(path, dpi=110)
 
 
+def _alpha_table(cell) -> list[str]:
+    """A markdown table, one row per (table, pipe), one column per alpha; ``cell(name, pipe_label, alpha) -> str``."""
+    out = ["| table | pipe | " + " | ".join(f"alpha {a:g}" for a in ALPHAS) + " |", "|---|---|" + "---|" * len(ALPHAS)]
+    for name in TABLES:
+        for pipe in PIPES:
+            lab = pipe_label(pipe)
+            out.append(f"| {name} | {lab} | " + " | ".join(cell(name, lab, a) for a in ALPHAS) + " |")
+    return out
+
+
+def _range_cell(values, fmt: str) -> str:
+    return f"{min(values):{fmt}}-{max(values):{fmt}}" if values else ""
+
+
+def _boundary_cell(rows):
+    """The cell of the boundary table: the highest speed held 5 s, and how long the next one up stayed."""
+    def cell(name, lab, a):
+        sel = sorted((r for r in rows if r["params"] == name and r["pipe"] == lab and r["alpha"] == a),
+                     key=lambda r: r["omega"])
+        last, nxt = None, None
+        for r in sel:
+            if r["on_wall"]:
+                last = r["omega"]
+            else:
+                nxt = r
+                break
+        text = "-" if last is None else f"{last:g}"
+        return text + (f" ({nxt['failure_time']:.2f} s at {nxt['omega']:g})" if nxt is not None else " (all)")
+    return cell
+
+
 def summary(rows) -> str:
     """The markdown tables of docs/envelope.md from the CSV (``--summary``)."""
     from pipesim.study.envelope_sites import place
 
     out = ["Boundary: the highest held speed [rad/s] up to which every hold stayed on the wall for 5 s "
            "(\"-\": not even 1 rad/s); in brackets the time on the wall [s] of the next speed up.", "",
-           "| table | pipe | " + " | ".join(f"alpha {a:g}" for a in ALPHAS) + " |", "|---|---|" + "---|" * len(ALPHAS)]
-    for name in TABLES:
-        for pipe in PIPES:
-            lab = pipe_label(pipe)
-            cells = []
-            for a in ALPHAS:
-                sel = sorted((r for r in rows if r["params"] == name and r["pipe"] == lab and r["alpha"] == a),
-                             key=lambda r: r["omega"])
-                last, nxt = None, None
-                for r in sel:
-                    if r["on_wall"]:
-                        last = r["omega"]
-                    else:
-                        nxt = r
-                        break
-                cell = "-" if last is None else f"{last:g}"
-                if nxt is not None:
-                    cell += f" ({nxt['failure_time']:.2f} s at {nxt['omega']:g})"
-                else:
-                    cell += " (all)"
-                cells.append(cell)
-            out.append(f"| {name} | {lab} | " + " | ".join(cells) + " |")
+           *_alpha_table(_boundary_cell(rows))]
     out += ["", "e-folds at failure (predicted growth x time on the wall) of the holds that ended as unstable, "
             "min-max over speeds, per alpha:", "",
-            "| table | pipe | " + " | ".join(f"alpha {a:g}" for a in ALPHAS) + " |", "|---|---|" + "---|" * len(ALPHAS)]
-    for name in TABLES:
-        for pipe in PIPES:
-            lab = pipe_label(pipe)
-            cells = []
-            for a in ALPHAS:
-                ef = [r["growth_creep"] * r["failure_time"] for r in rows if r["params"] == name and r["pipe"] == lab
-                      and r["alpha"] == a and r["cause"] == "unstable" and np.isfinite(r["growth_creep"])]
-                cells.append(f"{min(ef):.1f}-{max(ef):.1f}" if ef else "")
-            out.append(f"| {name} | {lab} | " + " | ".join(cells) + " |")
+            *_alpha_table(lambda name, lab, a: _range_cell(
+                [r["growth_creep"] * r["failure_time"] for r in rows if r["params"] == name and r["pipe"] == lab
+                 and r["alpha"] == a and r["cause"] == "unstable" and np.isfinite(r["growth_creep"])], ".1f"))]
     fails = [r for r in rows if r["cause"] == "unstable"]
     ratio = np.array([r["growth_measured"] / r["growth_creep"] for r in fails
                       if np.isfinite(r["growth_creep"]) and r["growth_creep"] > 0])
@@ -262,16 +265,9 @@ def summary(rows) -> str:
                 out.append(f"  {name} {lab}: ratio {rr.min():.3f}-{rr.max():.3f}"
                            + (f" ({hi.min():.3f}-{hi.max():.3f} from 5 rad/s)" if hi.size else ""))
     out += ["", "measured / predicted (creep model) growth of the holds that left the wall, min-max over speeds:", "",
-            "| table | pipe | " + " | ".join(f"alpha {a:g}" for a in ALPHAS) + " |", "|---|---|" + "---|" * len(ALPHAS)]
-    for name in TABLES:
-        for pipe in PIPES:
-            lab = pipe_label(pipe)
-            cells = []
-            for a in ALPHAS:
-                q = [r["growth_measured"] / r["growth_creep"] for r in fails if r["params"] == name and r["pipe"] == lab
-                     and r["alpha"] == a and np.isfinite(r["growth_creep"]) and np.isfinite(r["growth_measured"])]
-                cells.append(f"{min(q):.2f}-{max(q):.2f}" if q else "")
-            out.append(f"| {name} | {lab} | " + " | ".join(cells) + " |")
+            *_alpha_table(lambda name, lab, a: _range_cell(
+                [r["growth_measured"] / r["growth_creep"] for r in fails if r["params"] == name and r["pipe"] == lab
+                 and r["alpha"] == a and np.isfinite(r["growth_creep"]) and np.isfinite(r["growth_measured"])], ".2f"))]
     out.append("")
     if stay:
         z = np.array([r["z_rrms"] for r in stay])

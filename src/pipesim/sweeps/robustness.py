@@ -362,12 +362,9 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
         ax.set_title(f"ECDF of {lab}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"{title}: {n} draws per controller, paired (the same draws for each); ECDFs over the members "
-                 "that reached the horizon", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
-    paths["distributions"] = out / "robustness_distributions.png"
-    fig.savefig(paths["distributions"], dpi=100)
-    plt.close(fig)
+    paths["distributions"] = _save(fig, out / "robustness_distributions.png", (0, 0, 1, 0.96),
+                                   f"{title}: {n} draws per controller, paired (the same draws for each); ECDFs "
+                                   "over the members that reached the horizon")
 
     # 2. SRRC bars (tornado): one panel per output, bars per parameter and controller
     panels = [o for o in (*OUTPUTS, "failure") if o != "work"
@@ -400,12 +397,9 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
         ax.legend(fontsize=6, loc="lower left")
         ax.grid(alpha=0.3, axis="x")
     axs[0, 0].set_yticks(np.arange(len(order)), [_short(c) for c in order])
-    fig.suptitle(f"{title}: what drives each output (SRRC; SRRC^2 = share of the output's rank variance)",
-                 fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.94))
-    paths["sensitivity_png"] = out / "robustness_sensitivity.png"
-    fig.savefig(paths["sensitivity_png"], dpi=100)
-    plt.close(fig)
+    paths["sensitivity_png"] = _save(fig, out / "robustness_sensitivity.png", (0, 0, 1, 0.94),
+                                     f"{title}: what drives each output (SRRC; SRRC^2 = share of the output's "
+                                     "rank variance)")
 
     # 3. each controller's strongest driver of the phi error against the error, coloured by outcome
     fig, axs = plt.subplots(1, len(stats), figsize=(4.3 * len(stats), 3.9), squeeze=False, sharey=True)
@@ -427,13 +421,21 @@ def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") ->
     axs[0, 0].set_ylabel("RMS phi error [rad]")
     fig.legend(handles=[Patch(color=_COLOURS.get(o, "#7f7f7f"), label=o) for o in sorted(present)],
                loc="lower center", ncol=len(present), fontsize=8)
-    fig.suptitle(f"{title}: RMS phi error against each controller's strongest driver, by outcome (a failed run: "
-                 "RMS until it stopped)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.07, 1, 0.93))
-    paths["scatter"] = out / "robustness_scatter.png"
-    fig.savefig(paths["scatter"], dpi=100)
-    plt.close(fig)
+    paths["scatter"] = _save(fig, out / "robustness_scatter.png", (0, 0.07, 1, 0.93),
+                             f"{title}: RMS phi error against each controller's strongest driver, by outcome "
+                             "(a failed run: RMS until it stopped)")
     return paths
+
+
+def _save(fig, path: Path, rect: tuple[float, float, float, float], title: str) -> Path:
+    """Title, lay out (``rect``: the area left to the axes), write at 100 dpi and close ``fig``; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=rect)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 # ---- one-at-a-time sweeps --------------------------------------------------------------------------
