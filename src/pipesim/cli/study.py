@@ -103,7 +103,7 @@ def _cmd_reproduce(args) -> int:
     try:
         out = reproduce(args.out, quick=args.quick, videos=args.videos, progress=not args.no_progress,
                         scenarios=scen, force=args.force, video_options=vopts, resume=args.resume,
-                        step_budget=budget, wall_limit=wall_limit, workers=integer(args.workers, "--workers"),
+                        step_budget=budget, wall_limit=wall_limit, workers=None if args.workers is None else integer(args.workers, "--workers"),
                         scheduler=check_scheduler(args.scheduler))
     except KeyboardInterrupt:
         print(f"pipesim reproduce: interrupted; the runs finished so far are saved in {args.out} (runs.json lists "
@@ -210,8 +210,9 @@ def register(subparsers) -> None:
     p.add_argument("--wall-limit", default=None, metavar="SECONDS",
                    help="safety net: stop a run after this much wall time (default none); a run it stops is listed "
                         "as stopped and no claim is judged on it")
-    p.add_argument("--workers", default="1",
-                   help="worker processes for the runs (default 1: in this process; the same results with any number)")
+    p.add_argument("--workers", default=None,
+                   help="worker processes for the runs and sweeps (default: the cores this process may use; 1 runs "
+                        "the runs in this process; the same results with any number)")
     p.add_argument("--scheduler", default=None,
                    help="'local' (a Dask LocalCluster of --workers processes) or tcp://HOST:PORT (a Dask scheduler)")
     p.set_defaults(func=_cmd_reproduce)

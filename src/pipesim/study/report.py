@@ -24,12 +24,15 @@ PAPER_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty")
 
 
 class RunRecord:
-    """What happened to one run: id, scenario, description, status, horizon reached, wall time, error text."""
+    """What happened to one run: id, scenario, description, status, horizon reached, wall time, error
+    text, and ``cpu``: the CPU time [s] of the process that computed it (None if not measured; on a
+    shared machine the wall time also counts the other users' turns)."""
 
     def __init__(self, scenario: str, run_id: str, short: str, status: str, t_reached: float | None,
-                 wall: float, message: str = "", summary: str = ""):
+                 wall: float, message: str = "", summary: str = "", cpu: float | None = None):
         self.scenario, self.run_id, self.short = scenario, run_id, short
         self.status, self.t_reached, self.wall, self.message, self.summary = status, t_reached, wall, message, summary
+        self.cpu = cpu
 
 
 def _md_escape(text: str) -> str:

@@ -100,7 +100,7 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resum
             return res, _record(scen, spec, res, res.wall_time, "kept from the previous run (--resume)")
     if rerun is not None:
         rerun.add(spec.id)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         res = execute(spec, results=results, metadata={"scenario": scen}, wall_limit=wall_limit,
                       step_budget=step_budget)
@@ -114,6 +114,7 @@ def _run_one(scen, spec, results, out_dir: Path, wall_limit: float | None, resum
     except (OSError, PipesimError) as exc:
         return res, _record(scen, spec, res, wall, f"could not save: {exc}")
     rec = _record(scen, spec, res, wall)
+    rec.cpu = time.process_time() - c0
     if res.interrupted:
         raise _Interrupted(rec)
     return res, rec
@@ -131,7 +132,7 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
         if all(r is not None for r in kept.values()):
             return kept, [_record(scen, vspec, r, r.wall_time, "kept from the previous run (--resume)", run_id=rid,
                                   short=vspec.short(rid)) for rid, r in kept.items()]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         results = run_step(vspec, sc, wall_limit=wall_limit, step_budget=step_budget)
     except Exception as exc:  # noqa: BLE001 - one broken step must not stop the study
@@ -150,6 +151,9 @@ def _run_step(scen, sc, vspec, out_dir: Path, wall_limit: float | None,
         records.append(_record(scen, vspec, res, res.wall_time, err, run_id=rid, short=vspec.short(rid)))
         if getattr(res, "interrupted", False):
             interrupted = records[-1]
+    cpu = time.process_time() - c0
+    for r in records:             # the step's CPU time, shared by its results
+        r.cpu = cpu / len(records)
     if interrupted is not None:
         raise _Interrupted(records)
     return results, records
@@ -166,6 +170,22 @@ def _jobs(loaded, paths, out: Path, wall_limit, resume: bool, step_budget: int) 
             jobs.append({"kind": "step", "scenario": name, "sc": sc, "vspec": vspec, "out": out / name / "validation",
                          "wall_limit": wall_limit, "resume": resume, "step_budget": step_budget})
     return jobs
+
+
+def _cost(job: dict) -> float:
+    """A machine-independent guess of a job's work [simulated s x a plant factor], only for the order
+    in which a pool starts the jobs (longest first); results never depend on it. The factors are
+    CPU times measured per simulated second (runs.json's ``cpu``): the paper model's LQR under
+    continuous feedback is the slowest by far (LSODA), its other runs next, then MuJoCo."""
+    spec = job["sc"].run(job["vspec"].base) if job["kind"] == "step" else job["spec"]
+    t = job["vspec"].t_end if job["kind"] == "step" else spec.t_end
+    if spec.plant == "mujoco":
+        f = 0.3
+    elif spec.model == "paper" or spec.controller_model == "paper":
+        f = 30.0 if spec.controller == "lqr" else 1.0
+    else:
+        f = 0.1
+    return f * t * (3.0 if job["kind"] == "step" else 1.0)
 
 
 def _job(job: dict, sources: dict | None = None, rerun: set | None = None) -> tuple:
@@ -231,6 +251,7 @@ def _run_jobs(jobs: list[dict], done: dict, bar, workers: int, scheduler: str | 
             if not wave:
                 raise ConfigError("runs replay each other's inputs in a cycle: "
                                   + ", ".join(jobs[i]["spec"].id for i in pending))
+            wave.sort(key=lambda i: -_cost(jobs[i]))      # longest first: no long job starts last
             argl = [args(i) for i in wave]
             index = {id(a): i for i, a in zip(wave, argl)}
             for a, out in ex.map_unordered(_job_task, argl):
@@ -266,7 +287,7 @@ def _run_sweep(scen: str, sid: str, spec, out_dir: Path, workers: int, scheduler
 def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, progress: bool = True, *,
               scenarios: Sequence[str] = STUDY_SCENARIOS, force: bool = False, wall_limit: float | None = None,
               video_options: dict | None = None, resume: bool = False, step_budget: int | None = None,
-              workers: int = 1, scheduler: str | None = None) -> dict:
+              workers: int | None = None, scheduler: str | None = None) -> dict:
     """Run ``scenarios`` (default: the paper's three), write everything into ``out_dir``.
 
     Parameters
@@ -289,7 +310,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
     resume : bool
         Keep the finished runs of a previous call into ``out_dir`` (module docstring), run the rest.
-    workers, scheduler : int, str or None
+    workers, scheduler : int or None, str or None
+        ``workers``: default the cores this process may use
+        (:func:`pipesim.sweeps.executors.default_workers`); 1 runs the runs in this process.
         ``workers`` > 1 or a ``scheduler`` (``"local"``, ``"tcp://HOST:PORT"``): the runs, sweep
         runs and validation steps go through the executor of :mod:`pipesim.sweeps.executors`,
         replays (``inputs_from``) after their sources; results and report are the same as with
@@ -300,6 +323,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     dict with ``report_md``, ``report_html``, ``claims`` (rows), ``records``, ``figures``,
     ``videos``, ``wall_time`` [s].
     """
+    if workers is None:
+        from pipesim.sweeps.executors import default_workers
+
+        workers = default_workers()
     out = Path(out_dir)
     if out.exists() and (not out.is_dir() or any(out.iterdir())) and not (force or resume):
         raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --resume to keep its finished "
