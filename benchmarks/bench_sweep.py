@@ -6,7 +6,11 @@
 2. The same sweep on a Dask ``LocalCluster`` of 2 worker processes against the process pool of 2
    (target: overhead <= 10 %).
 3. The analytic 32 x 32 domain-of-attraction grid (SMC on the corrected model, Table 1, Eq. 50,
-   1.75 s, vectorised batches of 128) on the process pool of 2 (target < 10 s).
+   1.75 s, vectorised in batches of 512: one per worker) on the process pool of 2 (target < 10 s).
+   A batch's time goes to numpy's per-call overhead on (512,) arrays: the model's terms (sin,
+   cos, tanh; about 40 %), the loads and the RK4 stages; batches of 128 cost 2.4x more per member.
+3b. The same grid on MuJoCo (SMC of the MATLAB study on the MuJoCo plant, 1.75 s; ``--mujoco-grid``
+   0 leaves it out) on the process pool of 2 (target < 10 min).
 4. Peak memory (RSS) of the workers of a fresh pool of 2 that ran one MuJoCo member and one
    analytic batch of 128 members (from each worker's own ``getrusage``; the pool may give both
    tasks to one worker, whose peak is then the larger).
@@ -16,7 +20,8 @@ the three MuJoCo sweeps are compared byte for byte (the numbers may not depend o
 
 Usage::
 
-    python benchmarks/bench_sweep.py                      # ~1 min on 2 cores
+    python benchmarks/bench_sweep.py                      # ~4 min on 2 free cores
+    python benchmarks/bench_sweep.py --mujoco-grid 0      # ~1 min: without the MuJoCo grid
     python benchmarks/bench_sweep.py --mujoco-members 32  # quicker (startup then dominates the ratios)
 """
 
@@ -56,8 +61,18 @@ def _doa_spec(n: int):
     from pipesim.study.scenarios import scenario_run_keys
     from pipesim.sweeps.spec import sweep_from_mapping
 
-    data = {"name": "bench_doa", "batch_size": 128,
+    data = {"name": "bench_doa", "batch_size": 512,
             "base": {"scenario": "matlab_study", "run": "smc_corrected", "hold": "zoh", "t_end": 1.75},
+            "axes": [{"key": "offset.phi", "start": -20.0, "stop": 20.0, "num": n},
+                     {"key": "offset.alpha", "start": -1.4, "stop": 1.4, "num": n}]}
+    return sweep_from_mapping(data, scenario_run=scenario_run_keys)
+
+
+def _mujoco_grid_spec(n: int):
+    from pipesim.study.scenarios import scenario_run_keys
+    from pipesim.sweeps.spec import sweep_from_mapping
+
+    data = {"name": "bench_doa_mujoco", "base": {"scenario": "matlab_study", "run": "smc_mujoco", "t_end": 1.75},
             "axes": [{"key": "offset.phi", "start": -20.0, "stop": 20.0, "num": n},
                      {"key": "offset.alpha", "start": -1.4, "stop": 1.4, "num": n}]}
     return sweep_from_mapping(data, scenario_run=scenario_run_keys)
@@ -78,6 +93,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--mujoco-members", type=int, default=128)
     ap.add_argument("--grid", type=int, default=32)
+    ap.add_argument("--mujoco-grid", type=int, default=32)
     args = ap.parse_args(argv)
     from pipesim.sweeps.executors import open_executor
 
@@ -89,6 +105,9 @@ def main(argv=None) -> None:
         td, sd = _timed(mj, tmp, "dask2", workers=2, scheduler="local")
         doa = _doa_spec(args.grid)
         tg, _ = _timed(doa, tmp, "doa", workers=2)
+        tm = None
+        if args.mujoco_grid:
+            tm, _ = _timed(_mujoco_grid_spec(args.mujoco_grid), tmp, "doa_mujoco", workers=2)
         from pipesim.sweeps.tasks import make_tasks
 
         tasks = make_tasks(mj.members[:1], 1, (0.05, 0.05)) + make_tasks(doa.members[:128], 128, (0.05, 0.05))
@@ -104,6 +123,9 @@ def main(argv=None) -> None:
     print(f"| same, Dask LocalCluster 2 workers | {td:.1f} s (overhead {100 * (td / t2 - 1):+.1f} % vs pool) | <= 10 % |")
     print(f"| summaries identical (pool 1, pool 2, Dask) | {s1 == s2 == sd} | True |")
     print(f"| analytic {args.grid} x {args.grid} DoA grid, 1.75 s, pool 2 workers | {tg:.1f} s | < 10 s |")
+    if tm is not None:
+        print(f"| MuJoCo {args.mujoco_grid} x {args.mujoco_grid} DoA grid, SMC, 1.75 s, pool 2 workers | "
+              f"{tm:.0f} s ({tm / 60:.1f} min) | < 10 min |")
     print(f"| peak worker RSS after: one MuJoCo member; one analytic batch of 128 | "
           f"{rss[0]:.0f} MB; {rss[1]:.0f} MB | |")
 
