@@ -79,7 +79,7 @@ def test_cli_refusal_is_one_line_exit_2(tmp_path, capsys):
 
 
 def test_shipped_specs_validate_with_their_quick_forms():
-    for name in ("doa_matlab", "doa_adams", "montecarlo_adams"):
+    for name in ("doa_matlab", "doa_paper", "doa_mujoco", "doa_adams", "montecarlo_adams"):
         full = load_sweep(name, scenario_run=scenario_run_keys)
         quick = load_sweep(name, quick=True, scenario_run=scenario_run_keys)
         assert 0 < len(quick.members) < len(full.members)
