@@ -200,3 +200,27 @@ def test_overshoot_metric_and_max_num_cap():
     # the quick form's t_end fixes the t_end axis
     quick = load_sweep("doa_mujoco", quick=True, scenario_run=scenario_run_keys)
     assert {m.inputs["t_end"] for m in quick.members} == {0.2} and len(quick.members) == 27
+
+
+def test_committed_doa_tables_agree_with_their_cells():
+    """docs/doa: the extents and the horizon check recomputed from the committed cells (a sample)."""
+    import csv
+    from pathlib import Path
+
+    from pipesim.study.claims import Sweep, _doa
+
+    docs = Path(__file__).resolve().parents[1] / "docs" / "doa"
+    with open(docs / "doa_extent.csv", encoding="utf-8") as fh:
+        ext = {(r["sweep"], r["variant"]): r for r in csv.DictReader(fh)}
+    with open(docs / "doa_matlab_cells.csv", encoding="utf-8") as fh:
+        cells = list(csv.DictReader(fh))
+    assert len(cells) == 3 * 2 * 33 * 33
+    for r in cells:     # the cells file keeps what the extents read; status follows from the outcome
+        r["status"] = "ok" if r["outcome"] in ("attracted", "not attracted") else "failed"
+    spec = load_sweep("doa_matlab", scenario_run=scenario_run_keys)
+    for v in ("smc_corrected", "lqr_computed_corrected"):
+        d = _doa(Sweep(spec, cells), v)
+        e = ext["doa_matlab", v]
+        assert (d["attracted"], d["converging"], d["failed"]) == (int(e["attracted"]), int(e["converging"]),
+                                                                  int(e["failed"]))
+        assert d["phi_att"] == float(e["phi_attracted"]) and d["alpha_att"] == float(e["alpha_attracted"])
