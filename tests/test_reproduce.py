@@ -168,7 +168,7 @@ def test_cli_lists_scenarios(capsys):
 
 def test_two_workers_give_the_one_worker_study(tmp_path):
     # the same runs on the process pool: every saved series and every claim row identical
-    one = reproduce(tmp_path / "one", quick=True, progress=False, scenarios=["fluid_vs_empty"])
+    one = reproduce(tmp_path / "one", quick=True, progress=False, scenarios=["fluid_vs_empty"], workers=1)
     two = reproduce(tmp_path / "two", quick=True, progress=False, scenarios=["fluid_vs_empty"], workers=2)
     assert one["claims"] == two["claims"]
     same = lambda rs: [(r.run_id, r.status, r.summary.split(" simulated in")[0]) for r in rs]  # noqa: E731 - no wall time
