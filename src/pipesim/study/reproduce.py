@@ -176,13 +176,16 @@ def _cost(job: dict) -> float:
     """A machine-independent guess of a job's work [simulated s x a plant factor], only for the order
     in which a pool starts the jobs (longest first); results never depend on it. The factors are
     CPU times measured per simulated second (runs.json's ``cpu``): the paper model's LQR under
-    continuous feedback is the slowest by far (LSODA), its other runs next, then MuJoCo."""
+    continuous feedback is the slowest by far (LSODA; without feedforward it spends the whole step
+    budget: 152 s of CPU against 44 s and 22 s with it), its other runs next, then MuJoCo."""
     spec = job["sc"].run(job["vspec"].base) if job["kind"] == "step" else job["spec"]
     t = job["vspec"].t_end if job["kind"] == "step" else spec.t_end
     if spec.plant == "mujoco":
         f = 0.3
     elif spec.model == "paper" or spec.controller_model == "paper":
         f = 30.0 if spec.controller == "lqr" else 1.0
+        if spec.controller == "lqr" and spec.controller_options.get("feedforward") == "none":
+            f *= 3.0
     else:
         f = 0.1
     return f * t * (3.0 if job["kind"] == "step" else 1.0)
