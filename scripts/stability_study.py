@@ -81,7 +81,16 @@ def sweep(speeds, out_csv):
                        "ratio_mujoco_model": s1.real / k1.real, "ratio_mujoco_creep_model": s1.real / cr.real,
                        "floquet_seconds": sec}
                 rows.append(row)
-                print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
+                _print_row(row)
+    return _write_csv(rows, out_csv)
+
+
+def _print_row(row) -> None:
+    print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
+
+
+def _write_csv(rows, out_csv):
+    """Write ``rows`` (dicts with the same keys) to ``out_csv``; returns ``rows``."""
     with open(out_csv, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -126,12 +135,8 @@ def sensitivity(speeds, out_csv):
                    "creep_model_growth": cr.real, "creep_rotor_wheel": creep[0], "creep_stator_wheel": creep[3],
                    "onset_speed_creep_model": onset_speed(geo, 0.3, p.spring_stiffness, p.normal_force, creep)}
             rows.append(row)
-            print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
-    with open(out_csv, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    return rows
+            _print_row(row)
+    return _write_csv(rows, out_csv)
 
 
 def figure(rows, path):

@@ -5,15 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipesim.study.video import STRIP_FRACTION, NoGLBackend, check_gl, expected_frames, render_scenario
+from pipesim.study.video import STRIP_FRACTION, NoGLBackend, expected_frames, render_scenario
 
-try:
-    check_gl()
-    _GL_REASON = ""
-except NoGLBackend as exc:  # pragma: no cover - depends on the machine
-    _GL_REASON = f"no OpenGL backend for offscreen rendering here: {exc}"
-
-needs_gl = pytest.mark.skipif(bool(_GL_REASON), reason=_GL_REASON or "GL available")
+from _offscreen import needs_gl
 
 
 def test_expected_frames_counts_both_ends():

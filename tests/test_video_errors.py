@@ -13,17 +13,11 @@ import pytest
 from pipesim.cli.main import main
 from pipesim.errors import ConfigError
 from pipesim.study import video
-from pipesim.study.video import NoGLBackend, check_gl
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ["--scenario", "adams_study", "--quick", "--t-end", "0.05", "--no-progress"]
 
-try:
-    check_gl()
-    _GL_REASON = ""
-except NoGLBackend as exc:  # pragma: no cover - depends on the machine
-    _GL_REASON = f"no OpenGL backend for offscreen rendering here: {exc}"
-needs_gl = pytest.mark.skipif(bool(_GL_REASON), reason=_GL_REASON or "GL available")
+from _offscreen import needs_gl
 
 
 def _pipesim(env_gl: str, *args: str) -> subprocess.CompletedProcess:
