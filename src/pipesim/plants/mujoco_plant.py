@@ -117,6 +117,17 @@ _QPERM = np.array([1, 0, 3, 2])            # q * (0, 1, 0, 0) = (-x, w, z, -y)
 _QSIGN = np.array([-1.0, 1.0, 1.0, -1.0])
 
 
+def _profile_radius(zs, rs, z: float) -> float:
+    """The piecewise-linear radius profile ``(zs, rs)`` (lists [m], ``zs`` increasing) at ``z`` [m],
+    constant beyond its ends (scalar, for the per-interval updates)."""
+    if z <= zs[0]:
+        return rs[0]
+    if z >= zs[-1]:
+        return rs[-1]
+    i = bisect.bisect_right(zs, z) - 1
+    return rs[i] + (rs[i + 1] - rs[i]) * (z - zs[i]) / (zs[i + 1] - zs[i])
+
+
 class MujocoPlant(Plant):
     """MuJoCo plant of the robot in its pipe.
 
@@ -640,17 +651,8 @@ class MujocoPlant(Plant):
         prof = self._profile
         for k in range(6):
             x, y, z = pos[k]
-            if prof is not None:     # the local radius at the wheel, as the native callback takes it
-                zs, rs = prof[3], prof[4]
-                if zw[k] <= zs[0]:
-                    rho = rs[0]
-                elif zw[k] >= zs[-1]:
-                    rho = rs[-1]
-                else:
-                    i = bisect.bisect_right(zs, zw[k]) - 1
-                    rho = rs[i] + (rs[i + 1] - rs[i]) * (zw[k] - zs[i]) / (zs[i + 1] - zs[i])
-            else:
-                rho = R
+            # the local radius at the wheel, as the native callback takes it
+            rho = R if prof is None else _profile_radius(prof[3], prof[4], zw[k])
             mu = zone_friction_scalar(rows, base, z, math.atan2(y, x), rho)
             g = self._wall_geom_list[k]
             gf[3 * g] = mu
@@ -686,17 +688,7 @@ class MujocoPlant(Plant):
     def _follow_profile(self) -> None:
         """In a radius profile: the kinematic radius ``R`` (slip check) is the local radius at the
         rotor wheels, and Eq. 13's friction follows the spring's ``F_N + k (R_nominal - rho)`` there."""
-        import bisect
-
-        zs, rs = self._profile[3], self._profile[4]
-        z = self._q_mv[self._adr_z] + self._ring_spacing
-        if z <= zs[0]:
-            rho = rs[0]
-        elif z >= zs[-1]:
-            rho = rs[-1]
-        else:
-            i = bisect.bisect_right(zs, z) - 1
-            rho = rs[i] + (rs[i + 1] - rs[i]) * (z - zs[i]) / (zs[i + 1] - zs[i])
+        rho = _profile_radius(self._profile[3], self._profile[4], self._q_mv[self._adr_z] + self._ring_spacing)
         self._R = rho
         p = self.params
         dr = p.pipe_radius - rho   # the leg compression: b - dr and F_N + k dr in Eq. 13
