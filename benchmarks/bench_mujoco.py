@@ -14,7 +14,11 @@ Every configuration is compared with bare ``mj_step`` replaying its own trajecto
   six numbers and calls ``mj_step(m, d, nstep)`` with the same native wall callback; only the
   ``mj_step`` calls are counted (the loop timed with and without them). The replay reproduces the run's trajectory bit for bit (checked
   on the final ``qpos``/``qvel`` and printed), so the ratio compares like with like: what the
-  plant, the controller and the runner cost on top of the physics of that very trajectory.
+  plant, the controller and the runner cost on top of the physics of that very trajectory;
+* its floor (closed loops): the replay with the configuration's controller law also evaluated every
+  interval on the recorded state and reference sample (output dropped, the recorded inputs drive):
+  what any loop that calls this Python controller every interval costs at the least, the caches
+  left as the controller leaves them. Replay over floor is the ceiling of the closed-loop ratio.
 
 All configurations are built first (the LQR's Riccati design included), then timed in
 ``--repeat`` interleaved rounds (each round: every configuration, then every replay); each figure
@@ -63,6 +67,7 @@ class _Recorder:
         self._plant = plant
         self.start: tuple[np.ndarray, np.ndarray] | None = None
         self.inputs: list[tuple[float, ...]] = []
+        self.states: list[tuple[float, float, float, float, float]] = []   # (t, x) at each interval's start
         ix = plant.idx
         self.where = (plant.plugin.stator_body, ix.rotor_dof, ix.input_dof)
 
@@ -75,6 +80,7 @@ class _Recorder:
             pre = np.empty(mujoco.mj_stateSize(m, self.PRE))
             mujoco.mj_getState(m, d, pre, self.PRE)
             self.start = (pre, d.qacc.copy())
+        self.states.append((float(d.time), *self._plant.state_tuple()))
         self._plant.step(u)
         body, rotor, inp = self.where
         self.inputs.append((float(d.ctrl[0]), float(d.ctrl[1]), float(d.xfrc_applied[body, 2]),
@@ -86,12 +92,18 @@ def _no_step(m, d, n) -> None:
     """Stands in for ``mj_step`` when timing the replay loop's own cost."""
 
 
-def replay(plant: MujocoPlant, rec: _Recorder, clock) -> tuple[float, np.ndarray]:
+def replay(plant: MujocoPlant, rec: _Recorder, clock, law=None, reference=None) -> tuple[float, np.ndarray]:
     """Seconds of ``mj_step(m, d, nstep)`` replaying ``rec``, and the final ``(qpos, qvel)``.
 
     The loop (write the interval's six inputs, step) is timed as a whole, not call by call (a
     clock read costs as much on a loaded machine as it measures), then once more with the
     physics left out; the difference is the ``mj_step`` calls alone.
+
+    With ``law`` (a controller's ``call_scalar``) and its ``reference``, every interval also
+    evaluates the law on the recorded state and reference sample (its output is dropped: the
+    recorded inputs drive), and the physics is left out only of the second loop: the seconds are
+    then the physics plus the controller, with the caches as a controller in the loop leaves them
+    -- the least any closed loop with that Python controller costs (the floor).
     """
     m, d, n = plant.model, plant.data, plant.nstep
     body, rotor, inp = rec.where
@@ -99,12 +111,19 @@ def replay(plant: MujocoPlant, rec: _Recorder, clock) -> tuple[float, np.ndarray
     ctrl, xfrc, qfrc, fl = (memoryview(a) for a in (d.ctrl, d.xfrc_applied.reshape(-1), d.qfrc_applied,
                                                    m.dof_frictionloss))
     xa = 6 * body + 2
+    if law is None:
+        def law(t, x, r):
+            return None
+    refs = reference.sample(np.array([s[0] for s in rec.states])).tolist() if reference is not None \
+        else [None] * len(rec.states)
+    rows = [(inp_, s[0], s[1:], r) for inp_, s, r in zip(rec.inputs, rec.states, refs)]
     totals = []
-    for step in (mujoco.mj_step, _no_step):
+    for step, lw in ((mujoco.mj_step, law), (_no_step, _no_law)):
         mujoco.mj_setState(m, d, pre, _Recorder.PRE)
         d.qacc[:] = qacc
         t0 = clock()
-        for c0, c1, fz, q_phi, q_alpha, f in rec.inputs:
+        for (c0, c1, fz, q_phi, q_alpha, f), t, x, r in rows:
+            lw(t, x, r)
             ctrl[0] = c0
             ctrl[1] = c1
             xfrc[xa] = fz
@@ -116,6 +135,10 @@ def replay(plant: MujocoPlant, rec: _Recorder, clock) -> tuple[float, np.ndarray
         if step is mujoco.mj_step:
             final = np.concatenate([d.qpos, d.qvel])
     return totals[0] - totals[1], final
+
+
+def _no_law(t, x, r) -> None:
+    """Stands in for the controller in the replay's bookkeeping loop."""
 
 
 def bare_at_rest(plant: MujocoPlant, clock, nstep: int = 1000) -> float:
@@ -196,6 +219,7 @@ class _Stubbed:
                 def channels(self, *args):
                     return {}
             plant.recorder = Bare
+            plant.events = lambda t, channels: []   # the events read the recorded channels
         return self
 
     def __exit__(self, *exc):
@@ -204,7 +228,8 @@ class _Stubbed:
 
         self.ctrl.call_scalar = functools.partial(self.ctrl._law, math)
         self.plant.check_failures = True
-        for obj, attr in ((self.plant, "_set_friction"), (self.plant.plugin, "apply"), (self.plant, "recorder")):
+        for obj, attr in ((self.plant, "_set_friction"), (self.plant.plugin, "apply"), (self.plant, "recorder"),
+                          (self.plant, "events")):
             obj.__dict__.pop(attr, None)
 
 
@@ -252,6 +277,9 @@ def main() -> None:
         for name, setup in setups.items():
             seconds, final = replay(setup[0], recs[name], clock)
             keep((name, "replay"), seconds)
+            if setup[1] is not None:   # the floor: the replay with the controller evaluated every interval
+                keep((name, "floor"), replay(setup[0], recs[name], clock, law=setup[1].call_scalar,
+                                             reference=setup[2])[0])
             same[name] = bool(np.array_equal(final, results[name][1]))
 
     plant0 = setups["open loop"][0]
@@ -263,7 +291,7 @@ def main() -> None:
     print(f"context: bare mj_step on the robot spinning at alpha = 0: {sps_rest:7.0f} steps/s "
           f"(real-time factor {sps_rest * dt:5.1f})")
     print(f"{'configuration':12s} {'replay steps/s':>14s} {'run steps/s':>12s} {'ratio':>6s} {'loop ratio':>10s} "
-          f"{'real-time':>10s} {'extra/interval':>15s} {'fixed':>8s}  same trajectory")
+          f"{'real-time':>10s} {'extra/interval':>15s} {'fixed':>8s} {'floor ratio':>11s}  same trajectory")
     for name in setups:
         n_int = len(recs[name].inputs)
         steps = n_int * nstep
@@ -271,11 +299,14 @@ def main() -> None:
         fixed = best[(name, "fixed")] - 2 * rep / n_int
         sps_rep, sps_run = steps / rep, steps / run
         extra_us = (run - rep) / n_int * 1e6
+        floor = f"{rep / best[(name, 'floor')]:11.2f}" if (name, "floor") in best else f"{'-':>11s}"
         print(f"{name:12s} {sps_rep:14.0f} {sps_run:12.0f} {rep / run:6.2f} {rep / (run - fixed):10.2f} "
-              f"{sps_run * dt:10.1f} {extra_us:12.1f} us {fixed * 1e3:5.1f} ms  {'yes' if same[name] else 'NO'}")
+              f"{sps_run * dt:10.1f} {extra_us:12.1f} us {fixed * 1e3:5.1f} ms {floor}  {'yes' if same[name] else 'NO'}")
     print("  ratio: replay time over run time (the whole run: reset with its leg settle, loop, result); loop ratio: "
           "the same without the run's fixed costs (fixed: a run of two intervals less their physics); "
-          "extra/interval: (run - replay) per control interval, fixed costs included")
+          "extra/interval: (run - replay) per control interval, fixed costs included; floor ratio: replay over the "
+          "replay with the controller's law evaluated on the recorded states (the ceiling of any loop that calls "
+          "this Python controller every interval)")
     for name in CONFIGS[1:]:
         print(f"  {name}: {results[name][0].summary_line()}")
     if args.breakdown:
