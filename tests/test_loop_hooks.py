@@ -10,7 +10,7 @@ import pytest
 from pipesim import load_params
 from pipesim.controllers import make_controller
 from pipesim.dynamics import make_model
-from pipesim.errors import ConfigError
+from pipesim.errors import ConfigError, RunStopped
 from pipesim.plants import make_plant
 from pipesim.references import eq50_reference
 from pipesim.simulate import INTERRUPTED_CAUSE, WALL_LIMIT_CAUSE, simulate, simulate_batch
@@ -139,3 +139,27 @@ def test_batch_hooks_and_interrupt():
     assert b.status == "interrupted" and len(b.t) == 20 and b.x.shape == (20, 3, 4)
     b = simulate_batch(plant, ctrl, eq50_reference(), t_end=0.1, x0=x0, wall_limit=0.0)
     assert b.failure_cause == WALL_LIMIT_CAUSE and len(b.t) == 1
+
+
+def test_keyboard_interrupt_while_a_stop_is_recorded_is_still_an_interrupted_run():
+    """Ctrl-C that lands in the loop's handling of a stop event (the extra row it records) ends the
+    run as interrupted with its rows, as anywhere else in the loop, rather than escaping."""
+    plant, ctrl, ref = _setup()
+    step, law = plant.step, ctrl.call_scalar
+    calls = [0]
+
+    def stopping_step(u):
+        step(u)
+        calls[0] += 1
+        if calls[0] == 10:
+            raise RunStopped("t = 0.01 s: stop", time=0.01, kind="leg_travel")
+
+    def law_then_ctrl_c(t, x, r):
+        if calls[0] >= 10:
+            raise KeyboardInterrupt
+        return law(t, x, r)
+    plant.step = stopping_step
+    ctrl.call_scalar = law_then_ctrl_c
+    res = simulate(plant, ctrl, ref, t_end=1.0)
+    assert res.status == "interrupted" and res.failure_cause == INTERRUPTED_CAUSE
+    assert len(res.t) == 10 and res.x.shape == (10, 4)

@@ -109,6 +109,32 @@ def _n_steps(t_end: float, dt: float) -> int:
     return n
 
 
+class _Loop:
+    """A run's loop frame (``with _Loop(hooks) as loop:``): starts and closes the hooks, times the
+    loop [s of wall time, :attr:`wall`] and turns Ctrl-C (``KeyboardInterrupt``) anywhere inside it
+    into :attr:`interrupted`, so that the run keeps the rows computed so far."""
+
+    def __init__(self, hooks: "_Hooks | None"):
+        self.hooks = hooks
+        self.interrupted = False
+        self.wall = 0.0
+
+    def __enter__(self) -> "_Loop":
+        self._t0 = time.perf_counter()
+        if self.hooks is not None:
+            self.hooks.start()
+        return self
+
+    def __exit__(self, typ, exc, tb) -> bool:
+        try:
+            if self.hooks is not None:
+                self.hooks.close()
+        finally:
+            self.wall = time.perf_counter() - self._t0
+        self.interrupted = typ is not None and issubclass(typ, KeyboardInterrupt)
+        return self.interrupted
+
+
 class _Hooks:
     """The loop's per-instant hook built from ``wall_limit``, ``progress`` and ``observers``.
 
@@ -363,61 +389,56 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
     stopped = None
     isfinite = math.isfinite
     tk = t0
-    wall0 = time.perf_counter()
-    if hooks is not None:
-        hooks.start()
-    try:
-        for k in range(n + 1):
-            tk = t_rows[k]
+    with _Loop(hooks) as loop:
+        try:
+            for k in range(n + 1):
+                tk = t_rows[k]
+                x, z, zd, fd = sample()
+                x_extend(x)
+                z_append(z)
+                zd_append(zd)
+                fd_append(fd)
+                try:
+                    ud = ctrl(tk, x, ref_rows[k])
+                except (ValueError, OverflowError, ZeroDivisionError) as exc:
+                    ud = (math.nan, math.nan)
+                    f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
+                ud_extend(ud)
+                if motor is not None:
+                    ua = motor.apply_scalar(x, ud)
+                elif lim is not None:
+                    ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
+                else:
+                    ua = ud
+                u_extend(ua)
+                if hook is not None:
+                    hook(k)
+                if k == n:
+                    break
+                if not (isfinite(ua[0]) and isfinite(ua[1])):
+                    status, f_time, f_cause = "failed", tk, "non-finite controller output"
+                    f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
+                    break
+                advance(ua)
+        except RunStopped as exc:   # the plant reached what the user asked to stop on: an ok run, shorter
+            stopped = {"kind": exc.kind, "t": exc.time, "message": str(exc)}
+            # the row at the end of the interval that reached it (so the channels hold the event)
+            tk = t_rows[k + 1]
             x, z, zd, fd = sample()
             x_extend(x)
             z_append(z)
             zd_append(zd)
             fd_append(fd)
-            try:
-                ud = ctrl(tk, x, ref_rows[k])
-            except (ValueError, OverflowError, ZeroDivisionError) as exc:
-                ud = (math.nan, math.nan)
-                f_msg = f"controller failed at t = {tk:.6g} s: {exc}"
+            ud = ctrl(tk, x, ref_rows[k + 1])
             ud_extend(ud)
-            if motor is not None:
-                ua = motor.apply_scalar(x, ud)
-            elif lim is not None:
-                ua = (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1]))
-            else:
-                ua = ud
-            u_extend(ua)
-            if hook is not None:
-                hook(k)
-            if k == n:
-                break
-            if not (isfinite(ua[0]) and isfinite(ua[1])):
-                status, f_time, f_cause = "failed", tk, "non-finite controller output"
-                f_msg = f_msg or f"controller output became non-finite at t = {tk:.6g} s: {ua}"
-                break
-            advance(ua)
-    except RunStopped as exc:   # the plant reached what the user asked to stop on: an ok run, shorter
-        stopped = {"kind": exc.kind, "t": exc.time, "message": str(exc)}
-        # the row at the end of the interval that reached it (so the channels hold the event)
-        tk = t_rows[k + 1]
-        x, z, zd, fd = sample()
-        x_extend(x)
-        z_append(z)
-        zd_append(zd)
-        fd_append(fd)
-        ud = ctrl(tk, x, ref_rows[k + 1])
-        ud_extend(ud)
-        u_extend(motor.apply_scalar(x, ud) if motor is not None
-                 else (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1])) if lim is not None else ud)
-    except SimulationFailure as exc:
-        status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
-    except KeyboardInterrupt:
+            u_extend(motor.apply_scalar(x, ud) if motor is not None
+                     else (min(max(ud[0], -lim[0]), lim[0]), min(max(ud[1], -lim[1]), lim[1])) if lim is not None else ud)
+        except SimulationFailure as exc:
+            status, f_time, f_cause, f_msg = "failed", exc.time if exc.time is not None else tk, exc.cause, str(exc)
+    if loop.interrupted:
         status, f_time, f_cause = "interrupted", tk, INTERRUPTED_CAUSE
         f_msg = f"run interrupted at t = {tk:.6g} s; the rows computed so far are kept"
-    finally:
-        if hooks is not None:
-            hooks.close()
-    wall = time.perf_counter() - wall0
+    wall = loop.wall
     # an interruption may land between the appends of one row: keep the complete rows
     m = min(len(Z), len(ZD), len(FD), len(X) // 4, len(UD) // 2, len(U) // 2)
     xa = np.array(X[:4 * m], dtype=float).reshape(m, 4)
@@ -518,56 +539,51 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
     status, f_time, f_cause = "ok", None, ""
     m = 0                                   # complete rows
     tk = t0
-    wall0 = time.perf_counter()
-    if hooks is not None:
-        hooks.start()
-    try:
-        for k in range(n + 1):
-            tk = ts[k]
-            x = plant.state
-            ch = plant.channels()
-            with np.errstate(all="ignore"):
-                u = np.asarray(controller(ts[k], x, refs[k]), dtype=float)
-            if motor is not None:
-                u = motor.apply_array(x, np.broadcast_to(u, (nb, 2)))
-            elif lim is not None:
-                u = np.clip(u, -np.asarray(lim), np.asarray(lim))
-            X[k, alive] = x[alive]
-            Z[k, alive] = ch["z"][alive]
-            ZD[k, alive] = ch["z_dot"][alive]
-            FD[k, alive] = np.broadcast_to(ch["drag_force"], (nb,))[alive]
-            U[k, alive] = np.broadcast_to(u, (nb, 2))[alive]
-            rows[alive] += 1
-            m = k + 1
-            if hooks is not None:
-                hooks.at(k)
-            if k == n:
-                break
-            bad = alive & ~np.all(np.isfinite(np.broadcast_to(u, (nb, 2))), axis=1)
-            if bad.any():
-                fail(np.flatnonzero(bad), tk, "non-finite controller output")
-                if freeze is None:
-                    raise SimulationFailure(f"controller output became non-finite at t = {tk:.6g} s",
-                                            time=float(tk), cause="non-finite controller output")
-                freeze(bad)
-            if not alive.any():
-                break
-            plant.step(u)
-            for idx, when, cause in (take_faults() if take_faults is not None else ()):
-                fail(idx, when, cause)
-    except SimulationFailure as exc:
-        status, f_time, f_cause = "failed", exc.time if exc.time is not None else float(tk), exc.cause
-        fail(np.flatnonzero(alive), f_time, f_cause)
-    except KeyboardInterrupt:
+    with _Loop(hooks) as loop:
+        try:
+            for k in range(n + 1):
+                tk = ts[k]
+                x = plant.state
+                ch = plant.channels()
+                with np.errstate(all="ignore"):
+                    u = np.asarray(controller(ts[k], x, refs[k]), dtype=float)
+                if motor is not None:
+                    u = motor.apply_array(x, np.broadcast_to(u, (nb, 2)))
+                elif lim is not None:
+                    u = np.clip(u, -np.asarray(lim), np.asarray(lim))
+                X[k, alive] = x[alive]
+                Z[k, alive] = ch["z"][alive]
+                ZD[k, alive] = ch["z_dot"][alive]
+                FD[k, alive] = np.broadcast_to(ch["drag_force"], (nb,))[alive]
+                U[k, alive] = np.broadcast_to(u, (nb, 2))[alive]
+                rows[alive] += 1
+                m = k + 1
+                if hooks is not None:
+                    hooks.at(k)
+                if k == n:
+                    break
+                bad = alive & ~np.all(np.isfinite(np.broadcast_to(u, (nb, 2))), axis=1)
+                if bad.any():
+                    fail(np.flatnonzero(bad), tk, "non-finite controller output")
+                    if freeze is None:
+                        raise SimulationFailure(f"controller output became non-finite at t = {tk:.6g} s",
+                                                time=float(tk), cause="non-finite controller output")
+                    freeze(bad)
+                if not alive.any():
+                    break
+                plant.step(u)
+                for idx, when, cause in (take_faults() if take_faults is not None else ()):
+                    fail(idx, when, cause)
+        except SimulationFailure as exc:
+            status, f_time, f_cause = "failed", exc.time if exc.time is not None else float(tk), exc.cause
+            fail(np.flatnonzero(alive), f_time, f_cause)
+    if loop.interrupted:
         status, f_time, f_cause = "interrupted", float(tk), INTERRUPTED_CAUSE
         fail(np.flatnonzero(alive), f_time, f_cause, status="interrupted")
-    finally:
-        if hooks is not None:
-            hooks.close()
     if status == "ok" and not all(s == "ok" for s in m_status):
         first = int(np.nanargmin(np.where(np.isfinite(m_time), m_time, np.inf)))
         status, f_time, f_cause = "failed", float(m_time[first]), m_cause[first]
-    wall = time.perf_counter() - wall0
+    wall = loop.wall
     return BatchResult(t=ts[:m].copy(), x=X[:m], u=U[:m], ref=refs[:m].copy(),
                        channels={"z": Z[:m], "z_dot": ZD[:m], "drag_force": FD[:m]}, status=status,
                        failure_time=f_time, failure_cause=f_cause, wall_time=wall, member_status=tuple(m_status),
