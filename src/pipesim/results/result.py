@@ -48,8 +48,8 @@ STATUSES = ("ok", "failed", "interrupted")
 
 
 @dataclass(frozen=True)
-class Result:
-    """Time series of one closed-loop run (see module docstring for shapes and units)."""
+class _Series:
+    """The fields a run and a batch of runs both begin with: the time series, the status and the failure."""
 
     t: np.ndarray
     x: np.ndarray
@@ -59,15 +59,21 @@ class Result:
     status: str = "ok"
     failure_time: float | None = None
     failure_cause: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class Result(_Series):
+    """Time series of one closed-loop run (see module docstring for shapes and units)."""
+
     failure_message: str = ""
     wall_time: float = 0.0
     manifest: Mapping[str, Any] = field(default_factory=dict)
     #: The plant's further channels (each in ``channels``), in column order, with their units.
     channel_units: Mapping[str, str] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
 
     @property
     def interrupted(self) -> bool:
@@ -191,17 +197,9 @@ class Result:
 
 
 @dataclass(frozen=True)
-class BatchResult:
+class BatchResult(_Series):
     """Time series of a batch of runs: ``x`` (n, nb, 4), ``u`` (n, nb, 2), ``ref`` (n, 6), channels (n, nb)."""
 
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    ref: np.ndarray
-    channels: Mapping[str, np.ndarray]
-    status: str = "ok"
-    failure_time: float | None = None
-    failure_cause: str = ""
     wall_time: float = 0.0
     #: Each member's status, failure time [s] (NaN if ok), cause and number of rows computed;
     #: a failed member's rows after its failure are NaN.
@@ -209,10 +207,6 @@ class BatchResult:
     member_failure_time: np.ndarray | None = None
     member_failure_cause: tuple[str, ...] = ()
     member_rows: np.ndarray | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
 
     def member(self, i: int, manifest: Mapping[str, Any] | None = None) -> Result:
         """Member ``i`` as a :class:`Result` of the rows it computed (no saturation flags)."""
