@@ -288,6 +288,18 @@ def creep_exponents(geo: RollingGeometry, alpha: float, omega: float, k: float, 
     return ev[np.argsort(-ev.real)]
 
 
+def _bisect(above, lo: float, hi: float, steps: int) -> float:
+    """The point where the predicate ``above`` (false at ``lo``, true at ``hi``) turns true:
+    ``steps`` halvings of ``[lo, hi]``, the middle of the last interval."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if above(mid):
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
 def onset_speed(geo: RollingGeometry, alpha: float, k: float, preload: float, creep,
                 omega_max: float = 1e3) -> float:
     """Rotor speed [rad/s] above which the creep model grows (largest real part of
@@ -296,18 +308,11 @@ def onset_speed(geo: RollingGeometry, alpha: float, k: float, preload: float, cr
     def top(w):
         return float(creep_exponents(geo, alpha, w, k, preload, creep)[0].real)
 
-    lo, hi = 0.0, omega_max
-    if top(hi) <= 0.0:
+    if top(omega_max) <= 0.0:
         return math.inf
     if top(1e-9) > 0.0:
         return 0.0
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        if top(mid) > 0.0:
-            hi = mid
-        else:
-            lo = mid
-    return 0.5 * (lo + hi)
+    return _bisect(lambda w: top(w) > 0.0, 0.0, omega_max, 80)
 
 
 def rolling_speed_creep_threshold(geo: RollingGeometry, alpha: float, preload_compression: float,
@@ -328,13 +333,6 @@ def rolling_speed_creep_threshold(geo: RollingGeometry, alpha: float, preload_co
         # k = 1, C = 1 / ratio: the growth per unit omega is homogeneous in (k, C, F_N)
         return float(creep_exponents(geo, alpha, 1.0, 1.0, preload_compression, (1.0 / ratio) / v)[0].real)
 
-    lo, hi = 0.0, ratio_max
-    if top(hi) > 0.0:
+    if top(ratio_max) > 0.0:
         return math.inf
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if top(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return _bisect(lambda r: top(r) <= 0.0, 0.0, ratio_max, 100)
