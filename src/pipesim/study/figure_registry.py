@@ -2,8 +2,8 @@
 
 A scenario lists figure kinds in ``outputs.figures``; :mod:`pipesim.study.scenarios` validates
 them against :data:`FIGURES` when it loads a file. This module imports nothing heavy: each kind
-names its drawing function by import path (``module:function``), and :func:`figure_function`
-imports it (and with it matplotlib) only when a figure is drawn.
+names its drawing function by import path (``module:function``, a
+:class:`~pipesim.study.kinds.Kind`), and :func:`figure_function` imports it (and with it matplotlib) only when a figure is drawn.
 
 Every drawing function has the signature ``fn(scenario, results, out_dir) -> Path | None``
 (see :mod:`pipesim.study.figures`); ``results`` holds the scenario's runs by id and its sweeps'
@@ -13,17 +13,16 @@ summaries as ``"sweep:ID"``. Adding a figure: write the function there and add o
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
-from pipesim.errors import ConfigError
+from pipesim.study.kinds import Kind, kind_function
 
 __all__ = ["FigureKind", "FIGURES", "FIGURE_KINDS", "figure_function", "paper_reference"]
 
 
 @dataclass(frozen=True)
-class FigureKind:
+class FigureKind(Kind):
     """One figure kind.
 
     Attributes
@@ -39,9 +38,6 @@ class FigureKind:
         reproduces, see :func:`paper_reference`); empty for figures of our own.
     """
 
-    name: str
-    function: str
-    description: str
     paper_figures: tuple[str, ...] = ()
 
 
@@ -83,11 +79,7 @@ FIGURE_KINDS: tuple[str, ...] = tuple(FIGURES)
 
 def figure_function(name: str) -> Callable:
     """The drawing function of figure kind ``name`` (imports its module on first use)."""
-    kind = FIGURES.get(name)
-    if kind is None:
-        raise ConfigError(f"figure kind must be one of {', '.join(FIGURE_KINDS)}, got {name!r}")
-    module, _, attr = kind.function.partition(":")
-    return getattr(importlib.import_module(module), attr)
+    return kind_function(FIGURES, name, "figure kind")
 
 
 def paper_reference(name: str, scenario_figures: Iterable[str]) -> str:

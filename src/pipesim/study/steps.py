@@ -33,25 +33,21 @@ The plants are imported when a step runs (the scenarios validate step names agai
 
 from __future__ import annotations
 
-import importlib
 import time
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
 
-from pipesim.errors import ConfigError
+from pipesim.study.kinds import Kind, kind_function
 
 __all__ = ["StepKind", "STEPS", "STEP_NAMES", "run_step", "steered_comparison", "inverse_dynamics"]
 
 
 @dataclass(frozen=True)
-class StepKind:
+class StepKind(Kind):
     """One kind of validation step: name, function (``module:function``), description, result parts."""
 
-    name: str
-    function: str
-    description: str
     parts: tuple[str, ...]
 
 
@@ -145,11 +141,7 @@ def inverse_dynamics(base, t_end: float, *, wall_limit: float | None = None, ste
 
 
 def _function(name: str) -> Callable:
-    kind = STEPS.get(name)
-    if kind is None:
-        raise ConfigError(f"validation step must be one of {', '.join(STEP_NAMES)}, got {name!r}")
-    module, _, attr = kind.function.partition(":")
-    return getattr(importlib.import_module(module), attr)
+    return kind_function(STEPS, name, "validation step")
 
 
 def run_step(spec, scenario, *, wall_limit: float | None = None, step_budget: int | None = None) -> dict[str, object]:
