@@ -215,6 +215,32 @@ def test_resume_keeps_a_run_only_under_the_same_step_budget(tmp_path):
     assert read_manifest(out / "mine" / "a")["step_budget"] == 2 * 10**6
 
 
+
+def test_resume_runs_again_a_run_whose_gains_file_changed(tmp_path):
+    """An LQR run reading its gain from a file: --resume keeps it while the file is the same and
+    runs it again once the file's contents change under the same name; the manifest records them."""
+    import hashlib
+
+    from pipesim.controllers.lqr import design_lqr
+    from pipesim.dynamics import make_model
+    from pipesim.params import load_params
+    from pipesim.results import read_manifest
+
+    K = design_lqr(make_model("corrected", load_params("table1"))).K
+    g = tmp_path / "gains.npz"
+    np.savez(g, K=K)
+    sc = tmp_path / "mine.toml"
+    sc.write_text('name = "mine"\ntitle = "Gains study"\n[defaults]\nparams = "table1"\nt_end = 0.05\n'
+                  f'[[runs]]\nid = "a"\ncontroller = "lqr"\ncontroller_options = {{ gains_from = "{g}" }}\n')
+    out = tmp_path / "o"
+    kept = lambda info: {r.run_id for r in info["records"] if "kept from the previous run" in r.message}  # noqa: E731
+    reproduce(out, progress=False, scenarios=[str(sc)], workers=1)
+    assert kept(reproduce(out, progress=False, scenarios=[str(sc)], workers=1, resume=True)) == {"a"}
+    np.savez(g, K=1.2 * K)
+    assert kept(reproduce(out, progress=False, scenarios=[str(sc)], workers=1, resume=True)) == set()
+    man = read_manifest(out / "mine" / "a")
+    assert man["files"]["controller_options.gains_from"]["sha256"] == hashlib.sha256(g.read_bytes()).hexdigest()
+
 def test_a_study_without_the_papers_scenarios_reports_the_claims_its_runs_judge():
     """obstacle_bypass alone: its claims row (judged on its own runs) and no other; a study whose
     runs no claim reads: none."""

@@ -4,6 +4,7 @@ key by key when it is made; misuse of the Python API named in one line."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,6 +70,55 @@ def test_key_is_stable_and_follows_what_determines_the_result(tmp_path):
     f.write_text(text.replace(NF_LINE, "normal_force = 21.0"), encoding="utf-8")
     assert RunSpec(params=str(f)).key() != k1
 
+
+
+def _gains_file(path, scale=1.0):
+    """An .npz with the LQR gain of the corrected model on Table 1, times ``scale``."""
+    from pipesim.controllers.lqr import design_lqr
+
+    np.savez(path, K=scale * design_lqr(make_model("corrected", T1)).K)
+    return str(path)
+
+
+def test_key_follows_the_contents_of_every_file_the_run_reads(tmp_path):
+    # an option naming a file (the LQR's gains_from): the same name with other contents is another run
+    g = _gains_file(tmp_path / "gains.npz")
+    spec = RunSpec(controller="lqr", controller_options={"gains_from": g}, t_end=0.02)
+    k1 = spec.key()
+    assert RunSpec.from_mapping(spec.as_dict()).key() == k1
+    _gains_file(tmp_path / "gains.npz", scale=1.1)
+    assert spec.key() != k1
+    # the reference CSV, and a pipe file through its resolved table (a comment is the same run)
+    ref = tmp_path / "ref.csv"
+    ref.write_text("t,phi,alpha\n0,0,0\n1,1,0.2\n", encoding="utf-8")
+    kr = RunSpec(reference=str(ref)).key()
+    ref.write_text("t,phi,alpha\n0,0,0\n1,2,0.2\n", encoding="utf-8")
+    assert RunSpec(reference=str(ref)).key() != kr
+    pf = tmp_path / "pipe.toml"
+    pf.write_text("[pipe]\ninclination = 1.0\n", encoding="utf-8")
+    kp = RunSpec(pipe=str(pf)).key()
+    pf.write_text("# a comment\n[pipe]\ninclination = 1.0\n", encoding="utf-8")
+    assert RunSpec(pipe=str(pf)).key() == kp
+    pf.write_text("[pipe]\ninclination = 1.1\n", encoding="utf-8")
+    assert RunSpec(pipe=str(pf)).key() != kp
+
+
+def test_the_manifest_records_the_digest_of_every_file_the_run_read(tmp_path):
+    import hashlib
+
+    g = _gains_file(tmp_path / "gains.npz")
+    pf = tmp_path / "pipe.toml"
+    pf.write_text("[pipe]\ninclination = 'vertical'\n", encoding="utf-8")
+    spec = RunSpec(controller="lqr", controller_options={"gains_from": g}, pipe=str(pf), t_end=0.02)
+    res = execute(spec)
+    sha = lambda p: hashlib.sha256(Path(p).read_bytes()).hexdigest()  # noqa: E731
+    assert res.ok and res.manifest["files"] == {
+        "controller_options.gains_from": {"path": g, "sha256": sha(g)},
+        "pipe": {"path": str(pf), "sha256": sha(pf)}}
+    assert execute(RunSpec(t_end=0.02)).manifest["files"] == {}     # built-in sets and references: no file
+    with pytest.raises(ConfigError, match=r"key 'controller_options': gains_from must be a file path "
+                                          r"\(a non-empty string\), got 3 \(int\)"):
+        RunSpec(controller="lqr", controller_options={"gains_from": 3})
 
 @pytest.mark.parametrize("keys, match", [
     ({"t_end": "long"}, r"key 't_end' must be a finite number, got 'long' \(str\)"),

@@ -149,6 +149,24 @@ def test_kill_9_then_resume_recomputes_nothing_and_loses_nothing(tmp_path):
         run_sweep(load_sweep(spec_file, quick=True), out, resume=True)
 
 
+
+def test_resume_runs_again_the_members_whose_gains_file_changed(tmp_path):
+    # the member key covers the contents of the LQR's gains_from file, not only its name
+    from pipesim.controllers.lqr import design_lqr
+
+    K = design_lqr(make_model("corrected", load_params("table1"))).K
+    g = tmp_path / "gains.npz"
+    np.savez(g, K=K)
+    spec_file = _spec(tmp_path, f'name = "g"\n[base]\nt_end = 0.05\ncontroller = "lqr"\n'
+                                f'controller_options = {{ gains_from = "{g}" }}\n'
+                                '[[axes]]\nkey = "offset.phi"\nvalues = [0.0, 0.1]\n')
+    out = tmp_path / "o"
+    assert run_sweep(load_sweep(spec_file), out, workers=1).computed == 2
+    assert run_sweep(load_sweep(spec_file), out, workers=1, resume=True).computed == 0
+    np.savez(g, K=1.2 * K)
+    res = run_sweep(load_sweep(spec_file), out, workers=1, resume=True)
+    assert res.complete and res.computed == 2
+
 def test_failing_batch_member_leaves_the_others_intact():
     p = load_params("table1")
     ref = make_reference("eq50")

@@ -13,6 +13,7 @@ writing its module and one :class:`Entry`.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
@@ -27,9 +28,11 @@ __all__ = ["Option", "Entry", "Registry", "OPTION_KINDS"]
 #: both channels or two), ``vector`` (``size`` finite numbers), ``int`` (>= 1), ``bool``,
 #: ``choice`` (one of ``choices``), ``choice_or_matrix`` (one of ``choices`` or a matrix of
 #: shape ``shape``), ``object`` (a Python object, from the Python API only), ``value`` (any number,
-#: numbers, bool or string: the options of a user's controller, checked by its class).
+#: numbers, bool or string: the options of a user's controller, checked by its class), ``file``
+#: (the path of a file the entry reads: its contents are part of the run's key,
+#: :meth:`pipesim.runs.RunSpec.key`, and its SHA-256 is in the manifest's ``files``).
 OPTION_KINDS = ("number", "positive", "pair", "vector", "int", "bool", "choice", "choice_or_matrix", "object",
-                "value")
+                "value", "file")
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,7 @@ class Option:
         return {"number": "a finite number", "positive": "a number > 0",
                 "pair": "a number > 0 or two (phi, alpha)", "vector": f"{self.size} finite numbers",
                 "int": "an integer >= 1", "bool": "true | false", "object": "a Python object",
-                "value": "a number, numbers, true | false or a string"}[k]
+                "value": "a number, numbers, true | false or a string", "file": "a file path"}[k]
 
     def describe(self) -> str:
         """``name: expected (default ...) - help``."""
@@ -94,6 +97,12 @@ class Option:
         k = self.kind
         if k == "value":
             return _check_value(v, where)
+        if k == "file":
+            if isinstance(v, os.PathLike):
+                v = os.fspath(v)
+            if not isinstance(v, str) or not v:
+                raise ConfigError(f"{where} must be a file path (a non-empty string), got {found(v)}")
+            return v
         if k == "number":
             return check_number(v, where)
         if k == "positive":
@@ -129,7 +138,7 @@ class Option:
     def parse(self, text: str, where: str) -> Any:
         """The value of a command-line string (``"sat"``, ``"0.1"``, ``"0.1,0.2"``, ``"true"``), checked."""
         k = self.kind
-        if k in ("choice", "object"):
+        if k in ("choice", "object", "file"):
             return self.check(text, where)
         if k == "value":
             return _parse_value(text)

@@ -80,7 +80,7 @@ CONTROLLERS = Registry.of("controller", [
         Option("R", "vector", None, "diagonal of R on (T_m, T_s) [1/(N m)^2] (replaces Bryson's from accel_scale)",
                size=2),
         Option("control_dt", "positive", 1e-3, "control interval of the discrete design [s] (a run sets its own)"),
-        Option("gains_from", "value", None, "an .npz with a 2x4 array K, e.g. the lqr.npz of pipesim linearize "
+        Option("gains_from", "file", None, "an .npz with a 2x4 array K, e.g. the lqr.npz of pipesim linearize "
                "--lqr (the LQR designed on the MuJoCo plant's linearisation); replaces gains"),
     )),
     Entry("steer", model_based(SteeringHold), "steering hold of the validation runs: T_s takes alpha to "

@@ -155,7 +155,8 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
         Earlier results (for ``inputs_from`` runs).
     metadata : mapping
         Extra manifest entries (the command line, the scenario). The manifest always holds
-        ``parameters``, ``run`` (``spec.as_dict()``, the resolved description that ran) and ``run_key``.
+        ``parameters``, ``run`` (``spec.as_dict()``, the resolved description that ran), ``run_key``
+        and ``files`` (:meth:`RunSpec.files`: the path and SHA-256 of every file the run reads).
     max_steps : int
         Refuse runs of more control intervals (:func:`check_run_size`) before anything is built.
     wall_limit : float or None
@@ -179,7 +180,7 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
     if wall_limit is not None and not (isinstance(wall_limit, (int, float)) and wall_limit >= 0):
         raise ConfigError(f"wall_limit must be a number of seconds >= 0, got {wall_limit!r}")
     built = build_run(spec, results=results, max_steps=max_steps)
-    meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key()}
+    meta = {"parameters": built.params.as_dict(), "run": spec.as_dict(), "run_key": spec.key(), "files": spec.files()}
     meta.update(metadata or {})
     return simulate(built.plant, built.controller, built.reference, metadata=meta, wall_limit=wall_limit,
                     progress=bool(progress), step_budget=step_budget, observers=observers, **built.simulate_kwargs)

@@ -290,13 +290,55 @@ class RunSpec:
             return v
         return {f.name: plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
+    def option_files(self) -> dict[str, str]:
+        """``{"controller_options.gains_from": path, ...}``: every option of kind ``file``
+        (:data:`pipesim.registry.OPTION_KINDS`) this run sets, on its plant, controller, drag and
+        disturbance."""
+        reg = registries()
+        out = {}
+        for key, kind in (("plant_options", "plant"), ("controller_options", "controller"),
+                          ("drag_options", "drag"), ("disturbance_options", "disturbance")):
+            entry = reg[kind].get(getattr(self, kind))
+            for name, v in getattr(self, key).items():
+                opt = entry.option(name)
+                if opt is not None and opt.kind == "file" and v:
+                    out[f"{key}.{name}"] = str(v)
+        return out
+
+    def files(self) -> dict[str, dict[str, str]]:
+        """Every file the run reads, ``{what: {"path": as given, "sha256": of its bytes now}}``:
+        ``params`` (a parameter file, not a built-in set), ``pipe`` (a pipe file), ``reference`` and
+        ``inputs`` (CSV files), ``controller`` (a user controller's source) and each option of kind
+        ``file`` (:meth:`option_files`, e.g. ``controller_options.gains_from``). A file that does not
+        exist (yet) is left out: building the run refuses it. Recorded in the manifest's ``files``."""
+        from pipesim.controllers.user import user_source
+        from pipesim.params import builtin_param_sets
+
+        paths = {}
+        if self.params not in builtin_param_sets():
+            paths["params"] = self.params
+        if self.pipe.source:
+            paths["pipe"] = self.pipe.source
+        for k in ("reference", "inputs"):
+            if getattr(self, k):
+                paths[k] = getattr(self, k)
+        paths.update(self.option_files())
+        out = {k: {"path": p, "sha256": _file_digest(p)} for k, p in paths.items() if Path(p).is_file()}
+        src = user_source(self.controller)
+        if src is not None and src["sha256"]:
+            out["controller"] = {"path": src.get("file") or src["path"], "sha256": src["sha256"]}
+        return dict(sorted(out.items()))
+
     def key(self) -> str:
         """A stable hash (hex sha256) of what determines the run's result.
 
-        Covers every key but ``id``, ``label`` and ``tags``, the resolved parameter values and the
-        contents of the reference and inputs files and of a user controller's source file, so a saved run whose manifest holds the same
-        key can be kept instead of run again. A replay (``inputs_from``) is keyed by its source's
-        id; its caller must check the source too.
+        Covers every key but ``id``, ``label`` and ``tags``, the resolved parameter values (so the
+        contents of a parameter file), the pipe's resolved table (so the contents of a pipe file),
+        and the contents (SHA-256) of the reference and inputs files, of a user controller's
+        source file and of every file an option names (:meth:`option_files`, e.g. the LQR's
+        ``gains_from``), so a saved run whose manifest holds the same key can be kept instead of
+        run again. A replay (``inputs_from``) is keyed by its source's id; its caller must check
+        the source too.
         """
         d = self.as_dict()
         for k in ("id", "label", "tags"):
@@ -308,8 +350,9 @@ class RunSpec:
             p = with_overrides(p, self.set)
         pd = p.as_dict()
         pd.pop("source", None)
-        files = {k: _file_digest(getattr(self, k)) for k in ("reference", "inputs")
-                 if getattr(self, k) and Path(getattr(self, k)).is_file()}
+        # the parameter and pipe files enter through their resolved values above (a comment
+        # changed in them is the same run); a user controller by its source's digest below
+        files = {k: f["sha256"] for k, f in self.files().items() if k not in ("params", "pipe", "controller")}
         from pipesim.controllers.user import user_source
 
         src = user_source(self.controller)

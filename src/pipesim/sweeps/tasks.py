@@ -102,7 +102,8 @@ def _run_batch(task) -> list[dict[str, Any]]:
                        torque_limits=kw["torque_limits"], alpha_margin=kw["alpha_margin"])
     out = []
     for i, (index, key, _) in enumerate(task["members"]):
-        res = b.member(i, manifest={"run": runs[i].as_dict(), "run_key": key, "batch": True})
+        res = b.member(i, manifest={"run": runs[i].as_dict(), "run_key": key, "files": runs[i].files(),
+                                    "batch": True})
         _save_series(task, index, res)
         out.append({"index": index, "key": key, "metrics": member_metrics(res, runs[i].control_dt, *task["tol"])})
     return out
