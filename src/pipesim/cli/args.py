@@ -3,20 +3,34 @@
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from typing import Any, Callable, Iterable
 
 from pipesim.errors import ConfigError
 
-__all__ = ["number", "integer", "floats", "key_values", "params_from_args"]
+__all__ = ["checked", "finite_positive", "number", "integer", "floats", "key_values", "params_from_args"]
+
+
+def checked(text: str, name: str, convert: Callable[[str], Any], expected: str,
+            accept: Callable[[Any], bool] | None = None) -> Any:
+    """``convert(text)``, refused unless it converts (no ValueError) and passes ``accept``:
+    either way the one line "``name`` expects ``expected``, got ``'text'``"."""
+    try:
+        v = convert(text)
+    except (ValueError, OverflowError):
+        raise ConfigError(f"{name} expects {expected}, got {text!r}") from None
+    if accept is not None and not accept(v):
+        raise ConfigError(f"{name} expects {expected}, got {text!r}")
+    return v
+
+
+def finite_positive(v: float) -> bool:
+    """Whether ``v`` is a finite number > 0 (NaN is not)."""
+    return math.isfinite(v) and v > 0
 
 
 def number(text: str, name: str, *, positive: bool = False) -> float:
     """``text`` as a finite float (``> 0`` with ``positive``); ``name`` is the flag in the message."""
-    need = "a number > 0" if positive else "a number"
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"{name} expects {need}, got {text!r}") from None
+    v = checked(text, name, float, "a number > 0" if positive else "a number")
     if not math.isfinite(v) or (positive and not v > 0):
         raise ConfigError(f"{name} expects a finite number{' > 0' if positive else ''}, got {text!r}")
     return v
@@ -24,25 +38,14 @@ def number(text: str, name: str, *, positive: bool = False) -> float:
 
 def integer(text: str, name: str) -> int:
     """``text`` as an integer >= 1; ``name`` is the flag in the message."""
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise ConfigError(f"{name} expects an integer >= 1, got {text!r}")
-    return v
+    return checked(text, name, int, "an integer >= 1", lambda v: v >= 1)
 
 
 def floats(text: str, n: int, name: str) -> tuple[float, ...]:
     """``text`` as ``n`` comma-separated finite floats."""
-    parts = [p.strip() for p in text.split(",")]
-    try:
-        vals = tuple(float(p) for p in parts)
-    except ValueError:
-        vals = ()
-    if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise ConfigError(f"{name} expects {n} comma-separated finite numbers, got {text!r}")
-    return vals
+    return checked(text, name, lambda s: tuple(float(p.strip()) for p in s.split(",")),
+                   f"{n} comma-separated finite numbers",
+                   lambda vals: len(vals) == n and all(math.isfinite(v) for v in vals))
 
 
 def key_values(items: Iterable[str], flag: str = "--set") -> dict[str, str]:

@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pipesim.cli.args import floats, integer, number
+from pipesim.cli.args import floats, integer, key_values, number
 from pipesim.errors import ConfigError, OutputError, PipesimError
 
 #: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
@@ -327,13 +327,7 @@ def spec_from_args(args):
             mapping[opts] = {}
     mapping.update(values)
     if args.overrides is not None:
-        sets = dict(mapping.get("set", {}))
-        for item in args.overrides:
-            k, sep, v = item.partition("=")
-            if not sep or not k.strip():
-                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-            sets[k.strip()] = v.strip()
-        mapping["set"] = sets
+        mapping["set"] = {**mapping.get("set", {}), **key_values(args.overrides)}
     resolved = {**RUN_DEFAULTS, **mapping}
     controller, plant = resolved["controller"], resolved["plant"]
     if controller == "none" and "reference" not in values and not args.scenario:

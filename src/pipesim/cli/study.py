@@ -19,7 +19,7 @@ import math
 import sys
 from typing import Sequence
 
-from pipesim.cli.args import integer
+from pipesim.cli.args import checked, finite_positive, integer
 from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["register", "main", "build_parser"]
@@ -33,43 +33,27 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _positive_int(text: str, name: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise ConfigError(f"{name} expects a positive even integer, got {text!r}") from None
-    return v
+    return checked(text, name, int, "a positive even integer")
 
 
+def _whole(text: str) -> int:
+    """``"2000"``, ``"2e3"``, ``"2000.0"``: 2000 (a number that is whole)."""
+    v = float(text)
+    if not v.is_integer():
+        raise ValueError(f"not a whole number: {text!r}")
+    return int(v)
 
 
 def _count(text: str, name: str) -> int:
-    try:
-        v = int(float(text)) if float(text).is_integer() else 0
-    except (ValueError, OverflowError):
-        v = 0
-    if v < 2:
-        raise ConfigError(f"{name} expects an integer >= 2, got {text!r}")
-    return v
+    return checked(text, name, _whole, "an integer >= 2", lambda v: v >= 2)
 
 
 def _seconds(text: str, name: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{name} expects a number of seconds > 0, got {text!r}")
-    return v
+    return checked(text, name, float, "a number of seconds > 0", finite_positive)
 
 
 def _fps(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"--fps expects a number in (0, 240], got {text!r}") from None
-    if not (math.isfinite(v) and 0 < v <= 240):
-        raise ConfigError(f"--fps expects a number in (0, 240], got {text!r}")
-    return v
+    return checked(text, "--fps", float, "a number in (0, 240]", lambda v: math.isfinite(v) and 0 < v <= 240)
 
 
 # ---- commands --------------------------------------------------------------------------------
@@ -152,12 +136,7 @@ def _cmd_video(args) -> int:
             run = args.run  # a run id
     t_end = None
     if args.t_end is not None:
-        try:
-            t_end = float(args.t_end)
-        except ValueError:
-            raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}") from None
-        if not (math.isfinite(t_end) and t_end > 0):
-            raise ConfigError(f"--t-end expects a number > 0, got {args.t_end!r}")
+        t_end = checked(args.t_end, "--t-end", float, "a number > 0", finite_positive)
     if args.run_dir is not None:
         for flag, v in (("--run", args.run), ("--t-end", args.t_end), ("--quick", args.quick or None)):
             if v is not None:

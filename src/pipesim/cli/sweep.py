@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from pipesim.errors import ConfigError
+from pipesim.cli.args import integer
 
 __all__ = ["register"]
 
@@ -53,14 +53,7 @@ def _cmd_sweep(args) -> int:
     from pipesim.sweeps import load_sweep, run_sweep
     from pipesim.sweeps.executors import check_scheduler
 
-    workers = None
-    if args.workers is not None:
-        try:
-            workers = int(args.workers)
-        except ValueError:
-            workers = 0
-        if workers < 1:
-            raise ConfigError(f"--workers expects an integer >= 1, got {args.workers!r}")
+    workers = None if args.workers is None else integer(args.workers, "--workers")
     check_scheduler(args.scheduler)
     spec = load_sweep(args.spec, quick=args.quick, scenario_run=scenario_run_keys)
     progress = sys.stderr.isatty() if args.progress is None else args.progress

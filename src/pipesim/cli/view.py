@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 
+from pipesim.cli.args import checked, finite_positive
 from pipesim.errors import ConfigError
 
 __all__ = ["register", "has_display"]
@@ -69,12 +70,8 @@ class _Pacer:
 def _cmd_view(args) -> int:
     from pipesim.cli.main import spec_from_args
 
-    try:
-        speed = float(args.speed)
-    except ValueError:
-        speed = 0.0
-    if not speed > 0 or speed == float("inf"):
-        raise ConfigError(f"--speed expects a number > 0 (1: real time, 0.1: ten times slower), got {args.speed!r}")
+    speed = checked(args.speed, "--speed", float, "a number > 0 (1: real time, 0.1: ten times slower)",
+                    finite_positive)
     if args.plant is None and not args.scenario:
         args.plant = "mujoco"
     spec, _typed = spec_from_args(args)
