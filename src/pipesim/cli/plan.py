@@ -45,7 +45,8 @@ def register(sub) -> None:
     a("--from", dest="z_from", required=True, metavar="Z0", help="start: the stator origin's axial position [m]")
     a("--to", dest="z_to", required=True, metavar="Z1", help="goal [m]")
     a("--out", required=True, help="reference CSV to write (t,phi,alpha,z)")
-    a("--force", action="store_true", help="overwrite an existing --out")
+    a("--force", action="store_true", help="replace an existing --out (a symbolic link is replaced, not written "
+                                           "through)")
     for flag, key, unit, text in _BOUNDS:
         d = PLAN_DEFAULTS[key]
         a(flag, default=None, help=f"{text} [{unit}] (default {'none' if d is None else d})")
@@ -71,10 +72,13 @@ def _cmd_plan(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".csv":
         raise ConfigError(f"--out must be a .csv file, got {args.out!r}")
-    if out.exists() and not args.force:
+    if (out.exists() or out.is_symlink()) and not args.force:
         raise ConfigError(f"--out {args.out!r} exists; add --force to overwrite it")
+    if out.is_dir() and not out.is_symlink():
+        raise ConfigError(f"--out {args.out!r} is a folder; expected a .csv file")
     if not out.parent.is_dir():
-        raise ConfigError(f"--out {args.out!r}: folder {str(out.parent)!r} does not exist")
+        why = "is a file, not a folder" if out.parent.exists() else "does not exist"
+        raise ConfigError(f"--out {args.out!r}: {str(out.parent)!r} {why}")
     try:
         ref = plan_pitch(params, pipe, z0, z1, **opts)
     except PlanInfeasible as exc:

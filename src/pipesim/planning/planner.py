@@ -55,6 +55,10 @@ __all__ = ["plan_pitch", "fixed_pitch_reference", "PlannedReference", "PlanInfea
            "describe_deposit"]
 
 #: Defaults of :func:`plan_pitch`'s bounds and resolution (SI, rad).
+#: Longest distance [m] a plan may cover: its paths are sampled every 0.25 mm (a longer one is a
+#: mistyped goal, whose samples would not fit in memory: 1e9 m is 4e12 samples).
+MAX_PLAN_DISTANCE = 100.0
+
 PLAN_DEFAULTS = {
     "clearance": 0.003, "alpha_min": 0.15, "alpha_max": 1.0, "alpha_rate_max": 1.5, "alpha_acc_max": 6.0,
     "phi_rate_max": 4.0, "phi_acc_max": 6.0, "z_rate_max": None, "phi_start": 0.0, "hold": 0.5,
@@ -112,8 +116,15 @@ class PlannedReference(SplineReference):
         t, phi, alpha, z = self.samples
         lines = ["t,phi,alpha,z"] + [f"{a!r},{b!r},{c!r},{d!r}" for a, b, c, d in
                                       zip(t.tolist(), phi.tolist(), alpha.tolist(), z.tolist())]
-        path.write_text("\n".join(lines) + "\n")
-        return path
+        from pipesim.results.store import write_file_atomic
+
+        return write_file_atomic(path, ("\n".join(lines) + "\n").encode())
+
+
+def _check_distance(func: str, z0: float, z1: float) -> None:
+    if abs(z1 - z0) > MAX_PLAN_DISTANCE:
+        raise ConfigError(f"{func}: z_goal - z_start must be at most {MAX_PLAN_DISTANCE:g} m, got {z1 - z0:g} m "
+                          f"(from {z0:g} to {z1:g} m)")
 
 
 def _num(name, v, *, positive=False, allow_none=False, lo=None, hi=None):
@@ -250,6 +261,7 @@ def fixed_pitch_reference(params: RobotParams, pipe, z_start: float, z_goal: flo
     a = _num("alpha", alpha, positive=True, hi=1.4)
     if z0 == z1:
         raise ConfigError(f"fixed_pitch_reference: z_goal must differ from z_start, got both {z0:g} m")
+    _check_distance("fixed_pitch_reference", z0, z1)
     layout = WheelLayout.of(params, pipe)
     rho, sign, dist = layout.radius, (1.0 if z1 > z0 else -1.0), abs(z1 - z0)
     safety = _num("safety", o["safety"], positive=True, hi=1.0)
@@ -302,6 +314,7 @@ def plan_pitch(params: RobotParams, pipe, z_start: float, z_goal: float, **optio
     z0, z1 = _num("z_start", z_start), _num("z_goal", z_goal)
     if z0 == z1:
         raise ConfigError(f"plan_pitch: z_goal must differ from z_start, got both {z0:g} m")
+    _check_distance("plan_pitch", z0, z1)
     c_req = _num("clearance", o["clearance"], lo=0.0)
     a_lo = _num("alpha_min", o["alpha_min"], positive=True, hi=1.4)
     a_hi = _num("alpha_max", o["alpha_max"], positive=True, hi=1.4)

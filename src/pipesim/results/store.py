@@ -27,7 +27,8 @@ from typing import Callable
 
 from pipesim.errors import ConfigError, OutputError
 
-__all__ = ["RUN_FILES", "SLUG_RE", "prepare_output", "write_run_folder", "reserve_default_dir", "child_path"]
+__all__ = ["RUN_FILES", "SLUG_RE", "prepare_output", "write_run_folder", "reserve_default_dir", "child_path",
+           "write_file_atomic", "check_output_files", "publish_files", "staging_folder"]
 
 #: The files of a run folder; a folder holding anything else is not replaced by ``--force``.
 RUN_FILES = ("results.csv", "results.mat", "manifest.json")
@@ -199,3 +200,106 @@ def write_run_folder(target: str | Path, write: Callable[[Path], None], *, overw
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return target
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_file_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file beside it, renamed into place when complete:
+    a reader sees the old file or the whole new one, and a symbolic link at ``path`` is replaced by
+    the file, never written through. An interruption or a write error leaves nothing behind."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.tmp-")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), 0o666 & ~_umask())       # as open() would create it, not mkstemp's 0600
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def check_output_files(folder: str | Path, names, *, force: bool = False, what: str = "--out") -> Path:
+    """Check, before the work starts, that the files ``names`` can be written into ``folder``.
+
+    Refused (:class:`~pipesim.errors.ConfigError`): ``folder`` a symbolic link (give the folder it
+    points to), a file, or a path that cannot be created or written; without ``force``, a folder
+    that already holds one of ``names`` (the message names it). Other files in it are left alone.
+    Creates nothing. Returns ``folder`` as a Path.
+    """
+    p = Path(folder)
+    if p.is_symlink():
+        raise ConfigError(f"{what} {str(p)!r} is a symbolic link; give the folder itself")
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{what} {str(p)!r} exists and is not a folder")
+    if p.is_dir():
+        taken = sorted(n for n in names if _exists(p / n))
+        if taken and not force:
+            raise ConfigError(f"{what} {str(p)!r} already holds {', '.join(taken)}; use --force to replace "
+                              f"{'them' if len(taken) > 1 else 'it'}")
+        for n in taken:
+            if (p / n).is_dir() and not (p / n).is_symlink():
+                raise ConfigError(f"{what} {str(p)!r}: {n!r} is a folder, not a file this command writes")
+    probe_in = p if p.is_dir() else next((a for a in p.parents if a.exists()), Path("."))
+    if not probe_in.is_dir():
+        raise ConfigError(f"{what} {str(p)!r} cannot be created: {str(probe_in)!r} is not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(dir=probe_in, prefix=".pipesim-probe-"))
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(p)!r} cannot be written: {_reason(exc)} (in {str(probe_in)!r})") from None
+    return p
+
+
+def publish_files(staged: str | Path, folder: str | Path, *, force: bool = False, what: str = "--out") -> list[Path]:
+    """Move every file written into the folder ``staged`` into ``folder`` (created if missing) and
+    remove ``staged``; returns the new paths in name order.
+
+    Each file is renamed into place whole, so none is left half-written; a symbolic link in
+    ``folder`` with a file's name is replaced, never written through. Without ``force`` a name that
+    appeared in ``folder`` meanwhile is refused (:class:`~pipesim.errors.OutputError`) before any
+    file is moved. ``staged`` is removed in every case.
+    """
+    staged, p = Path(staged), Path(folder)
+    try:
+        names = sorted(e.name for e in os.scandir(staged) if e.is_file(follow_symlinks=False))
+        if p.is_symlink() or (p.exists() and not p.is_dir()):
+            raise OutputError(f"{what} {str(p)!r} became a symbolic link or a file meanwhile; nothing was written")
+        taken = [n for n in names if _exists(p / n)]
+        if taken and not force:
+            raise OutputError(f"{what} {str(p)!r}: {', '.join(taken)} appeared meanwhile; nothing was written "
+                              "(rerun with --force to replace)")
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+            out = []
+            for n in names:
+                if (p / n).is_dir() and not (p / n).is_symlink():
+                    raise OutputError(f"{what} {str(p)!r}: {n!r} is a folder; {n} not written")
+                os.replace(staged / n, p / n)
+                out.append(p / n)
+        except OSError as exc:
+            raise OutputError(f"{what} {str(p)!r}: writing failed ({_reason(exc)})") from None
+        return out
+    finally:
+        shutil.rmtree(staged, ignore_errors=True)
+
+
+def staging_folder(folder: str | Path) -> Path:
+    """A new empty temporary folder beside ``folder`` (created with its parents) for :func:`publish_files`."""
+    p = Path(folder)
+    parent = p.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        return Path(tempfile.mkdtemp(dir=parent, prefix=f".{p.name}.tmp-"))
+    except OSError as exc:
+        raise OutputError(f"cannot create a folder in {str(parent)!r}: {_reason(exc)}") from None
