@@ -64,3 +64,123 @@ def test_plan_out_under_a_file_or_a_folder_is_named(tmp_path, capsys):
     d.mkdir()
     assert main(PLAN + ["--out", str(d), "--force"]) == 2
     one_line_error(capsys, "is a folder")
+
+
+# ---- pipesim stability and pipesim.stability ---------------------------------------------------
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--alpha", "2", "--plant", "model"], "--alpha expects a steering angle in (-pi/2, pi/2) rad"),
+    (["--alpha", "1.5707963", "--plant", "model"], "--alpha expects"),
+    (["--creep", "1", "--plant", "mujoco"], "--creep applies to --plant model or kane"),
+    (["--plant", "model", "--out", "somewhere"], "--out applies only with --sweep-speed"),
+    (["--plant", "model", "--force"], "--force applies only with --sweep-speed"),
+    (["--plant", "model", "--pipe", "sideways"], "--pipe must be 'vertical', 'horizontal'"),
+    (["--plant", "model", "--pipe", "5"], "--pipe: pipe inclination must lie in [-pi/2, pi/2]"),
+    (["--sweep-speed", "1:5:1000000000"], "N <= 1000"),
+])
+def test_stability_cli_bad_input_is_one_line_exit_2(capsys, argv, needle):
+    assert main(["stability", *argv]) == 2
+    one_line_error(capsys, needle)
+
+
+def _fake_sweep(calls, interrupt_at=None):
+    def sweep_speed(params, speeds, alpha, *, plants, creep=None, **kw):
+        calls.append(speeds[0])
+        if interrupt_at is not None and len(calls) > interrupt_at:
+            raise KeyboardInterrupt
+        return [{"speed": speeds[0], "mujoco_speed": speeds[0], "mujoco_growth": 0.1 * speeds[0],
+                 "mujoco_frequency": 0.0, "mujoco_verdict": "unstable", "model_growth": 0.1 * speeds[0],
+                 "model_frequency": 0.0, "model_verdict": "unstable"}]
+    return sweep_speed
+
+
+def test_stability_sweep_refuses_to_replace_its_table_without_force_and_never_writes_through_links(
+        tmp_path, capsys, monkeypatch):
+    import pipesim.stability.analysis as analysis
+
+    monkeypatch.setattr(analysis, "sweep_speed", _fake_sweep([]))
+    out = tmp_path / "stab"
+    argv = ["stability", "--sweep-speed", "2:4:3", "--out", str(out)]
+    assert main(argv) == 0
+    assert (out / "stability.csv").read_text().count("\n") == 4 and (out / "stability.png").is_file()
+    capsys.readouterr()
+    assert main(argv) == 2
+    one_line_error(capsys, "already holds stability.csv, stability.png", "--force")
+    victim = tmp_path / "victim.csv"
+    victim.write_text("precious\n")
+    (out / "stability.csv").unlink()
+    (out / "stability.csv").symlink_to(victim)
+    assert main(argv + ["--force"]) == 0
+    assert victim.read_text() == "precious\n" and not (out / "stability.csv").is_symlink()
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    assert main(["stability", "--sweep-speed", "2:4:3", "--out", str(link), "--force"]) == 2
+    one_line_error(capsys, "is a symbolic link")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "stab", "victim.csv"]
+
+
+def test_stability_sweep_interrupted_keeps_the_rows_computed_exit_130(tmp_path, capsys, monkeypatch):
+    import pipesim.stability.analysis as analysis
+
+    calls = []
+    monkeypatch.setattr(analysis, "sweep_speed", _fake_sweep(calls, interrupt_at=2))
+    out = tmp_path / "stab"
+    assert main(["stability", "--sweep-speed", "2:6:5", "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted after 2 of 5 speeds" in err
+    assert sorted(p.name for p in out.iterdir()) == ["stability.partial.csv"]    # no table that looks complete
+    lines = (out / "stability.partial.csv").read_text().splitlines()
+    assert len(lines) == 3 and lines[1].startswith("2.0,") and lines[2].startswith("3.0,")
+
+
+def _stability_calls():
+    from pipesim.params import load_params
+    from pipesim.stability.analysis import stability, sweep_speed
+    from pipesim.stability.linearize import linearize
+
+    P = load_params("table3")
+    m = {"plant": "model"}
+    return [
+        ("params as a name", lambda: stability("table3", 10, 0.3, **m), ["stability(params=...)", "'table3' (str)"]),
+        ("omega as text", lambda: stability(P, "10", 0.3, **m), ["stability(omega=...)", "'10' (str)"]),
+        ("alpha None", lambda: stability(P, 10, None, **m), ["stability(alpha=...)", "None (NoneType)"]),
+        ("horizon as text", lambda: stability(P, 10, 0.3, horizon="5", **m), ["stability(horizon=...)"]),
+        ("pipe unknown", lambda: stability(P, 10, 0.3, pipe="sideways", **m), ["stability(pipe=...)", "sideways"]),
+        ("gravity 'no'", lambda: stability(P, 10, 0.3, gravity="no", **m), ["stability(gravity=...)", "'no'"]),
+        ("creep a list", lambda: stability(P, 10, 0.3, creep=[1, 2], **m), ["stability(creep=...)", "(list)"]),
+        ("creep True", lambda: stability(P, 10, 0.3, creep=True, **m), ["stability(creep=...)", "(bool)"]),
+        ("creep on MuJoCo", lambda: stability(P, 10, 0.3, plant="mujoco", creep=1.0),
+         ["stability(creep=...) applies to plant model or kane"]),
+        ("option on the model", lambda: stability(P, 10, 0.3, foo=1, **m), ["foo", "plant 'model'", "none"]),
+        ("option on kane", lambda: stability(P, 10, 0.3, plant="kane", foo=1), ["foo", "speed_bandwidth"]),
+        ("option on MuJoCo", lambda: stability(P, 10, 0.3, plant="mujoco", foo=1), ["foo", "eps"]),
+        ("sweep speeds as text", lambda: sweep_speed(P, "1,2", 0.3, plants=("model",)), ["sweep_speed(speeds=...)"]),
+        ("sweep speed NaN", lambda: sweep_speed(P, [float("nan")], 0.3, plants=("model",)),
+         ["sweep_speed(speeds=...)[0]", "nan"]),
+        ("sweep no speeds", lambda: sweep_speed(P, [], 0.3, plants=("model",)), ["non-empty"]),
+        ("sweep plants a string", lambda: sweep_speed(P, [1], 0.3, plants="model"), ["sweep_speed(plants=...)"]),
+        ("sweep plant unknown", lambda: sweep_speed(P, [1], 0.3, plants=("foo",)), ["sweep_speed(plants=...)", "foo"]),
+        ("linearize speed as text", lambda: linearize(P, "1", 0.2, plant="model"), ["linearize(speed=...)", "'1'"]),
+        ("linearize params as a name", lambda: linearize("table3", 1, 0.2, plant="model"), ["linearize(params=...)"]),
+        ("linearize gravity 'no'", lambda: linearize(P, 1, 0.2, plant="model", gravity="no"),
+         ["linearize(gravity=...)"]),
+    ]
+
+
+@pytest.mark.parametrize("k", range(len(_stability_calls())), ids=[c[0] for c in _stability_calls()])
+def test_stability_api_misuse_is_a_clear_error(k):
+    _name, call, words = _stability_calls()[k]
+    with pytest.raises(ConfigError) as err:
+        call()
+    msg = str(err.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, f"{w!r} not in {msg!r}"
+
+
+def test_stability_api_takes_numpy_scalars():
+    from pipesim.params import load_params
+    from pipesim.stability.analysis import stability
+
+    r = stability(load_params("table3"), np.float32(10), np.float64(0.3), plant="model")
+    assert r.omega == 10.0 and r.verdict == "unstable"

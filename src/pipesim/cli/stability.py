@@ -19,10 +19,15 @@ import math
 import sys
 from pathlib import Path
 
-from pipesim.errors import ConfigError
+from pipesim.errors import ConfigError, PipesimError
 from pipesim.cli.args import number, params_from_args
 
-__all__ = ["register", "parse_sweep"]
+__all__ = ["register", "parse_sweep", "MAX_SWEEP_SPEEDS"]
+
+#: Most speeds of one ``--sweep-speed`` (a MuJoCo point takes about 2 s: 1000 is half an hour).
+MAX_SWEEP_SPEEDS = 1000
+#: The files a sweep writes into ``--out`` (the partial table only when interrupted).
+SWEEP_FILES = ("stability.csv", "stability.png", "stability.partial.csv")
 
 
 def parse_sweep(text: str) -> list[float]:
@@ -36,6 +41,9 @@ def parse_sweep(text: str) -> list[float]:
         raise ConfigError(f"--sweep-speed expects A:B:N (two speeds in rad/s and a count), got {text!r}") from None
     if not (math.isfinite(a) and math.isfinite(b) and 0 < a < b and n >= 2):
         raise ConfigError(f"--sweep-speed expects 0 < A < B and N >= 2, got {text!r}")
+    if n > MAX_SWEEP_SPEEDS:
+        raise ConfigError(f"--sweep-speed expects N <= {MAX_SWEEP_SPEEDS} speeds (each MuJoCo point takes seconds), "
+                          f"got {text!r}")
     return [a + (b - a) * i / (n - 1) for i in range(n)]
 
 
@@ -60,28 +68,43 @@ def register(sub) -> None:
       help="model, kane: add a viscous lateral creep per wheel [N s/m], or MuJoCo's own (mujoco); default none")
     a("--horizon", default="5", help="horizon of the verdict [s] (default 5)")
     a("--sweep-speed", default=None, metavar="A:B:N", help="sweep N speeds from A to B, write a table and figure")
-    a("--out", default=None, help="folder of the sweep's stability.csv/png (default runs/stability)")
+    a("--out", default=None, help="with --sweep-speed: folder of the sweep's stability.csv/png (default "
+                                   "runs/stability)")
+    a("--force", action="store_true", help="with --sweep-speed: replace the stability.csv/png already in --out")
     p.set_defaults(func=_cmd_stability)
 
 
 def _cmd_stability(args) -> int:
     from pipesim.stability.analysis import PLANTS, stability, sweep_speed
 
+    from pipesim.pipe import Pipe
+
     params = params_from_args(args.params, args.overrides)
     alpha = number(args.alpha, "--alpha")
+    if not abs(alpha) < 0.5 * math.pi - 1e-3:
+        raise ConfigError(f"--alpha expects a steering angle in (-pi/2, pi/2) rad, got {args.alpha!r}")
     horizon = number(args.horizon, "--horizon", positive=True)
     if args.plant not in PLANTS:
         raise ConfigError(f"--plant expects one of {', '.join(PLANTS)}, got {args.plant!r}")
+    Pipe.parse(args.pipe, where="--pipe")
     creep = None
     if args.creep is not None:
         creep = "mujoco" if args.creep == "mujoco" else number(args.creep, "--creep", positive=True)
+        if args.plant == "mujoco" and args.sweep_speed is None:
+            raise ConfigError("--creep applies to --plant model or kane (MuJoCo has its own contact creep), "
+                              "got --plant mujoco")
     common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
     if args.sweep_speed is None:
+        for flag, typed in (("--out", args.out is not None), ("--force", args.force)):
+            if typed:
+                raise ConfigError(f"{flag} applies only with --sweep-speed (one operating point prints its result)")
         speed = number(args.speed, "--speed", positive=True)
         try:
             r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant != "mujoco" else None,
                           **common)
         except ValueError as exc:        # the MuJoCo run did not reach steady motion
+            if isinstance(exc, PipesimError):
+                raise
             print(f"pipesim: stability: {exc}", file=sys.stderr)
             return 1
         label = r.plant if r.plant == "mujoco" else (
@@ -117,11 +140,49 @@ def _cmd_stability(args) -> int:
         print(f"largest growth rate: {r.largest_growth:.4g} 1/s ({r.reason})")
         print(r.verdict)
         return 0
+    from pipesim.results.store import check_output_files, publish_files, staging_folder
+
     speeds = parse_sweep(args.sweep_speed)
-    out = Path(args.out or "runs/stability")
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_output_files(args.out or "runs/stability", SWEEP_FILES, force=args.force)
     model = args.plant if args.plant != "mujoco" else "model"
-    rows = sweep_speed(params, speeds, alpha, plants=("mujoco", model), creep=creep, **common)
+    rows = []
+    try:
+        for w in speeds:
+            rows += sweep_speed(params, [w], alpha, plants=("mujoco", model), creep=creep, **common)
+    except KeyboardInterrupt:
+        tmp = staging_folder(out)
+        _write_table(rows, model, tmp / "stability.partial.csv")
+        publish_files(tmp, out, force=args.force)
+        print(f"pipesim: stability: interrupted after {len(rows)} of {len(speeds)} speeds; the rows computed are "
+              f"in {out / 'stability.partial.csv'}", file=sys.stderr)
+        return 130
+    tmp = staging_folder(out)
+    try:
+        _write_table(rows, model, tmp / "stability.csv")
+        name = "rolling model" if model == "model" else "3-D dynamic model"
+        model_label = f"{name} (no slip)" if creep is None else f"{name} + creep {args.creep}"
+        _figure(rows, tmp / "stability.png", model_label,
+                f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}")
+    except BaseException:
+        import shutil
+
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    publish_files(tmp, out, force=args.force)
+    failed = [r for r in rows if "mujoco_error" in r]
+    for row in rows:
+        mg = row.get("mujoco_growth", float("nan"))
+        print(f"speed {row['speed']:8.4g} rad/s: growth mujoco {mg:+9.4f}, model {row.get('model_growth', float('nan')):+9.4f} 1/s")
+    print(f"wrote {out / 'stability.csv'} and {out / 'stability.png'}")
+    if failed:
+        why = "; ".join(f"{r['speed']:g}: {r['mujoco_error']}" for r in failed)
+        print(f"{len(failed)} MuJoCo point(s) failed: {why}")
+        return 1
+    return 0
+
+
+def _write_table(rows, model: str, path: Path) -> None:
+    """``rows`` of :func:`sweep_speed` as the sweep's CSV (the model plant's columns named model_*)."""
     if model != "model":                 # the table's and figure's model columns
         for row in rows:
             for key in ("growth", "frequency", "verdict", "error"):
@@ -129,25 +190,11 @@ def _cmd_stability(args) -> int:
                     row[f"model_{key}"] = row.pop(f"{model}_{key}")
     keys = ["speed", "mujoco_speed", "mujoco_growth", "mujoco_frequency", "mujoco_verdict",
             "model_growth", "model_frequency", "model_verdict", "mujoco_error"]
-    with open(out / "stability.csv", "w", newline="") as fh:
+    with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for row in rows:
             w.writerow(row)
-    name = "rolling model" if model == "model" else "3-D dynamic model"
-    model_label = f"{name} (no slip)" if creep is None else f"{name} + creep {args.creep}"
-    _figure(rows, out / "stability.png", model_label,
-            f"{params.name}, alpha = {alpha:g} rad, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}")
-    failed = [r for r in rows if "mujoco_error" in r]
-    for row in rows:
-        mg = row.get("mujoco_growth", float("nan"))
-        print(f"speed {row['speed']:8.4g} rad/s: growth mujoco {mg:+9.4f}, model {row['model_growth']:+9.4f} 1/s")
-    print(f"wrote {out / 'stability.csv'} and {out / 'stability.png'}")
-    if failed:
-        why = "; ".join(f"{r['speed']:g}: {r['mujoco_error']}" for r in failed)
-        print(f"{len(failed)} MuJoCo point(s) failed: {why}")
-        return 1
-    return 0
 
 
 def _figure(rows, path: Path, model_label: str, title: str) -> None:

@@ -86,6 +86,52 @@ def _creep_coefficients(params: RobotParams, point: OperatingPoint, creep):
     return c
 
 
+def _options_of(plant: str) -> tuple[str, ...]:
+    """The keyword options ``stability(plant=...)`` passes on: floquet's and the held plant's
+    (mujoco), Kane3D.screw's (kane), none (model)."""
+    import inspect
+
+    if plant == "mujoco":
+        from pipesim.stability.held import HeldScrew
+        from pipesim.stability.mujoco_linear import floquet
+
+        sig = [n for n, q in inspect.signature(floquet).parameters.items() if q.kind is q.KEYWORD_ONLY]
+        return tuple(sig) + tuple(n for n in HeldScrew.__dataclass_fields__ if n not in ("params", "point"))
+    if plant == "kane":
+        from pipesim.stability.kane3d import Kane3D
+
+        return tuple(n for n, q in inspect.signature(Kane3D.screw).parameters.items() if q.kind is q.KEYWORD_ONLY)
+    return ()
+
+
+def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep, options):
+    """The arguments of :func:`stability` checked by name (one line each); returns them normalised."""
+    from pipesim.checks import check_bool, check_choice, check_instance, check_number
+    from pipesim.pipe import Pipe
+
+    check_instance(params, "stability(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+    omega = check_number(omega, "stability(omega=...)", positive=True)
+    alpha = check_number(alpha, "stability(alpha=...)")
+    check_choice(plant, "stability(plant=...)", PLANTS)
+    Pipe.parse(pipe, where="stability(pipe=...)")
+    gravity = check_bool(gravity, "stability(gravity=...)")
+    horizon = check_number(horizon, "stability(horizon=...)", positive=True)
+    if creep is not None:
+        if plant == "mujoco":
+            raise ConfigError(f"stability(creep=...) applies to plant model or kane (MuJoCo has its own contact "
+                              f"creep), got creep={creep!r} with plant 'mujoco'")
+        if not (creep == "mujoco" if isinstance(creep, str) else
+                isinstance(creep, (int, float, np.integer, np.floating)) and not isinstance(creep, (bool, np.bool_))):
+            raise ConfigError(f"stability(creep=...) must be a number of N s/m > 0 or 'mujoco', got {creep!r} "
+                              f"({type(creep).__name__})")
+    known = _options_of(plant)
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise ConfigError(f"stability: option(s) {', '.join(unknown)} do not apply to plant {plant!r}; its options: "
+                          f"{', '.join(known) or 'none'}")
+    return omega, alpha, pipe, gravity, horizon
+
+
 def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "mujoco",
               pipe: str | float = "horizontal", gravity: bool = False, horizon: float = 5.0,
               creep: float | str | None = None, **options) -> StabilityResult:
@@ -93,10 +139,8 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
 
     ``options``: keyword arguments of :func:`~pipesim.stability.mujoco_linear.floquet`
     (``plant="mujoco"``) or :meth:`~pipesim.stability.kane3d.Kane3D.screw` (``plant="kane"``)."""
-    if plant not in PLANTS:
-        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-    if not (math.isfinite(horizon) and horizon > 0):
-        raise ConfigError(f"horizon must be a finite number of seconds > 0, got {horizon}")
+    omega, alpha, pipe, gravity, horizon = _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon,
+                                                            creep, options)
     point = OperatingPoint(omega, alpha, pipe, gravity)
     if plant == "mujoco":
         from pipesim.stability.mujoco_linear import floquet
@@ -150,6 +194,14 @@ def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", 
     A MuJoCo point that fails (e.g. a divergence) keeps the other rows and records the error in
     ``"<plant>_error"``.
     """
+    from pipesim.checks import check_number
+
+    if isinstance(speeds, (str, bytes)) or not hasattr(speeds, "__len__") or len(speeds) == 0:
+        raise ConfigError(f"sweep_speed(speeds=...) must be a non-empty list of rotor speeds [rad/s], got {speeds!r}")
+    speeds = [check_number(w, f"sweep_speed(speeds=...)[{k}]", positive=True) for k, w in enumerate(speeds)]
+    if isinstance(plants, str) or not hasattr(plants, "__len__") or len(plants) == 0 \
+            or any(p not in PLANTS for p in plants):
+        raise ConfigError(f"sweep_speed(plants=...) must be a non-empty list of {', '.join(PLANTS)}, got {plants!r}")
     rows = []
     for w in speeds:
         row = {"speed": float(w)}

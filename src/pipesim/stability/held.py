@@ -51,6 +51,13 @@ class OperatingPoint:
     gravity: bool = False
 
     def __post_init__(self):
+        from pipesim.checks import check_bool, check_number
+        from pipesim.pipe import Pipe
+
+        check_number(self.omega, "OperatingPoint(omega=...)")
+        check_number(self.alpha, "OperatingPoint(alpha=...)")
+        Pipe.parse(self.pipe, where="OperatingPoint(pipe=...)")
+        check_bool(self.gravity, "OperatingPoint(gravity=...)")
         if not (math.isfinite(self.omega) and self.omega > 0):
             raise ConfigError(f"speed must be a finite rotor speed > 0 rad/s, got {self.omega}")
         if not (math.isfinite(self.alpha) and abs(self.alpha) < 0.5 * math.pi - 1e-3):

@@ -266,9 +266,15 @@ def linearize(params: RobotParams, speed: float, alpha: float, *, plant: str = "
     ``tests/test_linearize.py``'s step check). ``plant_options``: extra :class:`MujocoPlant`
     options (``timestep``, ``contact``, ``wall_update``...).
     """
+    from pipesim.checks import check_bool, check_instance, check_number
+
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-    point = OperatingPoint(float(speed), float(alpha), pipe, bool(gravity))   # checks speed, alpha
+    check_instance(params, "linearize(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+    speed = check_number(speed, "linearize(speed=...)")
+    alpha = check_number(alpha, "linearize(alpha=...)")
+    gravity = check_bool(gravity, "linearize(gravity=...)")
+    point = OperatingPoint(speed, alpha, pipe, gravity)   # checks the ranges of speed and alpha
     t0 = time.perf_counter()
     if plant == "model":
         from pipesim.controllers.lqr import linearize as lin4
