@@ -184,3 +184,35 @@ def test_stability_api_takes_numpy_scalars():
 
     r = stability(load_params("table3"), np.float32(10), np.float64(0.3), plant="model")
     assert r.omega == 10.0 and r.verdict == "unstable"
+
+
+# ---- pipesim linearize --out -------------------------------------------------------------------
+
+def test_linearize_out_is_not_replaced_without_force_nor_written_through_links(tmp_path, capsys):
+    out = tmp_path / "lin"
+    argv = ["linearize", "--plant", "model", "--out", str(out)]
+    assert main(argv) == 0
+    first = (out / "A_r.csv").read_text()
+    assert sorted(p.name for p in out.iterdir()) == ["A_r.csv", "B_r.csv", "linearize.json", "linearize.npz"]
+    capsys.readouterr()
+    assert main(argv + ["--speed", "3"]) == 2
+    one_line_error(capsys, "already holds A_r.csv, B_r.csv, linearize.json, linearize.npz", "--force")
+    assert (out / "A_r.csv").read_text() == first
+    victim = tmp_path / "victim.csv"
+    victim.write_text("precious\n")
+    (out / "A_r.csv").unlink()
+    (out / "A_r.csv").symlink_to(victim)
+    (out / "A.csv").write_text("a MuJoCo linearisation's full A, from an earlier run\n")
+    assert main(argv + ["--speed", "3", "--force"]) == 0
+    assert victim.read_text() == "precious\n" and not (out / "A_r.csv").is_symlink()
+    assert (out / "A_r.csv").read_text() != first
+    # no file of the earlier linearisation stays beside the new ones
+    assert sorted(p.name for p in out.iterdir()) == ["A_r.csv", "B_r.csv", "linearize.json", "linearize.npz"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    capsys.readouterr()
+    assert main(["linearize", "--plant", "model", "--out", str(link), "--force"]) == 2
+    one_line_error(capsys, "is a symbolic link")
+    assert main(["linearize", "--plant", "model", "--force"]) == 2
+    one_line_error(capsys, "--force applies only with --out")

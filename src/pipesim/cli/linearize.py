@@ -30,7 +30,10 @@ import numpy as np
 from pipesim.cli.args import floats, key_values, number, params_from_args
 from pipesim.errors import ConfigError
 
-__all__ = ["register"]
+__all__ = ["register", "OUT_FILES"]
+
+#: Every file ``--out`` may receive (``A.csv``, ``B.csv``: MuJoCo; ``lqr.npz``: ``--lqr``).
+OUT_FILES = ("linearize.npz", "A_r.csv", "B_r.csv", "A.csv", "B.csv", "linearize.json", "lqr.npz")
 
 
 def register(sub) -> None:
@@ -46,6 +49,7 @@ def register(sub) -> None:
     a("--alpha", default="0.2", help="steering angle [rad] of the operating point (default 0.2: the LQR's)")
     a("--plant", default="mujoco", help="mujoco | model (default mujoco)")
     a("--out", default=None, metavar="DIR", help="write the matrices (npz, csv) and linearize.json here")
+    a("--force", action="store_true", help="with --out: replace the files of an earlier linearisation in DIR")
     a("--lqr", action="store_true", help="design the LQR on the MuJoCo linearisation and on the analytic one, "
                                         "compare gains and the closed loop on MuJoCo (ADAMS study conditions)")
     a("--Q", default=None, metavar="Q1,Q2,Q3,Q4", help="with --lqr: diagonal of Q (default Bryson's)")
@@ -94,9 +98,15 @@ def _cmd_linearize(args) -> int:
     Q = _positive(args.Q, 4, "--Q") if args.Q is not None else None
     R = _positive(args.R, 2, "--R") if args.R is not None else None
     t_end = number(args.t_end, "--t-end", positive=True) if args.t_end is not None else None
+    from pipesim.results.store import check_output_files, publish_files, staging_folder
+
+    if args.force and not args.out:
+        raise ConfigError("--force applies only with --out")
     out = Path(args.out) if args.out else None
     if out is not None and out.exists() and not out.is_dir():
         raise ConfigError(f"--out expects a folder, got the file {args.out!r}")
+    if out is not None:
+        check_output_files(out, OUT_FILES, force=args.force)
     from pipesim.pipe import Pipe
 
     Pipe.parse(args.pipe, where="--pipe")
@@ -146,7 +156,10 @@ def _cmd_linearize(args) -> int:
             else:
                 print(f"  {kind}: {_fmt_eig(sorted(lams, key=lambda z: -z.real))}")
     if out is not None:
-        paths = lin.save(out)
+        tmp = staging_folder(out)
+        paths = [out / p.name for p in lin.save(tmp)]
+        written = {p.name for p in paths} | ({"lqr.npz"} if args.lqr else set())
+        publish_files(tmp, out, force=args.force, remove=tuple(n for n in OUT_FILES if n not in written))
         print(f"wrote {', '.join(str(p) for p in paths)}")
     if not args.lqr:
         return 0
@@ -161,7 +174,10 @@ def _cmd_linearize(args) -> int:
           f"model design on model {_fmt_eig(sorted(pair.poles_model, key=abs))}; model design on MuJoCo "
           f"{_fmt_eig(sorted(pair.poles_cross, key=abs))}")
     if out is not None:
-        print(f"wrote {pair.save(out)} (run it: --controller lqr --controller-option gains_from={out / 'lqr.npz'})")
+        tmp = staging_folder(out)
+        pair.save(tmp)
+        publish_files(tmp, out, force=args.force)
+        print(f"wrote {out / 'lqr.npz'} (run it: --controller lqr --controller-option gains_from={out / 'lqr.npz'})")
     from pipesim.study.linear_lqr import closed_loop
 
     runs = closed_loop({"mujoco": pair.K_mujoco, "model": pair.K_model}, params=args.params,

@@ -261,14 +261,17 @@ def check_output_files(folder: str | Path, names, *, force: bool = False, what: 
     return p
 
 
-def publish_files(staged: str | Path, folder: str | Path, *, force: bool = False, what: str = "--out") -> list[Path]:
+def publish_files(staged: str | Path, folder: str | Path, *, force: bool = False, what: str = "--out",
+                  remove: tuple[str, ...] = ()) -> list[Path]:
     """Move every file written into the folder ``staged`` into ``folder`` (created if missing) and
     remove ``staged``; returns the new paths in name order.
 
     Each file is renamed into place whole, so none is left half-written; a symbolic link in
     ``folder`` with a file's name is replaced, never written through. Without ``force`` a name that
     appeared in ``folder`` meanwhile is refused (:class:`~pipesim.errors.OutputError`) before any
-    file is moved. ``staged`` is removed in every case.
+    file is moved. ``staged`` is removed in every case. With ``force``, the files ``remove`` (an
+    earlier output of the same command that this one does not write) are unlinked from ``folder``, so
+    no file of an earlier result stays beside the new ones.
     """
     staged, p = Path(staged), Path(folder)
     try:
@@ -287,6 +290,10 @@ def publish_files(staged: str | Path, folder: str | Path, *, force: bool = False
                     raise OutputError(f"{what} {str(p)!r}: {n!r} is a folder; {n} not written")
                 os.replace(staged / n, p / n)
                 out.append(p / n)
+            if force:
+                for n in remove:
+                    if n not in names and ((p / n).is_symlink() or (p / n).is_file()):
+                        (p / n).unlink()
         except OSError as exc:
             raise OutputError(f"{what} {str(p)!r}: writing failed ({_reason(exc)})") from None
         return out
