@@ -216,3 +216,73 @@ def test_linearize_out_is_not_replaced_without_force_nor_written_through_links(t
     one_line_error(capsys, "is a symbolic link")
     assert main(["linearize", "--plant", "model", "--force"]) == 2
     one_line_error(capsys, "--force applies only with --out")
+
+
+# ---- pipesim robustness ------------------------------------------------------------------------
+
+MC = os.path.join(os.path.dirname(__file__), "..", "src", "pipesim", "data", "robustness", "montecarlo_adams.csv")
+
+
+def _mc_variant(tmp_path, name, edit):
+    import csv
+
+    with open(MC, newline="") as fh:
+        rows = list(csv.reader(fh))
+    edit(rows)
+    p = tmp_path / f"{name}.csv"
+    with open(p, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    return p
+
+
+@pytest.mark.parametrize("name, edit, needle", [
+    ("short_rows", lambda rows: rows.__setitem__(slice(1, None), [r[:-3] for r in rows[1:]]),
+     "line 2: 25 cells, the header has 28"),
+    ("text_metric", lambda rows: rows[3].__setitem__(rows[0].index("phi_err_rms"), "abc"),
+     "line 4: column phi_err_rms is 'abc', expected a number"),
+    ("unknown_outcome", lambda rows: rows[2].__setitem__(rows[0].index("outcome"), "great"),
+     "line 3: column outcome is 'great'"),
+])
+def test_robustness_refuses_a_malformed_summary_by_line(tmp_path, capsys, name, edit, needle):
+    p = _mc_variant(tmp_path, name, edit)
+    assert main(["robustness", str(p), "--out", str(tmp_path / "o")]) == 2
+    one_line_error(capsys, needle, f"{name}.csv")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("data, needle", [
+    ("t,phi\n".encode("utf-16"), "is UTF-16 text"),
+    (bytes(range(1, 256)) * 4 + b"\x00", "is a binary file"),
+])
+def test_robustness_refuses_utf16_and_binary_summaries(tmp_path, capsys, data, needle):
+    p = tmp_path / "summary.csv"
+    p.write_bytes(data)
+    assert main(["robustness", str(p)]) == 2
+    one_line_error(capsys, needle, "sweep summary")
+
+
+def test_robustness_outputs_not_replaced_without_force_nor_written_through_links(tmp_path, capsys):
+    out = tmp_path / "rob"
+    assert main(["robustness", MC, "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert "robustness_stats.csv" in names
+    capsys.readouterr()
+    assert main(["robustness", MC, "--out", str(out)]) == 2
+    one_line_error(capsys, "already holds robustness_distributions.png", "--force")
+    victim = tmp_path / "victim.csv"
+    victim.write_text("precious\n")
+    (out / "robustness_stats.csv").unlink()
+    (out / "robustness_stats.csv").symlink_to(victim)
+    assert main(["robustness", MC, "--out", str(out), "--force"]) == 0
+    assert victim.read_text() == "precious\n" and not (out / "robustness_stats.csv").is_symlink()
+    assert sorted(p.name for p in out.iterdir()) == names
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    capsys.readouterr()
+    assert main(["robustness", MC, "--out", str(link), "--force"]) == 2
+    one_line_error(capsys, "is a symbolic link")
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    assert main(["robustness", MC, "--out", str(afile)]) == 2
+    one_line_error(capsys, "--out", "exists and is not a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "link", "rob", "victim.csv"]

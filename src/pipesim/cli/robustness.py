@@ -30,6 +30,8 @@ def register(sub) -> None:
     p.add_argument("dirs", nargs="+", metavar="DIR", help="sweep folders or summary CSVs")
     p.add_argument("--out", default=None, help="output folder (default: DIR/robustness for a Monte Carlo sweep, "
                                                "the sweeps' folder for one-at-a-time sweeps)")
+    p.add_argument("--force", action="store_true", help="replace the figures and tables of an earlier pipesim "
+                                                        "robustness in the output folder")
     p.set_defaults(func=_cmd)
 
 
@@ -91,7 +93,7 @@ def _cmd(args) -> int:
         name = _title(path)
         if _random(path, t):
             out = Path(args.out) if args.out else (path if path.is_dir() else path.parent) / "robustness"
-            paths = draw_montecarlo(t, out, title=name)
+            paths = _drawn(out, args.force, lambda tmp: draw_montecarlo(t, tmp, title=name))
             for s in success_stats(t):
                 print(f"{name} {s['variant']}: {s['successes']}/{s['n']} succeed ({100 * s['rate']:.1f} %, 95 % Wilson "
                       f"[{100 * s['wilson_lo']:.1f}, {100 * s['wilson_hi']:.1f}] %); median RMS phi error "
@@ -107,10 +109,36 @@ def _cmd(args) -> int:
         from pipesim.study.claims import CLAIMS
 
         out = Path(args.out) if args.out else oat_home
-        for c in CLAIMS:
-            if c.sensitivity is None:
-                continue
-            png = draw_claim_sensitivity(c.key, c.claim, c.sensitivity, out, oat)
-            print(f"{c.key}: {dependence_text(dependence(c.sensitivity, oat))}\n  -> {png}")
-        print(f"controllers -> {draw_lqr_vs_smc(out, oat)}")
+        claims = [c for c in CLAIMS if c.sensitivity is not None]
+
+        def draw(tmp):
+            paths = {c.key: draw_claim_sensitivity(c.key, c.claim, c.sensitivity, tmp, oat) for c in claims}
+            paths["controllers"] = draw_lqr_vs_smc(tmp, oat)
+            return paths
+
+        paths = _drawn(out, args.force, draw)
+        for c in claims:
+            print(f"{c.key}: {dependence_text(dependence(c.sensitivity, oat))}\n  -> {paths[c.key]}")
+        print(f"controllers -> {paths['controllers']}")
     return 0
+
+
+def _drawn(out: Path, force: bool, draw) -> dict:
+    """``draw(folder)`` into a folder beside ``out``, then its files moved into ``out``: refused
+    (one line) where ``out`` already holds one of them without ``force``, is a link or a file; no
+    file is written through a link or left half-written. Returns draw's paths, moved into ``out``."""
+    import os
+    import shutil
+
+    from pipesim.results.store import check_output_files, publish_files, staging_folder
+
+    check_output_files(out, (), force=force)
+    tmp = staging_folder(out)
+    try:
+        paths = draw(tmp)
+        check_output_files(out, sorted(os.listdir(tmp)), force=force)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    publish_files(tmp, out, force=force)
+    return {k: out / Path(p).name for k, p in paths.items()}

@@ -94,19 +94,54 @@ def _num(s: str) -> float:
 
 def read_table(path: str | os.PathLike) -> Table:
     """The summary of a sweep folder (``DIR/summary.csv``) or a summary CSV file."""
+    import io
+
+    from pipesim.inputfiles import read_text
+    from pipesim.sweeps.metrics import METRIC_COLUMNS, OUTCOMES
+
     p = Path(path)
     f = p / "summary.csv" if p.is_dir() else p
-    if not f.is_file():
+    if not f.exists():
         raise ConfigError(f"DIR must be a sweep folder (with summary.csv) or a summary CSV, got {str(path)!r} "
                           "(no such file)")
-    with open(f, newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        cols = reader.fieldnames or []
-        rows = tuple(reader)
-    if "member" not in cols or "status" not in cols or "outcome" not in cols:
-        raise ConfigError(f"{str(f)!r} is not a sweep summary: expected columns member, ..., status, outcome; "
-                          f"found {', '.join(cols[:6]) or 'none'}")
-    return Table(rows=rows, inputs=tuple(cols[1:cols.index("status")]), source=str(f))
+    expected = "a sweep summary CSV (the summary.csv of pipesim sweep)"
+    text = read_text(f, what="sweep summary", expected=expected)
+    shown = repr(str(f))
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        cols = [c.strip() for c in next(reader, [])]
+        if "member" not in cols or "status" not in cols or "outcome" not in cols:
+            raise ConfigError(f"{shown} is not a sweep summary: expected columns member, ..., status, outcome; "
+                              f"found {', '.join(cols[:6]) or 'none'}")
+        numeric = [c for c in METRIC_COLUMNS if c in cols and c not in ("status", "outcome", "failure_cause")]
+        rows = []
+        for cells in reader:
+            line = reader.line_num
+            if not cells or all(not c.strip() for c in cells):
+                continue
+            if len(cells) != len(cols):
+                raise ConfigError(f"sweep summary {shown}, line {line}: {len(cells)} cells, the header has "
+                                  f"{len(cols)}; expected {expected}")
+            row = dict(zip(cols, cells))
+            for c in numeric:
+                if row[c].strip() and not _is_number(row[c]):
+                    raise ConfigError(f"sweep summary {shown}, line {line}: column {c} is {row[c]!r}, "
+                                      "expected a number")
+            if row["outcome"] not in OUTCOMES:
+                raise ConfigError(f"sweep summary {shown}, line {line}: column outcome is {row['outcome']!r}, "
+                                  f"expected one of {', '.join(OUTCOMES)}")
+            rows.append(row)
+    except csv.Error as exc:
+        raise ConfigError(f"sweep summary {shown}, line {reader.line_num}: {exc}; expected {expected}") from None
+    return Table(rows=tuple(rows), inputs=tuple(cols[1:cols.index("status")]), source=str(f))
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
 
 
 def _is_numeric(t: Table, c: str) -> bool:
