@@ -393,3 +393,19 @@ def _offset_axes():
     from pipesim.sweeps.spec import Axis
 
     return (Axis("offset.phi", (-20.0, -10.0, 0.0, 10.0, 20.0)), Axis("offset.alpha", (-1.4, -0.7, 0.0, 0.7, 1.4)))
+
+
+def test_a_sweep_with_members_stopped_by_the_wall_time_limit_is_not_judged():
+    """A member the wall-time safety net stopped depends on the machine: the claim on its sweep is
+    not checkable and says why; a member stopped by the step budget is a result and is judged."""
+    def with_cause(cause):
+        st = CASES["doa"][0]()
+        g = st.sweeps["matlab_study"]["doa"]
+        rows = [dict(r) for r in g.rows]
+        rows[0].update(status="failed", outcome="failed", failure_cause=cause)
+        st.sweeps["matlab_study"]["doa"] = Sweep(g.spec, rows)
+        return row("doa", st)
+
+    r = with_cause("wall-time limit")
+    assert r.verdict == NOT_CHECKABLE and "1 member(s) stopped by the wall-time limit" in r.why, r.why
+    assert with_cause("step budget").verdict != NOT_CHECKABLE

@@ -241,6 +241,30 @@ def test_resume_runs_again_a_run_whose_gains_file_changed(tmp_path):
     man = read_manifest(out / "mine" / "a")
     assert man["files"]["controller_options.gains_from"]["sha256"] == hashlib.sha256(g.read_bytes()).hexdigest()
 
+
+def test_a_studys_sweep_members_run_under_its_step_budget(tmp_path):
+    """The members of a scenario's [[sweeps]] get half a run's step budget: a member beyond it fails
+    alone with cause 'step budget' where its run alone would stop; the member within it finishes."""
+    import json
+
+    from pipesim.runs import RunSpec, execute
+    from pipesim.sweeps import read_summary
+
+    (tmp_path / "grid.toml").write_text('name = "grid"\n[base]\nparams = "table1"\ncontroller = "smc"\n'
+                                        '[[axes]]\nkey = "t_end"\nvalues = [0.005, 0.05]\n')
+    sc = tmp_path / "mine.toml"
+    sc.write_text('name = "mine"\n[defaults]\nparams = "table1"\nt_end = 0.05\n[[runs]]\nid = "a"\n'
+                  'controller = "smc"\n[[sweeps]]\nid = "g"\nspec = "grid.toml"\n')
+    info = reproduce(tmp_path / "o", progress=False, scenarios=[str(sc)], workers=1, step_budget=200)
+    run = next(r for r in info["records"] if r.run_id == "a")
+    assert run.status == "failed: step budget"                      # the single run: 16 evaluations per ms
+    rows = read_summary(tmp_path / "o" / "mine" / "sweeps" / "g" / "summary.csv")
+    alone = execute(RunSpec(params="table1", controller="smc", t_end=0.05), step_budget=100)
+    assert [(r["status"], r["failure_cause"]) for r in rows] == [("ok", ""), ("failed", "step budget")]
+    assert float(rows[1]["t_reached"]) == pytest.approx(float(alone.t[-1])) and alone.failure_cause == "step budget"
+    man = json.loads((tmp_path / "o" / "mine" / "sweeps" / "g" / "manifest.json").read_text())
+    assert man["step_budget"] == 100
+
 def test_a_study_without_the_papers_scenarios_reports_the_claims_its_runs_judge():
     """obstacle_bypass alone: its claims row (judged on its own runs) and no other; a study whose
     runs no claim reads: none."""

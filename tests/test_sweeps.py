@@ -167,6 +167,52 @@ def test_resume_runs_again_the_members_whose_gains_file_changed(tmp_path):
     res = run_sweep(load_sweep(spec_file), out, workers=1, resume=True)
     assert res.complete and res.computed == 2
 
+
+def test_members_stop_on_the_step_budget_where_their_runs_alone_would(tmp_path):
+    # batched (rk4) and single (RK45) members, short (within the budget) and long (beyond it): a
+    # member beyond the budget fails alone with cause 'step budget' at the instant execute() stops
+    # it; the others reach their horizon
+    from pipesim.runs import execute
+    from pipesim.sweeps.engine import _finished
+    from pipesim.sweeps.tasks import make_tasks, run_task
+
+    spec_file = _spec(tmp_path, 'name = "b"\n[base]\nt_end = 0.02\n'
+                                '[[axes]]\nkey = "variant"\nvalues = [{ name = "rk4" }, '
+                                '{ name = "rk45", plant_options = { integrator = "RK45" } }]\n'
+                                '[[axes]]\nkey = "t_end"\nvalues = [0.005, 0.02]\n'
+                                '[[axes]]\nkey = "offset.phi"\nvalues = [0.0, 0.1]\n')
+    spec = load_sweep(spec_file)
+    tasks = make_tasks(spec.members, spec.batch_size, (0.05, 0.05), step_budget=100)
+    assert sorted(len(t["members"]) for t in tasks if t["batch"]) == [2, 2]      # the rk4 members: batched
+    got = {r["index"]: r["metrics"] for t in tasks for r in run_task(t)}
+    for m in spec.members:
+        alone = execute(m.run, step_budget=100)
+        assert (got[m.index]["status"], got[m.index]["failure_cause"]) == (alone.status, alone.failure_cause)
+        assert got[m.index]["t_reached"] == pytest.approx(float(alone.t[-1]), abs=1e-12)
+    causes = {(m.inputs["variant"], m.inputs["t_end"]): got[m.index]["failure_cause"] for m in spec.members}
+    assert causes == {("rk4", 0.005): "", ("rk4", 0.02): "step budget", ("rk45", 0.005): "",
+                      ("rk45", 0.02): "step budget"}
+    # the engine passes the budget on, records it, and keeps a member only under the same budget
+    out = tmp_path / "o"
+    res = run_sweep(spec, out, workers=1, step_budget=100)
+    rows = read_summary(out / "summary.csv")
+    assert res.complete and [r["failure_cause"] for r in rows] == [got[m.index]["failure_cause"] for m in spec.members]
+    assert run_sweep(spec, out, workers=1, resume=True, step_budget=100).computed == 0
+    assert len(_finished(out, spec, 100)) == 8 and _finished(out, spec, None) == {} == _finished(out, spec, 200)
+    with pytest.raises(ConfigError, match=r"run_sweep\(step_budget=...\) must be an integer >= 1 or None, got 0"):
+        run_sweep(spec, tmp_path / "p", step_budget=0)
+
+
+def test_members_stopped_by_the_wall_time_limit_are_listed_and_run_again_on_resume(tmp_path):
+    from pipesim.sweeps.engine import _finished
+
+    spec = load_sweep(_spec(tmp_path, 'name = "w"\nbatch_size = 2\n[base]\nt_end = 0.02\n'
+                                      '[[axes]]\nkey = "offset.phi"\nvalues = [0.0, 0.1, 0.2]\n'))
+    res = run_sweep(spec, tmp_path / "o", workers=1, wall_limit=0.0)
+    rows = read_summary(tmp_path / "o" / "summary.csv")
+    assert res.complete and {r["failure_cause"] for r in rows} == {"wall-time limit"}   # a batch and a single run
+    assert _finished(tmp_path / "o", spec) == {}        # machine-dependent: computed again by resume
+
 def test_failing_batch_member_leaves_the_others_intact():
     p = load_params("table1")
     ref = make_reference("eq50")

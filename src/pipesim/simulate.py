@@ -485,20 +485,23 @@ def simulate(plant, controller, reference: Reference | None, *, t_end: float, x0
 def simulate_batch(plant, controller, reference: Reference | None, *, t_end: float, x0, z0=0.0,
                    t0: float = 0.0, torque_limits=None, alpha_margin: float = DEFAULT_ALPHA_MARGIN,
                    wall_limit: float | None = None, progress: bool | Callable[[float, float], Any] | None = None,
-                   observers: Iterable[Callable[[float, Any], Any]] = ()) -> BatchResult:
+                   observers: Iterable[Callable[[float, Any], Any]] = (),
+                   step_budget: int | None = None) -> BatchResult:
     """Run a batch of closed loops, vectorised over the batch.
 
     ``x0`` (nb, 4); the plant must accept batches (``AnalyticPlant`` with ``rk4``) and the
     controller is called with ``x`` (nb, 4) and the reference sample (6,). Same loop, limits,
-    recording and hooks (``wall_limit``, ``progress``, ``observers``, Ctrl-C) as
-    :func:`simulate`.
+    recording and hooks (``wall_limit``, ``step_budget``, ``progress``, ``observers``, Ctrl-C) as
+    :func:`simulate`; the plant counts its work per member (every member of a batch does the same
+    work per interval), so ``step_budget`` stops the members still running where each run alone
+    would stop, with cause ``step budget``.
 
     A member that fails (its state diverges or reaches the singular limit, its controller output
     becomes non-finite) is frozen and the others go on: its own status, failure time and cause are
     in ``member_status``, ``member_failure_time``, ``member_failure_cause``, its rows after the
     failure are NaN and ``member_rows`` counts the rows it computed (as :func:`simulate` would
-    keep). The batch's ``status`` is ``"failed"`` if any member failed; the wall-time limit and
-    Ctrl-C stop every member still running.
+    keep). The batch's ``status`` is ``"failed"`` if any member failed; the step budget, the
+    wall-time limit and Ctrl-C stop every member still running.
     """
     t_end, t0, _, alpha_margin = _checked_arguments("simulate_batch", plant, controller, reference, t_end=t_end,
                                                     t0=t0, z0=0.0, alpha_margin=alpha_margin)  # z0 may be (nb,)
@@ -513,7 +516,7 @@ def simulate_batch(plant, controller, reference: Reference | None, *, t_end: flo
         raise ConfigError(f"x0 of a batch must have shape (nb, 4), got {x0.shape}")
     ts = t0 + dt * np.arange(n + 1)
     refs = reference.sample(ts) if reference is not None else np.full((n + 1, 6), np.nan)
-    hooks = _make_hooks(plant, ts.tolist(), t0 + t_end, wall_limit, progress, observers)
+    hooks = _make_hooks(plant, ts.tolist(), t0 + t_end, wall_limit, progress, observers, step_budget)
     controller.reset()
     plant.reset(x0, z0=z0, t0=t0)
     nb = x0.shape[0]

@@ -162,7 +162,8 @@ class AnalyticPlant(Plant):
         self._motor = MotorLimits(model.params) if model.params.has_motor_limits else None
         self.saturated = [0, 0]
         #: right-hand-side evaluations since reset: the deterministic measure of the work done, for
-        #: the step budget of simulate(); RK4 makes 4 per substep, solve_ivp reports its own
+        #: the step budget of simulate(); RK4 makes 4 per substep, solve_ivp reports its own; a batch
+        #: counts them per member (every member of a batch does the same work per interval)
         self.work = 0
 
     @classmethod
@@ -377,6 +378,7 @@ class AnalyticPlant(Plant):
         old = self._yb
         with np.errstate(all="ignore"):
             new = self._rk4_batch(ub, t0)
+        self.work += 4 * self.substeps          # per member: what each member's run alone counts
         self._k += 1
         self._t = self._t0 + self._k * self.control_dt
         finite = np.logical_and.reduce([np.isfinite(v) for v in new])

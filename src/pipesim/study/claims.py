@@ -220,7 +220,11 @@ def _unusable(ref: str, obj, judge_on: str) -> str:
     if obj is None:
         return f"{_name(ref)} not run"
     if isinstance(obj, Sweep):
-        return "" if obj.complete else f"{_name(ref)}: {len(obj.rows)} of {len(obj.spec.members)} members finished"
+        if not obj.complete:
+            return f"{_name(ref)}: {len(obj.rows)} of {len(obj.spec.members)} members finished"
+        stopped = sum(1 for r in obj.rows if r.get("failure_cause") in MACHINE_STOPS)
+        return (f"{_name(ref)}: {stopped} member(s) stopped by the wall-time limit (a verdict never depends on "
+                "the machine)") if stopped else ""
     if not _is_run(obj):
         return ""
     if _machine_stop(obj):

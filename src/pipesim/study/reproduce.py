@@ -58,6 +58,9 @@ STUDY_SCENARIOS = ("matlab_study", "adams_study", "fluid_vs_empty", "obstacle_by
 #: evaluations per simulated second there (``lqr_noff_paper``), so 1e7 is about 2.5 s of that run
 #: (about 2 minutes on a 2-core machine; every other run needs < 1e5). Sweep runs get half.
 STEP_BUDGET = {False: 10_000_000, True: 1_500_000}
+#: The share of a run's step budget and wall-time limit each member of a scenario's sweep gets
+#: (a sweep has many members; one over it stops as failed, cause ``step budget``, alone).
+SWEEP_SHARE = 0.5
 
 
 def _progress(total: int, enabled: bool):
@@ -263,8 +266,9 @@ def _run_jobs(jobs: list[dict], done: dict, bar, workers: int, scheduler: str | 
 
 
 def _run_sweep(scen: str, sid: str, spec, out_dir: Path, workers: int, scheduler: str | None, resume: bool,
-               progress: bool):
-    """Run one sweep of a scenario into ``out_dir`` (its finished members kept with ``resume``);
+               progress: bool, step_budget: int | None = None, wall_limit: float | None = None):
+    """Run one sweep of a scenario into ``out_dir`` (its finished members kept with ``resume``), each
+    member under ``step_budget`` and ``wall_limit`` (:data:`SWEEP_SHARE` of a run's);
     ``(RunRecord, Sweep or None)``."""
     import shutil
 
@@ -275,7 +279,8 @@ def _run_sweep(scen: str, sid: str, spec, out_dir: Path, workers: int, scheduler
         shutil.rmtree(out_dir)        # --force: the sweep again from nothing
     t0 = time.perf_counter()
     try:
-        res = run_sweep(spec, out_dir, workers=workers, scheduler=scheduler, resume=True, progress=progress)
+        res = run_sweep(spec, out_dir, workers=workers, scheduler=scheduler, resume=True, progress=progress,
+                        step_budget=step_budget, wall_limit=wall_limit)
     except PipesimError as exc:
         return RunRecord(scen, f"sweep:{sid}", spec.title, "error", None, time.perf_counter() - t0,
                          " ".join(str(exc).split())), None
@@ -392,7 +397,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
             results[job["scenario"]].update(res)
     sweeps: dict[str, dict] = {name: {} for name in loaded}
     for (name, sid), spec in sweep_specs.items():
-        rec, grid = _run_sweep(name, sid, spec, paths[name, "sweeps", sid], workers, scheduler, resume, progress)
+        rec, grid = _run_sweep(name, sid, spec, paths[name, "sweeps", sid], workers, scheduler, resume, progress,
+                               step_budget=max(1, int(step_budget * SWEEP_SHARE)),
+                               wall_limit=None if wall_limit is None else wall_limit * SWEEP_SHARE)
         records.append(rec)
         if grid is not None:
             sweeps[name][sid] = grid

@@ -11,7 +11,8 @@ The folder ``DIR``::
     series/mNNNNNN/  each member's run folder, with keep_series only
 
 A kill at any moment leaves only whole member files; ``resume`` reads them, runs the members that
-have none and rewrites the summary. ``summary.csv`` holds no wall-clock column: two sweeps of one
+have none (or whose file was computed under another ``step_budget``, or was stopped by the
+wall-time limit, which depends on the machine) and rewrites the summary. ``summary.csv`` holds no wall-clock column: two sweeps of one
 spec give byte-identical tables whatever the executor, the worker count or the interruptions.
 """
 
@@ -21,6 +22,7 @@ import csv
 import io
 import json
 import math
+import numbers
 import os
 import tempfile
 import time
@@ -29,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from pipesim.errors import ConfigError
+from pipesim.simulate import WALL_LIMIT_CAUSE
 from pipesim.sweeps.executors import open_executor
 from pipesim.sweeps.metrics import METRIC_COLUMNS, OUTCOMES
 from pipesim.sweeps.spec import SweepSpec
@@ -98,8 +101,10 @@ def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
         _write_atomic(ident_file, json.dumps(_identity(spec), indent=2) + "\n")
 
 
-def _finished(out: Path, spec: SweepSpec) -> dict[str, dict[str, Any]]:
-    """``{key: record}`` of the member files present (an interrupted member does not count)."""
+def _finished(out: Path, spec: SweepSpec, step_budget: int | None = None) -> dict[str, dict[str, Any]]:
+    """``{key: record}`` of the member files present that count as finished under ``step_budget``: not
+    interrupted, not stopped by the wall-time limit, computed under the same budget (a member stopped,
+    or not, by one budget is not the member of another)."""
     keys = {m.key for m in spec.members}
     done = {}
     for p in (out / "members").glob("*.json"):
@@ -109,7 +114,9 @@ def _finished(out: Path, spec: SweepSpec) -> dict[str, dict[str, Any]]:
             rec = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue     # cannot happen with the rename, but a damaged file is simply recomputed
-        if rec.get("metrics", {}).get("status") in ("ok", "failed"):
+        mt = rec.get("metrics", {})
+        if (mt.get("status") in ("ok", "failed") and mt.get("failure_cause") != WALL_LIMIT_CAUSE
+                and rec.get("step_budget") == step_budget):
             done[p.stem] = rec
     return done
 
@@ -156,22 +163,34 @@ def read_summary(path: str | os.PathLike) -> list[dict[str, str]]:
 
 
 def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, keep_series: bool = False, progress: bool = False) -> SweepOutcome:
+              resume: bool = False, keep_series: bool = False, progress: bool = False,
+              step_budget: int | None = None, wall_limit: float | None = None) -> SweepOutcome:
     """Run the members of ``spec`` that ``out`` does not hold yet; write the summary and manifest.
 
     ``workers``: processes (default the cores); ``scheduler``: ``None`` (local process pool),
     ``"local"`` (Dask LocalCluster) or ``"tcp://HOST:PORT"``; ``resume``: continue the sweep in
     ``out`` (refused if ``out`` holds another spec); ``progress``: a tqdm bar on stderr. Ctrl-C
     stops the workers, keeps every finished member, writes the summary of those and returns
-    with ``interrupted`` set.
+    with ``interrupted`` set. ``step_budget`` and ``wall_limit`` [s]: the limits of each member's run
+    (:func:`pipesim.runs.execute`; default none): a member beyond one stops as failed with cause
+    ``step budget`` or ``wall-time limit`` and the others go on, as does a member beyond the
+    run-size limit (:data:`pipesim.runs.execute.MAX_STEPS`, cause ``error: ...``).
     """
     out = Path(out)
+    if step_budget is not None and (isinstance(step_budget, bool) or not isinstance(step_budget, numbers.Integral)
+                                    or step_budget < 1):
+        raise ConfigError(f"run_sweep(step_budget=...) must be an integer >= 1 or None, got {step_budget!r}")
+    if wall_limit is not None and (isinstance(wall_limit, bool) or not isinstance(wall_limit, (int, float))
+                                   or not (math.isfinite(wall_limit) and wall_limit >= 0)):
+        raise ConfigError(f"run_sweep(wall_limit=...) must be a finite number of seconds >= 0 or None, "
+                          f"got {wall_limit!r}")
     _prepare(spec, out, resume)
-    done = _finished(out, spec)
+    done = _finished(out, spec, step_budget)
     series = str(out / "series") if keep_series else None
     tol = (spec.phi_tolerance, spec.alpha_tolerance)
     # the tasks of the whole spec (fixed batches), minus those whose members are all finished
-    tasks = [t for t in make_tasks(spec.members, spec.batch_size, tol, series)
+    tasks = [t for t in make_tasks(spec.members, spec.batch_size, tol, series, step_budget=step_budget,
+                                   wall_limit=wall_limit)
              if any(k not in done for _, k, _ in t["members"])]
     total_keys = {m.key for m in spec.members}
     n_before = len(done)
@@ -198,7 +217,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                         key = rec["key"]
                         if key in done or rec["metrics"]["status"] not in ("ok", "failed"):
                             continue
-                        rec = {**rec, "inputs": by_key[key][0].inputs,
+                        rec = {**rec, "inputs": by_key[key][0].inputs, "step_budget": step_budget,
                                "metrics": _jsonable_metrics(rec["metrics"])}
                         _write_atomic(out / "members" / f"{key}.json", json.dumps(rec, sort_keys=True) + "\n")
                         done[key] = rec
@@ -228,6 +247,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
         "interrupted": interrupted, "computed_this_session": computed, "finished_before": n_before,
         "outcomes": {k: v for k, v in counts.items() if v},
         "executor": kind, "workers": nworkers, "batch_size": spec.batch_size,
+        "step_budget": step_budget, "wall_limit_s": wall_limit,
         "wall_time_s": wall, "runs_per_second": (computed / wall) if wall > 0 and computed else None,
         "base_run": spec.base.as_dict(), "axes": [{"key": a.key, **({"values": list(a.values)} if not a.random
                                                                   else {"dist": a.dist, **dict(a.args)})}

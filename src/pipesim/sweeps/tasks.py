@@ -6,6 +6,11 @@ integrated together by :func:`pipesim.simulate.simulate_batch`, ``batch_size`` a
 other member is a task of its own. The grouping depends on the spec alone (members in spec order,
 cut into fixed batches), never on the executor or the worker count, so the numbers are the same
 however the sweep is run or resumed.
+
+A task may carry the limits a single run of a study gets (``step_budget``, ``wall_limit``,
+:func:`pipesim.runs.execute`): a member that exceeds one stops as failed with the same cause
+(``step budget``, ``wall-time limit``) and the rows it computed, alone; a member beyond the run-size
+limit (:data:`pipesim.runs.execute.MAX_STEPS`) is refused alone (cause ``error: ...``).
 """
 
 from __future__ import annotations
@@ -37,9 +42,12 @@ def _group_key(run) -> str:
 
 
 def make_tasks(members: Sequence, batch_size: int, tolerances: tuple[float, float],
-               series_dir: str | None = None) -> list[dict[str, Any]]:
+               series_dir: str | None = None, *, step_budget: int | None = None,
+               wall_limit: float | None = None) -> list[dict[str, Any]]:
     """Tasks of ``members`` (spec order). A task: ``{"members": [(index, key, run dict)],
-    "batch": bool, "tol": (phi, alpha) [rad], "series_dir": folder or None}``."""
+    "batch": bool, "tol": (phi, alpha) [rad], "series_dir": folder or None, "step_budget": int or
+    None, "wall_limit": s or None}`` (the limits of each member's run)."""
+    limits = {"step_budget": step_budget, "wall_limit": wall_limit}
     groups: dict[str, list] = {}
     singles = []
     for m in members:
@@ -49,9 +57,9 @@ def make_tasks(members: Sequence, batch_size: int, tolerances: tuple[float, floa
         for i in range(0, len(ms), batch_size):
             chunk = ms[i:i + batch_size]
             tasks.append({"members": [(m.index, m.key, m.run.as_dict()) for m in chunk], "batch": len(chunk) > 1,
-                          "tol": tolerances, "series_dir": series_dir})
+                          "tol": tolerances, "series_dir": series_dir, **limits})
     tasks += [{"members": [(m.index, m.key, m.run.as_dict())], "batch": False, "tol": tolerances,
-               "series_dir": series_dir} for m in singles]
+               "series_dir": series_dir, **limits} for m in singles]
     tasks.sort(key=lambda t: t["members"][0][0])
     return tasks
 
@@ -78,7 +86,7 @@ def _run_single(task, index: int, key: str, run_d: dict) -> dict[str, Any]:
 
     try:
         run = RunSpec.from_mapping(run_d)
-        result = execute(run)
+        result = execute(run, step_budget=task.get("step_budget"), wall_limit=task.get("wall_limit"))
         _save_series(task, index, result)
         return {"index": index, "key": key,
                 "metrics": member_metrics(result, run.control_dt, *task["tol"])}
@@ -99,11 +107,13 @@ def _run_batch(task) -> list[dict[str, Any]]:
     kw = dict(built.simulate_kwargs)
     x0 = np.array([r.x0 if r.x0 is not None else _default_x0(built.reference, 0.0) for r in runs], dtype=float)
     b = simulate_batch(built.plant, built.controller, built.reference, t_end=kw["t_end"], x0=x0,
-                       torque_limits=kw["torque_limits"], alpha_margin=kw["alpha_margin"])
+                       torque_limits=kw["torque_limits"], alpha_margin=kw["alpha_margin"],
+                       step_budget=task.get("step_budget"), wall_limit=task.get("wall_limit"))
     out = []
     for i, (index, key, _) in enumerate(task["members"]):
         res = b.member(i, manifest={"run": runs[i].as_dict(), "run_key": key, "files": runs[i].files(),
-                                    "batch": True})
+                                    "batch": True, "step_budget": task.get("step_budget"),
+                                    "wall_limit_s": task.get("wall_limit")})
         _save_series(task, index, res)
         out.append({"index": index, "key": key, "metrics": member_metrics(res, runs[i].control_dt, *task["tol"])})
     return out
