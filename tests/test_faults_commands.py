@@ -286,3 +286,46 @@ def test_robustness_outputs_not_replaced_without_force_nor_written_through_links
     assert main(["robustness", MC, "--out", str(afile)]) == 2
     one_line_error(capsys, "--out", "exists and is not a folder")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "link", "rob", "victim.csv"]
+
+
+# ---- scenario files ----------------------------------------------------------------------------
+
+SC_HEAD = 'name = "s"\ntitle = "t"\n[[runs]]\nid = "a"\ncontroller = "smc"\nt_end = 0.05\n'
+
+
+@pytest.mark.parametrize("tail, needle", [
+    ('[[sweeps]]\nid = "g"\nspec = "doa_matlab"\n[[sweeps]]\nid = "g"\nspec = "doa_paper"\n', "sweep id 'g' appears twice"),
+    ('[[validation]]\nid = "v"\nstep = "inverse_dynamics"\nbase = "a"\n'
+     '[[validation]]\nid = "v"\nstep = "inverse_dynamics"\nbase = "a"\n', "validation id 'v' appears twice"),
+    ('[[runs]]\nid = "b"\ncontroller = "fl"\ninputs_from = "a"\nt_end = 0.05\n',
+     "run 'b': key 'controller' = 'fl' and key 'inputs_from' contradict each other"),
+])
+def test_scenario_contradictions_and_duplicate_ids_refused_at_load(tmp_path, tail, needle):
+    from pipesim.study.scenarios import load_scenario
+
+    f = tmp_path / "s.toml"
+    f.write_text(SC_HEAD + tail)
+    with pytest.raises(ConfigError) as err:
+        load_scenario(f)
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_scenario_replay_under_a_default_controller_still_loads(tmp_path):
+    from pipesim.study.scenarios import load_scenario
+
+    f = tmp_path / "s.toml"
+    f.write_text('name = "s"\n[defaults]\ncontroller = "smc"\nt_end = 0.05\n[[runs]]\nid = "a"\n'
+                 '[[runs]]\nid = "b"\ninputs_from = "a"\n')
+    assert [r.controller for r in load_scenario(f).runs] == ["smc", "none"]
+
+
+@pytest.mark.parametrize("call, needle", [
+    (lambda: __import__("pipesim.study.scenarios", fromlist=["x"]).load_scenario("adams_study", quick="yes"),
+     "load_scenario(quick=...) must be true or false, got 'yes' (str)"),
+    (lambda: __import__("pipesim.study.scenarios", fromlist=["x"]).load_scenario(None),
+     "load_scenario(name_or_file=...)"),
+])
+def test_load_scenario_checks_its_arguments(call, needle):
+    with pytest.raises(ConfigError) as err:
+        call()
+    assert needle in str(err.value)

@@ -135,6 +135,12 @@ def scenario_run_keys(name_or_file: str | Path, run_id: str) -> dict[str, Any]:
 
 def load_scenario(name_or_file: str | Path, *, quick: bool = False) -> Scenario:
     """Load and validate a scenario (built-in name or TOML file); ``quick`` applies the quick overrides."""
+    from pipesim.checks import check_bool
+
+    check_bool(quick, "load_scenario(quick=...)")
+    if not isinstance(name_or_file, (str, os.PathLike)):
+        raise ConfigError(f"load_scenario(name_or_file=...) must be a scenario name or the path of a TOML file, "
+                          f"got {name_or_file!r} ({type(name_or_file).__name__})")
     text, source = scenario_path(name_or_file)
     try:
         data = tomllib.loads(text)
@@ -202,6 +208,11 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
             if merged["inputs_from"] not in seen:
                 raise ConfigError(f"scenario {name!r}, run {rid!r}: key 'inputs_from' must name an earlier run, "
                                   f"got {merged['inputs_from']!r}; earlier runs: {', '.join(sorted(seen)) or 'none'}")
+            own = {**vals, **(rq if quick else {})}.get("controller", "none")
+            if own != "none":
+                raise ConfigError(f"scenario {name!r}, run {rid!r}: key 'controller' = {own!r} and key 'inputs_from' "
+                                  "contradict each other: a replay of another run's inputs has no controller "
+                                  "(leave 'controller' out, or set it to 'none')")
             merged["controller"] = "none"
         seen.add(rid)
         runs.append(RunSpec.from_mapping(merged, where=f"scenario {name!r}, run {rid!r}"))
@@ -247,12 +258,16 @@ def _id_tables(name: str, raw, array: str, label: str, keys: tuple[str, ...], qu
     """
     if not isinstance(raw, list):
         raise ConfigError(f"scenario {name!r}: key {array!r} must be an array of tables ([[{array}]]), got {raw!r}")
+    seen: set[str] = set()
     for k, t in enumerate(raw):
         if not isinstance(t, dict):
             raise ConfigError(f"scenario {name!r}: {array}[{k}] must be a table, got {t!r}")
         tid = t.get("id")
         if not isinstance(tid, str) or not _ID_RE.match(tid):
             raise ConfigError(f"scenario {name!r}: {array}[{k}] key 'id' must be a lower-case slug, got {tid!r}")
+        if tid in seen:        # its results are saved under its id: two would write into one folder
+            raise ConfigError(f"scenario {name!r}: {label} id {tid!r} appears twice")
+        seen.add(tid)
         for key in t:
             if key not in keys:
                 raise ConfigError(f"scenario {name!r}, {label} {tid!r}: key {key!r} is unknown; expected one of "
