@@ -329,3 +329,28 @@ def test_load_scenario_checks_its_arguments(call, needle):
     with pytest.raises(ConfigError) as err:
         call()
     assert needle in str(err.value)
+
+
+# ---- pipe files --------------------------------------------------------------------------------
+
+DEP = "z = 0.2\nangle = 1\nheight = 0.003\nlength = 0.015\nshape = 'cap'\n"
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("[pipe]\ntransition = 0.01\n", "key 'transition' rounds the corners of 'radius_profile'"),
+    ("[pipe]\n[[pipe.deposits]]\n" + DEP + "width = 7\n", "deposits[0]: key 'width' must be at most 2 pi"),
+    ("[pipe]\n[[pipe.friction_zones]]\nz = 0.2\nlength = 0.1\nwall_friction = 0.3\nangle = 1\n",
+     "friction_zones[0]: key 'angle' places a patch of 'width' rad, and 'width' is missing"),
+    ("[pipe]\ninclination = 'vertical'\n[other]\nx = 1\n", "top-level key 'other' is unknown"),
+])
+def test_pipe_file_irrelevant_or_impossible_keys_refused_naming_file_and_key(tmp_path, capsys, text, needle):
+    from pipesim.pipe import Pipe
+
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        Pipe.parse(str(f))
+    assert needle in str(err.value) and "p.toml" in str(err.value)
+    assert main(["run", "--pipe", str(f), "--t-end", "0.01", "--out", str(tmp_path / "r")]) == 2
+    one_line_error(capsys, needle)
+    assert not (tmp_path / "r").exists()

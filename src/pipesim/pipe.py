@@ -103,8 +103,16 @@ class Deposit:
             z=_number(where, "z", d["z"], unit="m"), angle=_number(where, "angle", d["angle"], unit="rad"),
             height=_number(where, "height", d["height"], positive=True, unit="m"),
             length=_number(where, "length", d["length"], positive=True, unit="m"),
-            width=_number(where, "width", d["width"], positive=True, unit="rad"), shape=shape,
+            width=_deposit_width(where, d["width"]), shape=shape,
         )
+
+
+def _deposit_width(where: str, value: Any) -> float:
+    width = _number(where, "width", value, positive=True, unit="rad")
+    if width > 2.0 * math.pi + 1e-12:
+        raise ConfigError(f"{where}: key 'width' must be at most 2 pi = {2.0 * math.pi:.6g} rad (the whole "
+                          f"circumference), got {width!r}")
+    return width
 
 
 @dataclass(frozen=True)
@@ -151,6 +159,9 @@ class FrictionZone:
     @classmethod
     def from_mapping(cls, data: Any, *, where: str) -> "FrictionZone":
         d = _table(where, data, cls.KEYS, cls.KEYS[:3])
+        if "angle" in d and "width" not in d:
+            raise ConfigError(f"{where}: key 'angle' places a patch of 'width' rad, and 'width' is missing (without "
+                              "it the zone covers the whole circumference: leave 'angle' out, or give 'width')")
         mu = _number(where, "wall_friction", d["wall_friction"])
         if mu < 0:
             raise ConfigError(f"{where}: key 'wall_friction' must be >= 0, got {mu!r}")
@@ -582,6 +593,9 @@ class Pipe:
                                   f"got {prof!r}")
             kw["radius_profile"] = prof
         if "transition" in data:
+            if not data.get("radius_profile") and data["transition"] != 0:   # as_dict writes 0 without a profile
+                raise ConfigError(f"{where}: key 'transition' rounds the corners of 'radius_profile', and there is "
+                                  f"no radius_profile; got transition = {data['transition']!r}")
             kw["transition"] = _number(where, "transition", data["transition"], unit="m")
         for key, kind in (("deposits", Deposit), ("weld_beads", WeldBead), ("friction_zones", FrictionZone)):
             if key in data:
@@ -608,4 +622,8 @@ class Pipe:
         table = data.get("pipe")
         if not isinstance(table, dict):
             raise ConfigError(f"{where}: {path!r} has no [pipe] table")
+        other = [k for k in data if k != "pipe"]
+        if other:
+            raise ConfigError(f"{where} ({path}): top-level key {other[0]!r} is unknown; a pipe file holds one "
+                              "[pipe] table (its deposits, beads and zones are [[pipe.deposits]], ...)")
         return dataclasses.replace(cls.from_mapping(table, where=f"{where} ({path})"), source=str(path))
