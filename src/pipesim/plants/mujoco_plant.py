@@ -701,72 +701,126 @@ class MujocoPlant(Plant):
 
     # ------------------------------------------------------------------------------------------
     def step(self, u: np.ndarray) -> None:
-        """Advance ``control_dt`` with ``u = (T_m, T_s)`` [N m] held (zero-order hold)."""
+        """Advance ``control_dt`` with ``u = (T_m, T_s)`` [N m] held (zero-order hold), then check
+        the failures of the module docstring.
+
+        The closed loop's hot path: in the default configuration (native wall callback, loads once
+        per interval) the Python here, ~250 bytecodes with the checks, is most of what a control
+        interval costs beyond its ~30 us of physics, and it runs with cold caches (the physics step
+        evicts it), so it is written as scalar reads and writes through memoryviews and local
+        names, the failure checks inline, scalar comparisons before any numpy call.
+        """
         if self._failed is not None:
             raise self._failed
-        m, d = self.model, self.data
         if self._motor is not None:
             u = self._limit(u)
+        d, q, v = self.data, self._q_mv, self._v_mv
+        a_phi, a_phid, a_alpha, a_alphad = self._adr_x
+        a_zd = self._adr_zd
         if self._stuck_watch:   # the row (t, z_dot, T_m) this interval starts from, as recorded
-            self._stuck_row = (d.time, self._v_mv[self._adr_zd], u[0])
+            self._stuck_row = (d.time, v[a_zd], u[0])
         ctrl = self._ctrl_mv
         ctrl[0] = u[0]
         ctrl[1] = u[1]
         if self._profile is not None:
             self._follow_profile()
-        self._set_friction(self._q_mv[self._adr_x[2]])
+        self._set_friction(q[a_alpha])
+        t_start = d.time
         if self._native_interval:   # the default: one mj_step call, the callback moves the walls
-            t_start = d.time
-            if self._has_loads:       # _apply_loads, inline (a call costs ~0.1 us here)
-                q, v, a = self._q_mv, self._v_mv, self._adr_x
-                self.plugin.apply(d, t_start, (q[a[0]], v[a[1]], q[a[2]], v[a[3]]), v[self._adr_zd])
-            ud, nstep, counter = self._ud, self.nstep, self._counter
+            if self._has_loads:       # _apply_loads, inline
+                self.plugin.apply(d, t_start, (q[a_phi], v[a_phid], q[a_alpha], v[a_alphad]), v[a_zd])
+            ud, counter, nstep = self._ud, self._counter, self.nstep
             c0 = ud[counter]
             if c0 != self._counter_end:   # an mj_forward since the last step moved the planes a step ahead
                 self._replace_walls()
                 c0 = ud[counter]
-            mujoco.mj_step(m, d, nstep)
-            self._counter_end = ud[counter]
-            if self._counter_end - c0 != nstep:
-                if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
-                    self._check(t_start)
-                # the walls stood still over this interval: a failure at its start (the rows before
-                # it are valid and kept by simulate), not an error that would drop them
-                self._failed = SimulationFailure(
-                    f"t = {t_start:.4f} s: the native wall callback did not run (mjcb_control was replaced?); "
-                    "rerun with wall_update='step'", time=float(t_start), cause="native wall callback not running")
-                raise self._failed
-        elif self.wall_update == "interval" and self.load_update == "interval":
-            dt = self.timestep
-            t_start = d.time
+            mujoco.mj_step(self.model, d, nstep)
+            end = self._counter_end = ud[counter]
+            if end - c0 != nstep:
+                self._callback_missed(t_start)
+        else:
+            self._step_python_walls()
+        self._stale = True
+        if self.check_failures:
+            if any(self._warn):
+                self._fail_diverged(t_start)
+            # No separate finiteness check of qpos, qvel: MuJoCo checks both at the start of every
+            # physics step and qacc after its forward pass (NaN, or beyond 1e10), resets the data on
+            # a bad value and counts a warning, so a step without a warning ends on a finite state
+            # (the implicit update solves with M - h D, positive definite). The warnings decide.
+            screw = self._R * math.tan(q[a_alpha]) * v[a_phid]
+            slip = v[a_zd] - screw
+            countdown = self._whirl_countdown = self._whirl_countdown - 1
+            if countdown <= 0:
+                self._sample_whirl()
+            if abs(slip) > self.slip_abs + self.slip_rel * abs(screw):
+                self._slipping(slip, screw)
+            elif self._slip_since is not None:
+                self._slip_since = None
+            fn = self._fn if self._fn_obs is None else self._fn + self._fn_obs   # a wheel on a deposit is held
+            # the float min first (cheap); numpy's min decides (it propagates a NaN)
+            if min(fn.tolist()) < self._lost_wall_force and fn.min() < self._lost_wall_force:
+                self._lost_wall(fn)
+        if self.stop_on:
+            self._check_stop()
+
+    def _callback_missed(self, t_start: float) -> None:
+        """The native callback's counter did not advance by ``nstep`` over the interval begun at
+        ``t_start`` [s]: a divergence (MuJoCo reset the data), else the walls stood still."""
+        if any(self._warn):  # MuJoCo reset the data (bad qpos/qvel/qacc): divergence
+            self._fail_diverged(t_start)
+        # the walls stood still over this interval: a failure at its start (the rows before are
+        # valid and kept by simulate), not an error that would drop them
+        self._failed = SimulationFailure(
+            f"t = {t_start:.4f} s: the native wall callback did not run (mjcb_control was replaced?); "
+            "rerun with wall_update='step'", time=float(t_start), cause="native wall callback not running")
+        raise self._failed
+
+    def _step_python_walls(self) -> None:
+        """The physics of one interval with the walls moved from Python (``wall_update`` ``step``
+        or ``interval``) or the loads updated every physics step (``load_update="step"``)."""
+        m, d, dt = self.model, self.data, self.timestep
+        if self.wall_update == "interval" and self.load_update == "interval":
             self._apply_loads()
             # collision instants are the n substep starts: centre of them is (n-1)/2 steps ahead
             self._place_walls(0.5 * (self.nstep - 1) * dt)
             mujoco.mj_step(m, d, self.nstep)
-        else:
-            dt = self.timestep
-            t_start = d.time
-            if self.wall_update == "native" and self._ud[self._counter] != self._counter_end:
-                self._replace_walls()
-            if self.load_update == "interval":
+            return
+        if self.wall_update == "native" and self._ud[self._counter] != self._counter_end:
+            self._replace_walls()
+        if self.load_update == "interval":
+            self._apply_loads()
+        if self.wall_update == "interval":
+            self._place_walls(0.5 * (self.nstep - 1) * dt)
+        for _ in range(self.nstep):
+            if self.load_update == "step":
                 self._apply_loads()
-            if self.wall_update == "interval":
-                self._place_walls(0.5 * (self.nstep - 1) * dt)
-            for _ in range(self.nstep):
-                if self.load_update == "step":
-                    self._apply_loads()
-                if self.wall_update == "step":
-                    self._place_walls(0.0)
-                elif self.wall_update == "native":
-                    pass  # the callback moved them at the end of the previous step
-                mujoco.mj_step(m, d)
-                self._stale = True
-            self._counter_end = self._ud[self._counter]
-        self._stale = True
-        if self.check_failures:
-            self._check(t_start)
-        if self.stop_on:
-            self._check_stop()
+            if self.wall_update == "step":
+                self._place_walls(0.0)
+            elif self.wall_update == "native":
+                pass  # the callback moved them at the end of the previous step
+            mujoco.mj_step(m, d)
+            self._stale = True
+        self._counter_end = self._ud[self._counter]
+
+    def _slipping(self, slip: float, screw: float) -> None:
+        """The screw slip ``slip`` [m/s] (against the rolling speed ``screw``) is beyond its limit
+        now: fail once it has been so for ``slip_time``, or at once beyond ten times the limit."""
+        limit = self.slip_abs + self.slip_rel * abs(screw)
+        t = self.data.time
+        if self._slip_since is None:
+            self._slip_since = t
+        if t - self._slip_since >= self.slip_time - 1e-12 or abs(slip) > 10.0 * limit:
+            self._fail_first_cause(
+                f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
+                f"{screw:.4g} m/s (limit {limit:.3g} m/s) since t = {self._slip_since:.4f} s", "slip")
+
+    def _lost_wall(self, fn: np.ndarray) -> None:
+        """A wheel's normal force ``fn`` (6,) [N] is below the lost-wall threshold: fail."""
+        k = int(np.argmin(fn))
+        wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
+        self._fail_first_cause(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {self._lost_wall_force:.3g} N)",
+                               "lost_wall")
 
     def _check_stop(self) -> None:
         """Raise :class:`~pipesim.errors.RunStopped` at the first ``stop_on`` event (sensors of the
@@ -850,44 +904,6 @@ class MujocoPlant(Plant):
         t = float(self.data.time if t is None else t)
         self._failed = SimulationFailure(f"t = {t:.4f} s: {msg}", time=t, cause=cause)
         raise self._failed
-
-    def _check(self, t_start: float) -> None:
-        """The failure checks of the module docstring (every control interval: scalar reads and
-        comparisons first; a numpy reduction on these small arrays costs ~0.3 us). ``t_start`` is
-        the time the interval began [s]."""
-        d = self.data
-        if any(self._warn):
-            self._fail_diverged(t_start)
-        # No separate finiteness check of qpos, qvel: MuJoCo checks both at the start of every
-        # physics step and qacc after its forward pass (NaN, or beyond 1e10), resets the data on a
-        # bad value and counts a warning, so a step without a warning ends on a finite state (the
-        # implicit update solves with M - h D, positive definite). The warnings above decide.
-        _, rotor_dof, input_qpos, _ = self._adr_x
-        vm = self._v_mv
-        screw = self._R * math.tan(self._q_mv[input_qpos]) * vm[rotor_dof]
-        slip = vm[self._adr_zd] - screw
-        limit = self.slip_abs + self.slip_rel * abs(screw)
-        self._whirl_countdown -= 1
-        if self._whirl_countdown <= 0:
-            self._sample_whirl()
-        if abs(slip) > limit:
-            t = d.time
-            if self._slip_since is None:
-                self._slip_since = t
-            # sustained for slip_time, or at once if ten times the limit
-            if t - self._slip_since >= self.slip_time - 1e-12 or abs(slip) > 10.0 * limit:
-                self._fail_first_cause(
-                    f"screw slip: z_dot - R tan(alpha) phi_dot = {slip:.4g} m/s against "
-                    f"{screw:.4g} m/s (limit {limit:.3g} m/s) since t = {self._slip_since:.4f} s", "slip")
-        else:
-            self._slip_since = None
-        fn = self._fn if self._fn_obs is None else self._fn + self._fn_obs   # a wheel on a deposit is held
-        fmin = self._lost_wall_force
-        # the float min first (cheap); numpy's min decides (it propagates a NaN)
-        if min(fn.tolist()) < fmin and fn.min() < fmin:
-            k = int(np.argmin(fn))
-            wheel = (f"rotor wheel {k}" if k < 3 else f"stator wheel {k - 3}")
-            self._fail_first_cause(f"{wheel} lost the wall (normal force {fn[k]:.3g} N < {fmin:.3g} N)", "lost_wall")
 
     def _fail_diverged(self, t_start: float) -> None:
         """A MuJoCo warning: ``diverged``, at the physics step that raised it.
