@@ -25,12 +25,14 @@ All configurations are built first (the LQR's Riccati design included), then tim
 is the best round, by default in this process's CPU time (``--clock wall`` for the wall clock:
 on a shared machine it also counts other users' turns). Ratio = physics steps per second of the
 configuration over its replay's; the real-time factor is simulated time over that time.
+``--opcodes`` instead counts the Python bytecodes each closed loop executes per control
+interval, by function (a deterministic count: the same on every machine, unlike the times).
 ``--breakdown`` also times the SMC run with each piece of its per-interval Python stubbed
 (controller, failure checks, axle friction, loads, channel recording) and prints what each costs. For context, bare ``mj_step`` on the robot
 spinning at ``alpha = 0`` (the former reference) is printed first. OpenBLAS is held to one
 thread: the loop's numpy calls are on vectors of at most 24 entries, and a BLAS thread pool woken
 by the LQR design spins for a while and, on a shared 2-core machine, takes the CPU from the timed
-runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N] [--clock cpu|wall] [--breakdown]``.
+runs. Run: ``python benchmarks/bench_mujoco.py [--repeat N] [--clock cpu|wall] [--breakdown] [--opcodes]``.
 """
 
 from __future__ import annotations
@@ -233,6 +235,43 @@ class _Stubbed:
             obj.__dict__.pop(attr, None)
 
 
+def bytecodes_per_interval(setup, t_short: float = 0.5, t_long: float = 1.5) -> dict[str, float]:
+    """Python bytecodes executed per control interval of a closed loop, by function (a count, the
+    same on every machine): a run of ``t_long`` less a run of ``t_short`` (which cancels the fixed
+    costs), traced opcode by opcode, divided by the intervals between them."""
+    import sys
+    from collections import Counter
+
+    plant, ctrl, ref = setup
+    from pipesim.simulate import simulate
+
+    counts: Counter = Counter()
+
+    def local(frame, event, arg):
+        if event == "opcode":
+            co = frame.f_code
+            counts[f"{co.co_filename.rsplit('/', 1)[-1]}:{co.co_name}"] += 1
+        return local
+
+    def tracer(frame, event, arg):
+        frame.f_trace_opcodes, frame.f_trace_lines = True, False
+        return local
+
+    def run(t_end):
+        counts.clear()
+        sys.settrace(tracer)
+        try:
+            simulate(plant, ctrl, ref, t_end=t_end)
+        finally:
+            sys.settrace(None)
+        return dict(counts)
+
+    short, long_ = run(t_short), run(t_long)
+    n = round((t_long - t_short) / plant.control_dt)
+    per = {k: (long_.get(k, 0) - short.get(k, 0)) / n for k in set(short) | set(long_)}
+    return {k: v for k, v in sorted(per.items(), key=lambda kv: -kv[1]) if abs(v) >= 0.5}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="interleaved rounds, best of N (default 5)")
@@ -241,9 +280,19 @@ def main() -> None:
                          "counts the other users' turns); wall: perf_counter")
     ap.add_argument("--breakdown", action="store_true",
                     help="also time the SMC run with each piece of its per-interval Python stubbed")
+    ap.add_argument("--opcodes", action="store_true",
+                    help="only count the Python bytecodes per control interval of each closed loop, by "
+                         "function (no timing: the same on every machine)")
     args = ap.parse_args()
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
     p = load_params("table3")
+    if args.opcodes:
+        for c in CONFIGS[1:]:
+            per = bytecodes_per_interval(closed_loop_setup(p, c))
+            print(f"{c}: {sum(per.values()):.0f} Python bytecodes per control interval")
+            for k, v in per.items():
+                print(f"  {v:7.1f}  {k}")
+        return
     setups = {"open loop": (MujocoPlant(p, pipe="vertical"), None, None)}
     setups.update({c: closed_loop_setup(p, c) for c in CONFIGS[1:]})
     rest = MujocoPlant(p, pipe="vertical", check_failures=False)
