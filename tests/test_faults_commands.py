@@ -354,3 +354,19 @@ def test_pipe_file_irrelevant_or_impossible_keys_refused_naming_file_and_key(tmp
     assert main(["run", "--pipe", str(f), "--t-end", "0.01", "--out", str(tmp_path / "r")]) == 2
     one_line_error(capsys, needle)
     assert not (tmp_path / "r").exists()
+
+
+# ---- reference and inputs CSVs -----------------------------------------------------------------
+
+@pytest.mark.parametrize("flag, text, needle", [
+    ("--reference", "t,phi,alpha,t\n0,0,0,5\n0.1,0,0,5\n0.2,1,0,5\n0.3,1,0,5\n",
+     "column t appears 2 times in the header"),
+    ("--inputs", "t,T_m,T_s,T_m\n0,0,0,1\n0.1,0,0,1\n", "column T_m appears 2 times in the header"),
+    ("--reference", "t,phi,alpha\n0,0,0\n1e-300,0,0\n2e-300,1,0\n3e-300,1,0\n", "its cubic spline overflows"),
+])
+def test_ambiguous_or_degenerate_csv_is_one_line(tmp_path, capsys, flag, text, needle):
+    f = tmp_path / "x.csv"
+    f.write_text(text)
+    extra = ["--controller", "none"] if flag == "--inputs" else []
+    assert main(["run", "--t-end", "0.05", *extra, flag, str(f), "--out", str(tmp_path / "r")]) == 2
+    one_line_error(capsys, needle, "x.csv")

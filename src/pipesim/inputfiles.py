@@ -115,6 +115,10 @@ def read_csv_columns(path: str | os.PathLike, names: tuple[str, ...], *, what: s
     if missing:
         raise error(f"{what} {shown} must have columns {','.join(names)}; missing {', '.join(missing)} "
                     f"(header: {','.join(header)})")
+    twice = [n for n in names if header.count(n) > 1]
+    if twice:
+        raise error(f"{what} {shown}: column {twice[0]} appears {header.count(twice[0])} times in the header "
+                    f"({','.join(header)}); expected {expected}, each once")
     idx = [header.index(n) for n in names]
     rows = []
     try:

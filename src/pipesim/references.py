@@ -213,7 +213,14 @@ class SplineReference(Reference):
             )
         self.t0, self.t1 = float(t[0]), float(t[-1])
         self._n = t.size
-        self._splines = [CubicSpline(t, y, bc_type="not-a-knot") for y in (phi, alpha)]
+        with np.errstate(all="ignore"):      # an overflow is refused below, in one line
+            self._splines = [CubicSpline(t, y, bc_type="not-a-knot") for y in (phi, alpha)]
+        if not all(np.all(np.isfinite(sp.c)) for sp in self._splines):
+            k = int(np.argmin(np.diff(t)))
+            raise ReferenceError_(
+                f"reference {name!r}: its cubic spline overflows (samples t[{k}] = {t[k]:g} and t[{k + 1}] = "
+                f"{t[k + 1]:g} s are {t[k + 1] - t[k]:g} s apart for values up to {max(np.abs(phi).max(), np.abs(alpha).max()):g}); "
+                "expected samples at least a few microseconds apart")
         self._d = [(s, s.derivative(1), s.derivative(2)) for s in self._splines]
 
     @classmethod
