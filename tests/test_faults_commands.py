@@ -370,3 +370,23 @@ def test_ambiguous_or_degenerate_csv_is_one_line(tmp_path, capsys, flag, text, n
     extra = ["--controller", "none"] if flag == "--inputs" else []
     assert main(["run", "--t-end", "0.05", *extra, flag, str(f), "--out", str(tmp_path / "r")]) == 2
     one_line_error(capsys, needle, "x.csv")
+
+
+# ---- video sizes -------------------------------------------------------------------------------
+
+def test_video_larger_than_the_framebuffer_is_refused_up_front(tmp_path, capsys):
+    assert main(["video", "--scenario", "adams_study", "--quick", "--out", str(tmp_path / "v.mp4"),
+                 "--width", "100000"]) == 2
+    one_line_error(capsys, "video width must be an even integer of 32 to 8192 pixels", "100000")
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--videos", "--width", "100000"], "video width must be an even integer of 32 to 8192 pixels"),
+    (["--width", "320"], "--width applies only with --videos"),
+    (["--fps", "10"], "--fps applies only with --videos"),
+])
+def test_reproduce_video_options_checked_before_any_run(tmp_path, capsys, argv, needle):
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "1", "--no-progress", *argv]) == 2
+    one_line_error(capsys, needle)
+    assert not out.exists() or not any(out.iterdir())

@@ -78,8 +78,15 @@ def _cmd_reproduce(args) -> int:
     from pipesim.sweeps.executors import check_scheduler
 
     scen = tuple(args.scenario) if args.scenario else STUDY_SCENARIOS
-    vopts = {"fps": _fps(args.fps), "width": _positive_int(args.width, "--width"),
-             "height": _positive_int(args.height, "--height")}
+    for flag in ("--fps", "--width", "--height"):
+        if getattr(args, flag[2:]) is not None and not args.videos:
+            raise ConfigError(f"{flag} applies only with --videos")
+    vopts = {"fps": _fps(args.fps or "30"), "width": _positive_int(args.width or "640", "--width"),
+             "height": _positive_int(args.height or "480", "--height")}
+    if args.videos:                  # checked now, not after the study's runs
+        from pipesim.study.video import check_video_size
+
+        check_video_size(vopts["fps"], vopts["width"], vopts["height"])
     budget = None if args.step_budget is None else _count(args.step_budget, "--step-budget")
     wall_limit = None if args.wall_limit is None else _seconds(args.wall_limit, "--wall-limit")
     if args.force and args.resume:
@@ -179,9 +186,9 @@ def register(subparsers) -> None:
                         "run the rest")
     p.add_argument("--scenario", action="append", default=None,
                    help="only this scenario (NAME or FILE; repeatable; default the paper's three)")
-    p.add_argument("--fps", default="30", help="video frames per second of simulated time (default 30)")
-    p.add_argument("--width", default="640", help="video width [px] (default 640)")
-    p.add_argument("--height", default="480", help="video height [px] (default 480)")
+    p.add_argument("--fps", default=None, help="with --videos: frames per second of simulated time (default 30)")
+    p.add_argument("--width", default=None, help="with --videos: video width [px] (default 640)")
+    p.add_argument("--height", default=None, help="with --videos: video height [px] (default 480)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--step-budget", default=None, metavar="N",
                    help="work budget of one run: right-hand-side evaluations of the analytic plant, control intervals "

@@ -43,6 +43,8 @@ STRIP_FRACTION = 0.24  # height of the text strip relative to the image
 RING_SPACING, RING_SPAN = 0.01, 0.3
 #: Fewest frames a video of a short (failed) run gets: below it, one frame per control interval.
 MIN_FRAMES = 12
+#: Largest frame width or height [px]: 8K fits; Mesa's and most GPUs' framebuffers stop at 8192-16384.
+MAX_VIDEO_SIZE = 8192
 CUTAWAY_DISTANCE_PER_RADIUS = 4.0  # distance of the "cutaway" camera from the stator, in pipe radii
 
 
@@ -285,11 +287,7 @@ def render_run(spec, out: str | Path | None, *, fps: float = 30.0, width: int = 
         raise ConfigError(f"a video needs a run on the MuJoCo plant; run {spec.id!r} uses plant {spec.plant!r}")
     if spec.inputs_from:
         raise ConfigError(f"run {spec.id!r} replays another run's inputs; film that run instead")
-    for nm, v in (("width", width), ("height", height)):
-        if not isinstance(v, int) or v < 32 or v % 2:
-            raise ConfigError(f"video {nm} must be an even integer >= 32 pixels, got {v!r}")
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
-        raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
+    check_video_size(fps, width, height)
     if t_end is not None:
         spec = spec.replace(t_end=t_end)
     _ensure_backend()                  # an unusable MUJOCO_GL is refused before the run is built
@@ -403,7 +401,7 @@ def render_saved(run_dir: str | Path, out: str | Path | None, *, fps: float = 30
     from pipesim.runs.execute import build_params, build_plant
 
     check_packages()
-    _check_video_size(fps, width, height)
+    check_video_size(fps, width, height)
     res = load_result(run_dir)
     man = res.manifest
     if "run" not in man:
@@ -444,10 +442,11 @@ def render_saved(run_dir: str | Path, out: str | Path | None, *, fps: float = 30
     return info, how
 
 
-def _check_video_size(fps, width, height) -> None:
+def check_video_size(fps, width, height) -> None:
     for nm, v in (("width", width), ("height", height)):
-        if not isinstance(v, int) or v < 32 or v % 2:
-            raise ConfigError(f"video {nm} must be an even integer >= 32 pixels, got {v!r}")
+        if not isinstance(v, int) or isinstance(v, bool) or v < 32 or v % 2 or v > MAX_VIDEO_SIZE:
+            raise ConfigError(f"video {nm} must be an even integer of 32 to {MAX_VIDEO_SIZE} pixels (the offscreen "
+                              f"renderer's framebuffer), got {v!r}")
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
         raise ConfigError(f"video fps must be a number in (0, 240], got {fps!r}")
 
