@@ -31,6 +31,7 @@ from pipesim.dynamics.corrected import CorrectedModel  # noqa: E402
 from pipesim.params import load_params  # noqa: E402
 from pipesim.study import validation as mv  # noqa: E402
 from pipesim.study.figures import STYLE  # noqa: E402
+from pipesim.study.formatting import percent  # noqa: E402
 
 CASES = [("table1", "horizontal", False), ("table1", "vertical", True),
          ("table3", "horizontal", False), ("table3", "vertical", True)]
@@ -52,7 +53,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/figures/mujoco_vs_models.png")
     args = ap.parse_args()
-    print(f"{'case':28s} {'model':9s} {'phi':>8s} {'phi_dot':>8s} {'alpha':>8s} {'z':>8s}  (relative RMS vs MuJoCo)")
+    print(f"{'case':28s} {'model':9s} {'phi':>10s} {'phi_dot':>10s} {'alpha':>10s} {'z':>10s}  (relative RMS vs MuJoCo)")
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(len(CASES), 4, figsize=(14, 2.4 * len(CASES) + 1.4), sharex=True,
                                  layout="constrained", squeeze=False)
@@ -67,8 +68,8 @@ def main() -> None:
                 except Exception as exc:  # the paper model may fail (singular alpha): report it
                     print(f"{label:28s} {against:9s} failed: {exc}")
                     continue
-                print(f"{label:28s} {against:9s} {r['phi_rrms']:8.4f} {r['phi_dot_rrms']:8.4f} "
-                      f"{r['alpha_rrms']:8.4f} {r['z_rrms']:8.4f}")
+                print(f"{label:28s} {against:9s} " + " ".join(f"{percent(100 * r[k]):>10s}" for k in
+                                                               ("phi_rrms", "phi_dot_rrms", "alpha_rrms", "z_rrms")))
                 rrms[against] = r
                 s = r["series"]
                 t = s["t"]
@@ -84,7 +85,7 @@ def main() -> None:
                 for col, y in ((1, s["x_model"][:, 1]), (2, s["x_model"][:, 2]), (3, s["z_model"])):
                     axes[row, col].plot(t, y, **st)
             for col, key in ((1, "phi_dot_rrms"), (2, "alpha_rrms"), (3, "z_rrms")):
-                txt = "\n".join(f"{m}: {100 * r[key]:.3g} %" for m, r in rrms.items())
+                txt = "\n".join(f"{m}: {percent(100 * r[key])}" for m, r in rrms.items())
                 axes[row, col].text(0.02, 0.97, "rel. RMS vs MuJoCo\n" + txt, transform=axes[row, col].transAxes,
                                     va="top", fontsize=7, bbox={"facecolor": "white", "edgecolor": "0.8",
                                                                 "alpha": 0.85})

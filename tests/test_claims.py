@@ -409,3 +409,29 @@ def test_a_sweep_with_members_stopped_by_the_wall_time_limit_is_not_judged():
     r = with_cause("wall-time limit")
     assert r.verdict == NOT_CHECKABLE and "1 member(s) stopped by the wall-time limit" in r.why, r.why
     assert with_cause("step budget").verdict != NOT_CHECKABLE
+
+
+@pytest.mark.parametrize("v, digits, text", [
+    (1163.2, 3, "1160 %"), (320.4, 2, "320 %"), (100.0, 2, "100 %"), (49.23, 3, "49.2 %"), (0.0726, 3, "0.0726 %"),
+    (1e4, 3, "10000 %"), (8.3e10, 2, "> 10000 %"), (-2e5, 3, "< -10000 %"), (-5.04, 2, "-5 %"),
+    (1.2e-5, 2, "1.2e-05 %"), (float("nan"), 3, "n/a"), (None, 3, "n/a"),
+])
+def test_percentages_are_written_without_powers_of_ten(v, digits, text):
+    from pipesim.study.formatting import percent
+
+    assert percent(v, digits) == text
+
+
+def test_no_claim_cell_writes_a_percentage_in_powers_of_ten():
+    """Every percentage of the claims table reads as a number (the steered comparison of MuJoCo
+    against the models included, whose relative RMS differences are percentages like its criterion)."""
+    import re
+
+    for key in sorted(CASES):
+        for make in CASES[key]:
+            r = row(key, make())
+            text = " | ".join(r.values) + " | " + r.why
+            assert not re.search(r"e\+\d+ %", text), (key, text)
+    r = row("model_vs_adams", CASES["model_vs_adams"][0]())
+    assert re.search(r"relative RMS from MuJoCo: phi [\d.]+ %, alpha [\d.]+ %, z [\d.]+ %", " ".join(r.values)), r.values
+    assert re.search(r"deviate from MuJoCo by [\d.]+ % and [\d.]+ %", r.why), r.why

@@ -38,6 +38,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from pipesim.study import analysis
+from pipesim.study.formatting import percent
 from pipesim.study.sensitivity import Sensitivity, dependence, dependence_text
 
 __all__ = ["ClaimRow", "Claim", "Show", "Study", "Sweep", "evaluate_claims", "evaluate_claim", "CLAIMS",
@@ -538,14 +539,14 @@ def _crit_lqr_inputs(groups, s):
 
 
 def _alpha_err_text(r) -> str:
-    return f"{_f(_alpha_rel_err(r), '%', 2)}, overshoot {_f(analysis.overshoot(r, 'alpha'), 'rad', 2)}"
+    return f"{percent(_alpha_rel_err(r), 2)}, overshoot {_f(analysis.overshoot(r, 'alpha'), 'rad', 2)}"
 
 
 def _crit_lqr_alpha_error(groups, s):
     (r,), = groups
     pct, ov = _alpha_rel_err(r), analysis.overshoot(r, "alpha")
     return r.ok and 5.0 <= pct <= 20.0 and ov > 0, (
-        f"with Table 2 gains on the paper model the largest |e_alpha| is {pct:.2g} % of max |alpha_d| and the "
+        f"with Table 2 gains on the paper model the largest |e_alpha| is {percent(pct, 2)} of max |alpha_d| and the "
         f"overshoot {ov:.2g} rad (criterion: 5-20 % with an overshoot, and the run finishes); the LQR feedforward "
         "and the initial state of the paper's runs are not stated.")
 
@@ -698,7 +699,7 @@ def _fluid_err_text(ra, rb) -> str:
 def _fluid_tm_text(ra, rb) -> str:
     d = _tm_mean(ra) - _tm_mean(rb)
     return (f"mean T_m flow {_tm_mean(ra):.4g}, empty {_tm_mean(rb):.4g} N m "
-            f"(+{d:.3g} N m, {100 * d / abs(_tm_mean(rb)):.2g} %)")
+            f"(+{d:.3g} N m, {percent(100 * d / abs(_tm_mean(rb)), 2)})")
 
 
 def _crit_fluid_tracking(groups, s):
@@ -748,14 +749,14 @@ _REPLAY_WINDOW = 2.0  # s: the window of the open-loop replay comparison (the st
 
 def _replay_text(r, src) -> str:
     w = _deviation(r, src, _REPLAY_WINDOW)
-    return (f"open-loop replay of SMC's MuJoCo inputs, first {_REPLAY_WINDOW:g} s: phi {w['phi']:.2g}, "
-            f"alpha {w['alpha']:.2g}, z {w['z']:.2g}")
+    return (f"open-loop replay of SMC's MuJoCo inputs, first {_REPLAY_WINDOW:g} s, relative RMS from MuJoCo: "
+            f"phi {percent(100 * w['phi'], 2)}, alpha {percent(100 * w['alpha'], 2)}, z {percent(100 * w['z'], 2)}")
 
 
 def _steered_text(mj, model) -> str:
     d = _deviation(mj, model)
-    return (f"{_horizon(model):g} s, relative RMS from MuJoCo: phi {d['phi']:.2g}, alpha {d['alpha']:.2g}, "
-            f"z {d['z']:.2g}")
+    return (f"{_horizon(model):g} s, relative RMS from MuJoCo: phi {percent(100 * d['phi'], 2)}, "
+            f"alpha {percent(100 * d['alpha'], 2)}, z {percent(100 * d['z'], 2)}")
 
 
 def _model_vs_adams_col(model: str) -> tuple[Show, ...]:
@@ -769,8 +770,9 @@ def _crit_model_vs_adams(groups, s):
     sp, sc = _deviation(mj, pm), _deviation(mj, cm)
     return sp["phi"] < 0.03 and sp["z"] < 0.03, (
         f"with the same T_m profile and one steering law on both plants, the paper model's phi and z deviate from "
-        f"MuJoCo by {sp['phi']:.2g} and {sp['z']:.2g} (relative RMS over {_horizon(pm):g} s), the corrected model's "
-        f"by {sc['phi']:.2g} and {sc['z']:.2g} (criterion: 3 % on the paper model). The open-loop replays diverge "
+        f"MuJoCo by {percent(100 * sp['phi'], 2)} and {percent(100 * sp['z'], 2)} (relative RMS over "
+        f"{_horizon(pm):g} s), the corrected model's by {percent(100 * sc['phi'], 2)} and {percent(100 * sc['z'], 2)} "
+        "(criterion: 3 % on the paper model). The open-loop replays diverge "
         "on both models because the steering equation is open-loop unstable.")
 
 
@@ -783,7 +785,8 @@ def _crit_kinematics(groups, s):
 
 def _crit_axial_velocity(groups, s):
     fr = min(_rising_fraction(g[0]) for g in groups)
-    return fr > 0.95, f"z' rises at {100 * fr:.3g} % of the samples or more in every finished SMC run (criterion: 95 %)."
+    return fr > 0.95, (f"z' rises at {percent(100 * fr)} of the samples or more in every finished SMC run "
+                       "(criterion: 95 %).")
 
 
 def _crit_linear_rates(groups, s):
@@ -794,13 +797,14 @@ def _crit_linear_rates(groups, s):
 def _inverse_text(r) -> str:
     dt = float(r.t[1] - r.t[0]) if len(r.t) > 1 else float("nan")
     return (f"max|T_m| {np.max(np.abs(r.u[:, 0])):.3g} N m, max|T_s| {np.max(np.abs(r.u[:, 1])):.3g} N m; "
-            f"largest step between {1e3 * dt:.2g} ms samples {100 * _input_jump(r):.2g} % of the range")
+            f"largest step between {1e3 * dt:.2g} ms samples {percent(100 * _input_jump(r), 2)} of the range")
 
 
 def _crit_inverse_dynamics(groups, s):
     v = max(_input_jump(g[0]) for g in groups)
-    return v < 0.02, (f"no step between samples exceeds {100 * v:.2g} % of the input's range (criterion: 2 %); the paper "
-                      "model's T_s is dominated by Eq. 15's gravity and phi'^2 terms (errata items 1-2).")
+    return v < 0.02, (f"no step between samples exceeds {percent(100 * v, 2)} of the input's range "
+                      "(criterion: 2 %); the paper model's T_s is dominated by Eq. 15's gravity and phi'^2 terms "
+                      "(errata items 1-2).")
 
 
 def _energy_text(r) -> str:
@@ -1031,5 +1035,5 @@ def open_question_rows(study: Study) -> list[tuple[str, str, str, str]]:
         rd, rn = analysis.error_stats(d)["phi_rms"], analysis.error_stats(n)["phi_rms"]
         share = (rd - rn) / rd if rd > 0 else float("nan")
         out.append((model, _f(rd, "rad") + _status(d), _f(rn, "rad") + _status(n),
-                    f"{100 * share:.3g} %" if d.ok and n.ok else "n/a (a run stopped)"))
+                    percent(100 * share) if d.ok and n.ok else "n/a (a run stopped)"))
     return out
