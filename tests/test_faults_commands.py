@@ -390,3 +390,24 @@ def test_reproduce_video_options_checked_before_any_run(tmp_path, capsys, argv, 
     assert main(["reproduce", "--quick", "--out", str(out), "--workers", "1", "--no-progress", *argv]) == 2
     one_line_error(capsys, needle)
     assert not out.exists() or not any(out.iterdir())
+
+
+# ---- worker counts -----------------------------------------------------------------------------
+
+def test_local_workers_beyond_eight_per_core_refused_before_any_process_starts():
+    from pipesim.sweeps.executors import MAX_WORKERS_PER_CORE, default_workers, open_executor
+
+    limit = MAX_WORKERS_PER_CORE * default_workers()
+    with pytest.raises(ConfigError, match=rf"--workers must be at most {limit} on this machine.*got 100000"):
+        open_executor(100000)
+    with pytest.raises(ConfigError, match="--workers must be at most"):
+        open_executor(limit + 1, "local")
+    with open_executor(1) as ex:
+        assert ex.workers == 1
+
+
+def test_sweep_with_a_huge_worker_count_is_one_line(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "s"\n[base]\nt_end = 0.01\n[[axes]]\nkey = "t_end"\nvalues = [0.01, 0.02]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "100000", "--no-progress"]) == 2
+    one_line_error(capsys, "--workers must be at most")

@@ -19,6 +19,10 @@ from pipesim.errors import ConfigError
 __all__ = ["open_executor", "default_workers", "check_scheduler"]
 
 
+#: Local worker processes per usable core at most (more only thrash: every run is CPU-bound).
+MAX_WORKERS_PER_CORE = 8
+
+
 def default_workers() -> int:
     """Cores this process may use."""
     try:
@@ -126,4 +130,10 @@ def open_executor(workers: int | None = None, scheduler: str | None = None) -> _
     n = default_workers() if workers is None else workers
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise ConfigError(f"--workers must be an integer >= 1, got {workers!r}")
-    return _Executor(n, check_scheduler(scheduler))
+    scheduler = check_scheduler(scheduler)
+    limit = MAX_WORKERS_PER_CORE * default_workers()
+    if scheduler is None or scheduler == "local":
+        if n > limit:   # every worker is a process of its own here: 10^5 would fork-bomb the machine
+            raise ConfigError(f"--workers must be at most {limit} on this machine ({MAX_WORKERS_PER_CORE} per core "
+                              f"this process may use: the runs are CPU-bound), got {n}")
+    return _Executor(n, scheduler)
