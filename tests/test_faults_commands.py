@@ -411,3 +411,15 @@ def test_sweep_with_a_huge_worker_count_is_one_line(tmp_path, capsys):
     spec.write_text('name = "s"\n[base]\nt_end = 0.01\n[[axes]]\nkey = "t_end"\nvalues = [0.01, 0.02]\n')
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "100000", "--no-progress"]) == 2
     one_line_error(capsys, "--workers must be at most")
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--t-end", "0.01"], ["linearize", "--plant", "model"], ["stability", "--sweep-speed", "1:2:2"],
+    ["robustness", MC], ["sweep", "doa_matlab"], ["reproduce"], ["plan", "--pipe", "vertical", "--from", "0",
+                                                                     "--to", "0.1"],
+])
+def test_an_empty_out_is_refused_not_taken_for_the_default_or_no_output(tmp_path, capsys, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--out", ""]) == 2
+    one_line_error(capsys, "--out must name a path, got ''")
+    assert list(tmp_path.iterdir()) == []

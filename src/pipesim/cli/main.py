@@ -435,6 +435,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
+        if getattr(args, "out", None) == "":     # an unset shell variable: not "the default" nor "no output"
+            raise ConfigError("--out must name a path, got ''")
         if args.command == "run":
             return _run(args, argv)
         return int(args.func(args))
