@@ -423,3 +423,40 @@ def test_an_empty_out_is_refused_not_taken_for_the_default_or_no_output(tmp_path
     assert main([*argv, "--out", ""]) == 2
     one_line_error(capsys, "--out must name a path, got ''")
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- your own controller: SystemExit and describe() --------------------------------------------
+
+USER_CASES = {
+    "exit_in_init": ("class C:\n    def __init__(self):\n        raise SystemExit(0)\n"
+                     "    def __call__(self, t, x, r):\n        return (0.0, 0.0)\n", 2, "C() raised SystemExit: 0"),
+    "describe_not_json": ("class C:\n    def __call__(self, t, x, r):\n        return (0.0, 0.0)\n"
+                          "    def describe(self):\n        return {'x': object()}\n", 2,
+                          "describe() must return a dict of JSON values"),
+    "describe_not_dict": ("class C:\n    def __call__(self, t, x, r):\n        return (0.0, 0.0)\n"
+                          "    def describe(self):\n        return 5\n", 2, "got int 5"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(USER_CASES))
+def test_user_controller_exit_or_unstorable_describe_refused_before_the_run(tmp_path, capsys, case):
+    src, code, needle = USER_CASES[case]
+    f = tmp_path / "ctl.py"
+    f.write_text(src)
+    out = tmp_path / "run"
+    assert main(["run", "--controller", f"{f}:C", "--t-end", "0.02", "--out", str(out)]) == code
+    one_line_error(capsys, needle)
+    assert not out.exists()
+
+
+def test_user_controller_calling_sys_exit_midway_fails_the_run_with_its_rows(tmp_path, capsys):
+    import json
+
+    f = tmp_path / "ctl.py"
+    f.write_text("import sys\nclass C:\n    def __call__(self, t, x, r):\n        if t > 0.005:\n"
+                 "            sys.exit(3)\n        return (0.0, 0.0)\n")
+    out = tmp_path / "run"
+    assert main(["run", "--controller", f"{f}:C", "--t-end", "0.02", "--out", str(out)]) == 1
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "failed" and "SystemExit: 3" in man["failure"]["message"]
+    assert man["failure"]["time"] == pytest.approx(0.006)

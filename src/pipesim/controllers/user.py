@@ -203,7 +203,7 @@ def resolve_user_controller(name: str, where: str = "controller", *, probe: bool
         kwargs = {k: run_context[k] for k in context}
         try:
             inner = cls(**kwargs, **opts)
-        except Exception as exc:  # noqa: BLE001 - the user's constructor: one line, whatever it raised
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - the user's constructor: one line, whatever it raised
             raise ConfigError(f"controller {name!r}: {cls.__name__}({', '.join([*kwargs, *opts])}) raised "
                               f"{_one_line(exc)}") from None
         return UserController(inner, name, source=user_source(name), options=opts, context=tuple(context))
@@ -249,16 +249,26 @@ class UserController(Controller):
         t, x, r = 0.0, np.zeros(4), np.zeros(6)
         try:
             u = self.inner(t, x, r)
-        except Exception as exc:  # noqa: BLE001
+        except (Exception, SystemExit) as exc:  # noqa: BLE001
             raise ConfigError(f"{self._where()}: __call__(t=0, x=zeros(4), r=zeros(6)) raised {_one_line(exc)}") from None
         self._check_shape(u, (2,), "__call__(t, x (4,), r (6,))", ConfigError)
         if self._scalar is not None:
             try:
                 us = self._scalar(t, (0.0,) * 4, (0.0,) * 6)
-            except Exception as exc:  # noqa: BLE001
+            except (Exception, SystemExit) as exc:  # noqa: BLE001
                 raise ConfigError(f"{self._where()}: call_scalar(t=0, x=4 zeros, r=6 zeros) raised "
                                   f"{_one_line(exc)}") from None
             self._check_shape(us, (2,), "call_scalar(t, x, r)", ConfigError)
+        own = getattr(self.inner, "describe", None)
+        if callable(own):                # its result goes into the manifest: checked now, not at the save
+            try:
+                d = own()
+            except (Exception, SystemExit) as exc:  # noqa: BLE001
+                raise ConfigError(f"{self._where()}: describe() raised {_one_line(exc)}") from None
+            problem = _not_json(d)
+            if problem:
+                raise ConfigError(f"{self._where()}: describe() must return a dict of JSON values (numbers, "
+                                  f"strings, lists, dicts), {problem}")
         self.reset()
 
     def _check_shape(self, u, shape, call: str, error=ValueError):
@@ -276,7 +286,7 @@ class UserController(Controller):
         r = np.asarray(r, dtype=float)
         try:
             u = self.inner(t, x, r)
-        except Exception as exc:  # noqa: BLE001 - the run records it as the controller's failure
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - the run records it as the controller's failure
             raise ValueError(f"{type(exc).__name__}: {exc}") from exc
         return self._check_shape(u, np.broadcast_shapes(x.shape[:-1], r.shape[:-1]) + (2,),
                                  f"__call__(t, x {x.shape}, r {r.shape})")
@@ -286,7 +296,7 @@ class UserController(Controller):
             u = self._scalar(t, x, r) if self._scalar is not None else self.inner(t, np.asarray(x, dtype=float),
                                                                                  np.asarray(r, dtype=float))
             return float(u[0]), float(u[1])
-        except Exception as exc:  # noqa: BLE001 - ValueError: simulate records the run as failed
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - ValueError: simulate records the run as failed
             raise ValueError(f"{type(exc).__name__}: {exc}") from exc
 
     def reset(self) -> None:
@@ -300,7 +310,31 @@ class UserController(Controller):
         own = getattr(self.inner, "describe", None)
         if callable(own):
             try:
-                d["own"] = own()
-            except Exception as exc:  # noqa: BLE001 - a manifest entry, never a failed run
+                own_d = own()
+                problem = _not_json(own_d)
+                d["own"] = f"describe() {problem}" if problem else own_d
+            except (Exception, SystemExit) as exc:  # noqa: BLE001 - a manifest entry, never a failed run
                 d["own"] = f"describe() raised {_one_line(exc)}"
         return d
+
+
+def _not_json(d: Any) -> str:
+    """Why ``d`` (what a user's ``describe()`` returned) cannot be stored in a manifest, or ``""``."""
+    import json
+
+    def plain(v):                 # what the manifest writer turns into JSON types (numpy values, paths)
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, np.generic):
+            return v.item()
+        if isinstance(v, Path):
+            return str(v)
+        raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
+
+    if not isinstance(d, dict):
+        return f"got {type(d).__name__} {d!r:.60}"
+    try:
+        json.dumps(d, default=plain)
+    except (TypeError, ValueError) as exc:
+        return f"got a value that is not: {exc}"
+    return ""
