@@ -115,6 +115,21 @@ def test_batch_member_matches_its_single_run(tmp_path):
     assert (tmp_path / "o" / "series" / "m000000" / "results.csv").is_file()
 
 
+def test_sweep_files_are_created_as_the_umask_says_like_every_other_output(tmp_path):
+    """The sweep's files (summary, manifest, member records) are written atomically with the
+    permissions ``open`` would give under the umask, not the temporary file's owner-only 0600."""
+    old = os.umask(0o022)
+    try:
+        run_sweep(load_sweep(_spec(tmp_path)), tmp_path / "o", workers=1)
+    finally:
+        os.umask(old)
+    files = [tmp_path / "o" / "summary.csv", tmp_path / "o" / "manifest.json",
+             *sorted((tmp_path / "o" / "members").glob("*.json"))]
+    assert len(files) == 8
+    assert {f.stat().st_mode & 0o777 for f in files} == {0o644}
+    assert not list((tmp_path / "o").rglob(".*tmp*"))       # no temporary file left behind
+
+
 def test_kill_9_then_resume_recomputes_nothing_and_loses_nothing(tmp_path):
     # one member per task (batch_size 1); the three LQR members fail within milliseconds, the three
     # SMC ones take ~1 s each: killed once four are on disk, two SMC members are left to run

@@ -208,18 +208,24 @@ def _umask() -> int:
     return mask
 
 
-def write_file_atomic(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file beside it, renamed into place when complete:
-    a reader sees the old file or the whole new one, and a symbolic link at ``path`` is replaced by
-    the file, never written through. An interruption or a write error leaves nothing behind."""
+def write_file_atomic(path: str | Path, data: bytes | str, *, durable: bool = True) -> Path:
+    """Write ``data`` (bytes, or text written as UTF-8) to ``path`` through a temporary file beside
+    it, renamed into place when complete: a reader sees the old file or the whole new one, and a
+    symbolic link at ``path`` is replaced by the file, never written through. An interruption or a
+    write error leaves nothing behind. ``durable``: flushed to the disk before the rename (it then
+    survives a crash of the machine too); False for many small files where a killed process is
+    the case to survive (a sweep's member records)."""
     path = Path(path)
+    if isinstance(data, str):
+        data = data.encode("utf-8")
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.tmp-")
     try:
         with os.fdopen(fd, "wb") as fh:
             os.fchmod(fh.fileno(), 0o666 & ~_umask())       # as open() would create it, not mkstemp's 0600
             fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -24,13 +24,13 @@ import json
 import math
 import numbers
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from pipesim.errors import ConfigError
+from pipesim.results.store import write_file_atomic
 from pipesim.simulate import WALL_LIMIT_CAUSE
 from pipesim.sweeps.executors import open_executor
 from pipesim.sweeps.metrics import METRIC_COLUMNS, OUTCOMES
@@ -58,20 +58,6 @@ class SweepOutcome:
         return self.done == self.total
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 def _identity(spec: SweepSpec) -> dict[str, Any]:
     return {"name": spec.name, "quick": spec.quick, "spec_digest": spec.digest(), "members": len(spec.members)}
 
@@ -97,8 +83,8 @@ def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
     except OSError as exc:
         raise ConfigError(f"--out {str(out)!r} cannot be created: {exc.strerror or exc}") from None
     if not ident_file.exists():
-        _write_atomic(out / "spec.toml", spec.text)
-        _write_atomic(ident_file, json.dumps(_identity(spec), indent=2) + "\n")
+        write_file_atomic(out / "spec.toml", spec.text)
+        write_file_atomic(ident_file, json.dumps(_identity(spec), indent=2) + "\n")
 
 
 def _finished(out: Path, spec: SweepSpec, step_budget: int | None = None) -> dict[str, dict[str, Any]]:
@@ -153,7 +139,7 @@ def _write_summary(out: Path, spec: SweepSpec, done: dict[str, dict[str, Any]]) 
         mt = rec["metrics"]
         w.writerow([m.index, *(_cell(m.inputs[a.key]) for a in spec.axes), *(_cell(mt.get(k)) for k in METRIC_COLUMNS),
                     m.key])
-    _write_atomic(out / "summary.csv", buf.getvalue())
+    write_file_atomic(out / "summary.csv", buf.getvalue())
 
 
 def read_summary(path: str | os.PathLike) -> list[dict[str, str]]:
@@ -219,7 +205,8 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                             continue
                         rec = {**rec, "inputs": by_key[key][0].inputs, "step_budget": step_budget,
                                "metrics": _jsonable_metrics(rec["metrics"])}
-                        _write_atomic(out / "members" / f"{key}.json", json.dumps(rec, sort_keys=True) + "\n")
+                        write_file_atomic(out / "members" / f"{key}.json", json.dumps(rec, sort_keys=True) + "\n",
+                                          durable=False)
                         done[key] = rec
                         failed += rec["metrics"]["status"] != "ok"
                         if bar is not None:
@@ -254,7 +241,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                                                  for a in spec.axes],
         "versions": package_versions(), "git_revision": git_revision(),
     }
-    _write_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
+    write_file_atomic(out / "manifest.json", json.dumps(manifest, indent=2, default=str) + "\n")
     return SweepOutcome(out=out, total=len(spec.members), done=n_done, computed=computed,
                         failed=sum(1 for m in spec.members if m.key in done and done[m.key]["metrics"]["status"] != "ok"),
                         interrupted=interrupted, wall_time=wall, counts=counts)
