@@ -460,3 +460,12 @@ def test_user_controller_calling_sys_exit_midway_fails_the_run_with_its_rows(tmp
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "failed" and "SystemExit: 3" in man["failure"]["message"]
     assert man["failure"]["time"] == pytest.approx(0.006)
+
+
+def test_reproduce_into_a_file_says_it_is_a_file(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    for extra in ([], ["--force"], ["--resume"]):
+        assert main(["reproduce", "--scenario", "adams_study", "--out", str(f), *extra]) == 2
+        one_line_error(capsys, "exists and is not a folder")
+    assert f.read_text() == "x"

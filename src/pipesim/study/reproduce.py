@@ -336,7 +336,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
 
         workers = default_workers()
     out = Path(out_dir)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not (force or resume):
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output folder {str(out)!r} exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not (force or resume):
         raise ConfigError(f"output folder {str(out)!r} exists and is not empty; use --resume to keep its finished "
                           "runs, or --force to run everything again into it")
     if videos:
