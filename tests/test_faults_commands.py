@@ -469,3 +469,37 @@ def test_reproduce_into_a_file_says_it_is_a_file(tmp_path, capsys):
         assert main(["reproduce", "--scenario", "adams_study", "--out", str(f), *extra]) == 2
         one_line_error(capsys, "exists and is not a folder")
     assert f.read_text() == "x"
+
+
+# ---- saved run folders -------------------------------------------------------------------------
+
+def test_load_result_checks_its_argument_and_a_truncated_csv_is_one_line(tmp_path, capsys):
+    from pipesim.results import load_result, read_manifest
+
+    for f in (load_result, read_manifest):
+        with pytest.raises(ConfigError, match=rf"{f.__name__}\(run_dir=...\) must be the path of a run folder, "
+                                               r"got 5 \(int\)"):
+            f(5)
+    run = tmp_path / "run"
+    assert main(["run", "--t-end", "0.02", "--out", str(run)]) == 0
+    text = (run / "results.csv").read_text()
+    (run / "results.csv").write_text(text.splitlines()[0] + "\n")       # the header only
+    capsys.readouterr()
+    with _no_warnings():
+        with pytest.raises(ConfigError, match="has 0 rows, the manifest says 21: the folder is incomplete"):
+            load_result(run)
+
+
+class _no_warnings:
+    def __enter__(self):
+        import warnings
+
+        self._w = warnings.catch_warnings(record=True)
+        self.caught = self._w.__enter__()
+        warnings.simplefilter("always")
+        return self
+
+    def __exit__(self, *exc):
+        self._w.__exit__(*exc)
+        assert not [w for w in self.caught if issubclass(w.category, UserWarning)], [str(w.message) for w in self.caught]
+        return False

@@ -9,6 +9,8 @@ reference's derivatives and the loop's demand and saturation channels).
 from __future__ import annotations
 
 import json
+import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +31,9 @@ def save_result(result: Result, path: str | Path, *, overwrite: bool = False) ->
 
 def read_manifest(run_dir: str | Path) -> dict[str, Any]:
     """The parsed ``manifest.json`` of a run folder (:class:`~pipesim.errors.ConfigError` if missing or unreadable)."""
+    if not isinstance(run_dir, (str, os.PathLike)):
+        raise ConfigError(f"read_manifest(run_dir=...) must be the path of a run folder, got {run_dir!r} "
+                          f"({type(run_dir).__name__})")
     p = Path(run_dir) / "manifest.json"
     try:
         m = json.loads(p.read_text(encoding="utf-8"))
@@ -77,11 +82,15 @@ def load_result(run_dir: str | Path) -> Result:
     the demand/saturation channels; without it, ``ref`` holds ``phi_ref`` and ``alpha_ref`` and
     NaN derivatives. A CSV whose row count differs from the manifest's ``n_samples`` is refused.
     """
+    if not isinstance(run_dir, (str, os.PathLike)):
+        raise ConfigError(f"load_result(run_dir=...) must be the path of a run folder, got {run_dir!r} "
+                          f"({type(run_dir).__name__})")
     d = Path(run_dir)
     m = read_manifest(d)
     csv_path = d / "results.csv"
     try:
-        with open(csv_path, encoding="utf-8") as fh:
+        with open(csv_path, encoding="utf-8") as fh, warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)     # "input contained no data": refused below in one line
             header = fh.readline().strip().split(",")
             table = np.loadtxt(fh, delimiter=",", ndmin=2)
     except FileNotFoundError:
