@@ -503,3 +503,14 @@ class _no_warnings:
         self._w.__exit__(*exc)
         assert not [w for w in self.caught if issubclass(w.category, UserWarning)], [str(w.message) for w in self.caught]
         return False
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["reproduce", "--scenario", "adams_study", "--out", "/proc/pipesim-no-such/x"],
+     "output folder '/proc/pipesim-no-such/x' cannot be created"),
+    (["video", "--scenario", "adams_study", "--quick", "--out", "/proc/pipesim-no-such/v.mp4"],
+     "--out '/proc/pipesim-no-such/v.mp4': '/proc/pipesim-no-such' does not exist"),
+])
+def test_uncreatable_outputs_are_named_before_any_work(capsys, argv, needle):
+    assert main(argv) == 2
+    one_line_error(capsys, needle)

@@ -133,8 +133,13 @@ def _cmd_video(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".mp4":
         raise ConfigError(f"--out must name an .mp4 file, got {args.out!r}")
+    if out.is_dir() and not out.is_symlink():
+        raise ConfigError(f"--out {args.out!r} is a folder; expected an .mp4 file")
     if out.exists() and not args.force:
         raise ConfigError(f"output file {args.out!r} exists; use --force to overwrite it")
+    if not out.parent.is_dir():       # found now, not after the frames are rendered
+        why = "is a file, not a folder" if out.parent.exists() else "does not exist"
+        raise ConfigError(f"--out {args.out!r}: {str(out.parent)!r} {why}")
     run = None
     if args.run is not None:
         try:

@@ -345,7 +345,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
         from pipesim.study.video import check_packages
 
         check_packages()          # before the runs, not after them
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"output folder {str(out)!r} cannot be created: {exc.strerror or exc}") from None
     known = builtin_scenarios()
     for s in scenarios:
         if s not in known and not Path(s).exists():    # a folder or unreadable file: load_scenario says so
