@@ -514,3 +514,26 @@ class _no_warnings:
 def test_uncreatable_outputs_are_named_before_any_work(capsys, argv, needle):
     assert main(argv) == 2
     one_line_error(capsys, needle)
+
+
+# ---- sweep members whose robot cannot sit in the pipe ------------------------------------------
+
+@pytest.mark.parametrize("pipe, axes, needle", [
+    ("[pipe]\nradius_profile = [[0, 0.1325], [1, 0.1315]]\n", 'key = "offset.phi"\nvalues = [0, 0.1]\n',
+     "member 0 (offset.phi = 0): pipe: radius_profile point 0 (z = 0 m): radius 0.1325 m extends every leg"),
+    ("[pipe]\n[[pipe.deposits]]\nz = 0.3\nangle = 0\nheight = 0.002\nlength = 0.02\nwidth = 0.2\n",
+     'key = "offset.phi"\nvalues = [0, 0.1]\n', "member 0 (offset.phi = 0): the analytic plant represents"),
+    ("[pipe]\nradius_profile = [[0, 0.12], [0.001, 0.116]]\n", 'key = "set.leg_travel"\nvalues = [0.01, 0.0001]\n',
+     "member 1 (set.leg_travel = 0.0001): pipe: radius_profile point 1 (z = 0.001 m): radius 0.116 m needs every "
+     "leg compressed by 4 mm"),
+])
+def test_sweep_member_whose_robot_cannot_sit_in_its_pipe_is_refused_before_anything_runs(tmp_path, capsys, pipe,
+                                                                                          axes, needle):
+    p = tmp_path / "p.toml"
+    p.write_text(pipe)
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'name = "s"\n[base]\nt_end = 0.05\npipe = "{p}"\n[[axes]]\n{axes}')
+    out = tmp_path / "o"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-progress"]) == 2
+    one_line_error(capsys, needle)
+    assert not out.exists()

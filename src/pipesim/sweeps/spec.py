@@ -377,6 +377,7 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
     out = []
     alpha_limit = math.pi / 2 - 1e-3
     horizons: dict[tuple, str] = {}
+    fits: dict[str, str] = {}
     for idx, combo in enumerate(itertools.product(*(a.values for a in grids), *( [range(samples)] if rnd else []))):
         inputs = {a.key: _plain(v) for a, v in zip(grids, combo)}
         if rnd:
@@ -395,8 +396,35 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
             raise ConfigError(f"{where}: initial alpha {run.x0[2]!r} rad is at or beyond the screw's singular "
                               f"limit |alpha| < {alpha_limit:.4f} rad")
         _check_horizon(run, where, horizons)
+        _check_pipe_fits(run, where, fits)
         out.append(Member(index=idx, inputs=inputs, run=run))
     return tuple(out)
+
+
+def _check_pipe_fits(run: RunSpec, where: str, seen: dict) -> None:
+    """Refuse, before anything runs, a member whose robot cannot sit in its pipe (a radius or
+    profile point beyond the legs' reach, a deposit or bead taller than the travel left, overlapping
+    deposits) or whose plant cannot represent the pipe's features: the checks the plants make when
+    they are built, without building them. ``seen`` caches one result per parameter set and pipe."""
+    from pipesim.pipe import Pipe
+    from pipesim.runs.execute import build_params
+
+    key = json.dumps([run.params, run.set, run.plant, run.pipe], sort_keys=True, default=str)
+    if key in seen:
+        if seen[key]:
+            raise ConfigError(f"{where}: {seen[key]}")
+        return
+    try:
+        params = build_params(run)
+        pipe = Pipe.parse(run.pipe)
+        allowed = ("radius_profile", "friction_zones") + (("deposits", "weld_beads") if run.plant == "mujoco" else ())
+        pipe.refuse_features(f"the {run.plant} plant", "the pipe features " + ", ".join(allowed), allowed=allowed)
+        pipe.seated_params(params)
+        pipe.check_for(params)
+    except PipesimError as exc:
+        seen[key] = str(exc)
+        raise ConfigError(f"{where}: {exc}") from None
+    seen[key] = ""
 
 
 def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text: str | None = None,
