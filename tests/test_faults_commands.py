@@ -537,3 +537,15 @@ def test_sweep_member_whose_robot_cannot_sit_in_its_pipe_is_refused_before_anyth
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-progress"]) == 2
     one_line_error(capsys, needle)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["run", "--t-en", "0.02"], "unrecognized arguments: --t-en 0.02"),
+    (["sweep", "doa_matlab", "--out", "x", "--work", "1"], "unrecognized arguments: --work 1"),
+    (["reproduce", "--out", "x", "--quic"], "unrecognized arguments: --quic"),
+])
+def test_an_abbreviated_flag_is_refused_not_taken_for_the_full_one(tmp_path, capsys, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    one_line_error(capsys, needle)
+    assert list(tmp_path.iterdir()) == []

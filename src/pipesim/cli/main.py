@@ -36,6 +36,10 @@ __all__ = ["main", "build_parser", "spec_from_args"]
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors are one line and raise :class:`ConfigError` (exit 2)."""
 
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)   # --t-en is a typo, refused, not taken for --t-end
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # noqa: D401 - argparse API
         raise ConfigError(message)
 

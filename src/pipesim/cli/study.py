@@ -28,6 +28,10 @@ __all__ = ["register", "main", "build_parser"]
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors raise :class:`ConfigError` (one line, exit 2)."""
 
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)   # --t-en is a typo, refused, not taken for --t-end
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # noqa: D401 - argparse API
         raise ConfigError(message)
 
