@@ -549,3 +549,33 @@ def test_an_abbreviated_flag_is_refused_not_taken_for_the_full_one(tmp_path, cap
     assert main(argv) == 2
     one_line_error(capsys, needle)
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- execute and run_sweep arguments -----------------------------------------------------------
+
+def _exec_calls(tmp_path):
+    from pipesim.runs import RunSpec, execute
+    from pipesim.sweeps import load_sweep, run_sweep
+
+    S = RunSpec(t_end=0.02)
+    spec_file = tmp_path / "s.toml"
+    spec_file.write_text('name = "s"\n[base]\nt_end = 0.01\n[[axes]]\nkey = "t_end"\nvalues = [0.01]\n')
+    sp = load_sweep(str(spec_file))
+    return [
+        (lambda: execute(S, max_steps="10"), "execute(max_steps=...) must be an integer, got '10' (str)"),
+        (lambda: execute(S, progress="yes"), "execute(progress=...) must be true or false, got 'yes' (str)"),
+        (lambda: execute(S, metadata=[1]), "execute(metadata=...) must be a table, got [1] (list)"),
+        (lambda: run_sweep("doa_matlab", tmp_path / "o"), "run_sweep(spec=...) must be a SweepSpec"),
+        (lambda: run_sweep(sp, 5), "run_sweep(out=...) must be the path of a folder, got 5 (int)"),
+        (lambda: run_sweep(sp, tmp_path / "o", resume="yes"), "run_sweep(resume=...) must be true or false"),
+        (lambda: run_sweep(sp, tmp_path / "o", keep_series="no"), "run_sweep(keep_series=...) must be true or false"),
+    ]
+
+
+@pytest.mark.parametrize("k", range(7))
+def test_execute_and_run_sweep_check_their_arguments(tmp_path, k):
+    call, needle = _exec_calls(tmp_path)[k]
+    with pytest.raises(ConfigError) as err:
+        call()
+    assert needle in str(err.value)
+    assert not (tmp_path / "o").exists()

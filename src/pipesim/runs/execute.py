@@ -174,8 +174,16 @@ def execute(spec: RunSpec, *, results: Mapping[str, Any] | None = None, metadata
     """
     from pipesim.simulate import simulate
 
+    from pipesim.checks import check_bool, check_int, check_mapping
+
     if not isinstance(spec, RunSpec):
         raise ConfigError(f"execute(spec=...) must be a RunSpec, got {type(spec).__name__}")
+    max_steps = check_int(max_steps, "execute(max_steps=...)", minimum=1)
+    progress = check_bool(progress, "execute(progress=...)")
+    if metadata is not None:
+        metadata = check_mapping(metadata, "execute(metadata=...)")
+    if results is not None:
+        results = check_mapping(results, "execute(results=...)")
     check_run_size(spec, max_steps)
     if wall_limit is not None and not (isinstance(wall_limit, (int, float)) and wall_limit >= 0):
         raise ConfigError(f"wall_limit must be a number of seconds >= 0, got {wall_limit!r}")

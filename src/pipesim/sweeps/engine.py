@@ -162,6 +162,15 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
     ``step budget`` or ``wall-time limit`` and the others go on, as does a member beyond the
     run-size limit (:data:`pipesim.runs.execute.MAX_STEPS`, cause ``error: ...``).
     """
+    from pipesim.checks import check_bool
+
+    if not isinstance(spec, SweepSpec):
+        raise ConfigError(f"run_sweep(spec=...) must be a SweepSpec (load_sweep({spec!r}) reads one), got "
+                          f"{spec!r} ({type(spec).__name__})")
+    if not isinstance(out, (str, os.PathLike)) or str(out) == "":
+        raise ConfigError(f"run_sweep(out=...) must be the path of a folder, got {out!r} ({type(out).__name__})")
+    for nm, v in (("resume", resume), ("keep_series", keep_series), ("progress", progress)):
+        check_bool(v, f"run_sweep({nm}=...)")
     out = Path(out)
     if step_budget is not None and (isinstance(step_budget, bool) or not isinstance(step_budget, numbers.Integral)
                                     or step_budget < 1):
