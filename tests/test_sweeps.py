@@ -216,6 +216,14 @@ def test_members_stop_on_the_step_budget_where_their_runs_alone_would(tmp_path):
     assert len(_finished(out, spec, 100)) == 8 and _finished(out, spec, None) == {} == _finished(out, spec, 200)
     with pytest.raises(ConfigError, match=r"run_sweep\(step_budget=...\) must be an integer >= 1 or None, got 0"):
         run_sweep(spec, tmp_path / "p", step_budget=0)
+    # the command line: the same budget from pipesim sweep --step-budget, a bad one refused in one line
+    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "c"), "--workers", "1", "--step-budget", "100",
+                 "--no-progress"]) == 0
+    assert [r["failure_cause"] for r in read_summary(tmp_path / "c" / "summary.csv")] == \
+        [r["failure_cause"] for r in rows]
+    for flag, value in (("--step-budget", "1.5"), ("--wall-limit", "-1")):
+        assert main(["sweep", str(spec_file), "--out", str(tmp_path / "d"), flag, value]) == 2
+        assert not (tmp_path / "d").exists()
 
 
 def test_members_stopped_by_the_wall_time_limit_are_listed_and_run_again_on_resume(tmp_path):

@@ -32,6 +32,13 @@ def register(sub) -> None:
     a("--quick", action="store_true", help="the spec's quick form (short horizon, coarse grid)")
     a("--progress", action=__import__("argparse").BooleanOptionalAction, default=None,
       help="progress bar (default: on a terminal)")
+    a("--step-budget", default=None, metavar="N",
+      help="work budget of each member's run: right-hand-side evaluations of the analytic plant, control "
+           "intervals on MuJoCo (default none); a member beyond it fails alone, cause 'step budget', at the "
+           "instant its run alone would stop; the same on every machine")
+    a("--wall-limit", default=None, metavar="SECONDS",
+      help="safety net: stop each member's run after this much wall time (default none); such a member is "
+           "listed as stopped and run again by --resume")
     p.set_defaults(func=_cmd_sweep)
     q = sub.add_parser("sweeps", help="list the shipped sweep specs")
     q.set_defaults(func=_cmd_sweeps)
@@ -53,12 +60,16 @@ def _cmd_sweep(args) -> int:
     from pipesim.sweeps import load_sweep, run_sweep
     from pipesim.sweeps.executors import check_scheduler
 
+    from pipesim.cli.study import _count, _seconds
+
     workers = None if args.workers is None else integer(args.workers, "--workers")
+    budget = None if args.step_budget is None else _count(args.step_budget, "--step-budget")
+    wall_limit = None if args.wall_limit is None else _seconds(args.wall_limit, "--wall-limit")
     check_scheduler(args.scheduler)
     spec = load_sweep(args.spec, quick=args.quick, scenario_run=scenario_run_keys)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     res = run_sweep(spec, args.out, workers=workers, scheduler=args.scheduler, resume=args.resume,
-                    keep_series=args.keep_series, progress=progress)
+                    keep_series=args.keep_series, progress=progress, step_budget=budget, wall_limit=wall_limit)
     outcomes = ", ".join(f"{k} {v}" for k, v in res.counts.items() if v)
     state = "complete" if res.complete else ("INTERRUPTED" if res.interrupted else "incomplete")
     print(f"{spec.name}: {res.done}/{res.total} runs finished ({res.computed} now, {res.failed} failed; {outcomes}); "
