@@ -579,3 +579,22 @@ def test_execute_and_run_sweep_check_their_arguments(tmp_path, k):
         call()
     assert needle in str(err.value)
     assert not (tmp_path / "o").exists()
+
+
+def test_robustness_refuses_the_summary_of_an_unfinished_sweep(tmp_path, capsys):
+    import json
+    import shutil
+
+    d = tmp_path / "mc"
+    d.mkdir()
+    shutil.copyfile(MC, d / "summary.csv")
+    (d / "manifest.json").write_text(json.dumps({"sweep": "montecarlo_adams", "source": "montecarlo_adams",
+                                                 "members": 1500, "finished": 22, "complete": False,
+                                                 "interrupted": True}))
+    for arg in (d, d / "summary.csv"):
+        assert main(["robustness", str(arg), "--out", str(tmp_path / "o")]) == 2
+        one_line_error(capsys, "holds an unfinished sweep (22 of 1500 members, interrupted)",
+                       "pipesim sweep montecarlo_adams --out", "--resume")
+    assert not (tmp_path / "o").exists()
+    (d / "manifest.json").write_text(json.dumps({"members": 1500, "finished": 1500, "complete": True}))
+    assert main(["robustness", str(d), "--out", str(tmp_path / "o")]) == 0

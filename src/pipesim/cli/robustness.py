@@ -69,6 +69,25 @@ def _sensitivity_name(path: Path) -> str | None:
     return name if name in SENSITIVITY_SWEEPS else None
 
 
+def _refuse_unfinished(path: Path) -> None:
+    """A sweep folder whose manifest says it is not complete (interrupted, killed) holds the summary
+    of its finished members only: refused, so no statistic is drawn from part of a sample."""
+    import json
+
+    man = (path if path.is_dir() else path.parent) / "manifest.json"
+    if not man.is_file():
+        return
+    try:
+        m = json.loads(man.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return
+    if isinstance(m, dict) and "members" in m and m.get("complete") is False:
+        how = "interrupted" if m.get("interrupted") else "not finished"
+        raise ConfigError(f"DIR {str(path)!r} holds an unfinished sweep ({m.get('finished', '?')} of {m['members']} "
+                          f"members, {how}); finish it first: pipesim sweep {m.get('source') or m.get('sweep', 'SPEC')} --out "
+                          f"{str(path if path.is_dir() else path.parent)} --resume")
+
+
 def _cmd(args) -> int:
     from pipesim.study.sensitivity import (SENSITIVITY_SWEEPS, draw_claim_sensitivity, draw_lqr_vs_smc, dependence,
                                            dependence_text)
@@ -86,9 +105,11 @@ def _cmd(args) -> int:
                                   f"sensitivity_NAME sweeps, got {d!r}")
             for s in subs:
                 src = s if s.is_dir() else path / f"{s.name}.csv"
+                _refuse_unfinished(src)
                 oat[s.name.removeprefix("sensitivity_")] = read_table(src)
             oat_home = oat_home or path
             continue
+        _refuse_unfinished(path)
         t = read_table(path)
         name = _title(path)
         if _random(path, t):
