@@ -598,3 +598,21 @@ def test_robustness_refuses_the_summary_of_an_unfinished_sweep(tmp_path, capsys)
     assert not (tmp_path / "o").exists()
     (d / "manifest.json").write_text(json.dumps({"members": 1500, "finished": 1500, "complete": True}))
     assert main(["robustness", str(d), "--out", str(tmp_path / "o")]) == 0
+
+
+def test_sweep_resume_recomputes_a_member_file_that_is_not_a_record(tmp_path, capsys):
+    import json
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "s"\n[base]\nt_end = 0.02\n[[axes]]\nkey = "offset.phi"\nvalues = [0, 0.1, 0.2]\n')
+    out = tmp_path / "o"
+    argv = ["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-progress"]
+    assert main(argv) == 0
+    files = sorted((out / "members").iterdir())
+    before = (out / "summary.csv").read_text()
+    files[0].write_text("[1, 2]\n")                       # valid JSON, not a record
+    files[1].write_text(json.dumps({"metrics": 5}))        # a record without its metrics
+    capsys.readouterr()
+    assert main(argv + ["--resume"]) == 0
+    assert "(2 now" in capsys.readouterr().out
+    assert (out / "summary.csv").read_text() == before

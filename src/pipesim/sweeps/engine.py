@@ -100,7 +100,9 @@ def _finished(out: Path, spec: SweepSpec, step_budget: int | None = None) -> dic
             rec = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue     # cannot happen with the rename, but a damaged file is simply recomputed
-        mt = rec.get("metrics", {})
+        if not isinstance(rec, dict) or not isinstance(rec.get("metrics"), dict) or p.is_symlink():
+            continue     # not a member record this engine wrote (edited, planted): recomputed too
+        mt = rec["metrics"]
         if (mt.get("status") in ("ok", "failed") and mt.get("failure_cause") != WALL_LIMIT_CAUSE
                 and rec.get("step_budget") == step_budget):
             done[p.stem] = rec
