@@ -392,3 +392,29 @@ def test_closed_loop_smc_with_regularized_friction_matches_analytic_plant():
     an = _closed_loop("analytic", T3)
     assert mj.ok
     assert mj.summary()["phi_err_rms"] < 3.0 * an.summary()["phi_err_rms"], (mj.summary(), an.summary())
+
+
+def test_whirl_seed_sets_when_an_unstable_whirl_fails_by_its_growth_rate():
+    """``whirl_seed`` starts every run with the stator exactly that far off the axis (no tilt), and
+    an unstable whirl then fails ``ln(seed ratio) / growth`` later for a smaller seed: Table 3,
+    vertical, 10 rad/s held at alpha 0.45 (growth 6.65 1/s) fails at 1.920 s from 1e-8 m and 1.212 s
+    from 1e-6 m, 0.708 s apart against ln(100) / 6.65 = 0.692 s. Tolerance 5 %: the growth is a
+    least-squares fit, and the start-up transient adds its own small seed."""
+    from pipesim.study.envelope import hold_run
+
+    p = load_params("table3")
+    times, growth = {}, []
+    for seed in (1e-8, 1e-6):
+        pl = MujocoPlant(p, pipe="vertical", whirl_seed=seed)
+        pl.reset(np.array([0.0, 10.0, 0.45, 0.0]))
+        a = pl.idx.stator_qpos
+        assert tuple(pl.data.qpos[a:a + 2]) == (seed, 0.0) and tuple(pl.data.qpos[a + 4:a + 6]) == (0.0, 0.0)
+        f = hold_run(pl, 10.0, 0.45, 3.0)["failure"]
+        assert f is not None and f.cause == "unstable"
+        times[seed] = f.time
+        growth.append(pl.whirl_growth)
+    assert np.ptp(growth) < 0.01 * np.mean(growth)          # the growth does not depend on the seed
+    assert times[1e-8] - times[1e-6] == pytest.approx(math.log(100.0) / np.mean(growth), rel=0.05)
+    with pytest.raises(ConfigError, match=r"whirl_seed=1e-06\) needs a pipe without transverse gravity"):
+        MujocoPlant(p, pipe="horizontal", whirl_seed=1e-6)
+    assert MujocoPlant(p, pipe="horizontal", gravity=False, whirl_seed=0.0).whirl_seed == 0.0

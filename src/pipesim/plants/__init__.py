@@ -72,7 +72,9 @@ PLANTS = Registry.of("plant", [
         Option("slip_abs", "positive", 0.005, "absolute slip speed threshold [m/s]"),
         Option("slip_rel", "positive", 0.10, "relative slip threshold"),
         Option("slip_time", "positive", 0.02, "time a slip must last to stop the run [s]"),
-        Option("settle_time", "positive", 0.03, "time after start before failures are checked [s]"),
+        Option("settle_time", "positive", 0.03, "duration of the leg settling at each reset [s]"),
+        Option("whirl_seed", "number", None, "the stator's offset from the axis [m] each run starts from (0: on it; "
+               "default: the settle's residue, 15-47 nm); vertical pipe or no gravity"),
         Option("contact", "object", None, "pipesim.multibody.mjcf.ContactSettings (Python only)"),
         Option("impratio", "positive", None, "MuJoCo's friction-to-normal impedance ratio (default 100; "
                "1e4 holds a robot still: creep < 0.04 mm/s at alpha <= 1.2)"),

@@ -170,6 +170,14 @@ class MujocoPlant(Plant):
         legs' preload compression ``F_N / k``.
     settle_time : float
         Duration of the leg settling in :meth:`reset` [s].
+    whirl_seed : float, optional
+        The stator's offset [m] from the pipe axis (along world x, no tilt) that :meth:`reset`
+        starts every run from, after the settle: the seed an unstable whirl grows from, which sets
+        when it reaches ``whirl_amplitude`` (about ``ln(whirl_amplitude / seed) / growth`` s). 0
+        puts the stator on the axis exactly. Default None: where the settle leaves it, the contact
+        solver's residue (Table 3, vertical: 15-47 nm and 0.2 urad of tilt at every alpha but the
+        model's home pose 0.3, where it is 1e-13 m). Only in a pipe without transverse gravity
+        (vertical, or gravity off): a sagging stator's offset is its sag.
     axle_friction_law : "dry" or "regularized"
         ``"dry"`` (default): Eq. 13 as MuJoCo's stiff dry friction (the rotor sticks; creep
         0.004 rad/s under half the friction torque). ``"regularized"``: the same
@@ -223,6 +231,7 @@ class MujocoPlant(Plant):
         slip_time: float = 0.02,
         whirl_amplitude: float | None = None,
         settle_time: float = 0.03,
+        whirl_seed: float | None = None,
         axle_friction_law: str = "dry",
         wall_tilt: bool = True,
         stop_on: Sequence[str] | str = (),
@@ -285,6 +294,7 @@ class MujocoPlant(Plant):
             0.04 * params.normal_force / params.spring_stiffness if whirl_amplitude is None else whirl_amplitude,
             "MujocoPlant(whirl_amplitude=...)", positive=True)
         self.settle_time = float(settle_time)
+        self.whirl_seed = None if whirl_seed is None else check_number(whirl_seed, "MujocoPlant(whirl_seed=...)")
         if axle_friction_law not in ("dry", "regularized"):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
         self.axle_friction_law = axle_friction_law
@@ -307,6 +317,11 @@ class MujocoPlant(Plant):
 
         self.model = build_model(params, pipe=pipe, gravity=gravity, timestep=timestep,
                                  contact=self.contact, actuator_limits=actuator_limits)
+        # a vertical pipe's gravity has cos(pi/2) g = 6e-16 m/s^2 across: no transverse load
+        if self.whirl_seed is not None and math.hypot(*self.model.opt.gravity[:2]) > 1e-12 * 9.81:
+            raise ConfigError(f"MujocoPlant(whirl_seed={self.whirl_seed!r}) needs a pipe without transverse gravity "
+                              f"(vertical, or gravity=False); got pipe {pipe.name!r} with gravity: the stator's offset "
+                              "there is its sag")
         self.data = mujoco.MjData(self.model)
         self.idx = ModelIndex.from_model(self.model)
         # the analytic companion (loads, Eq. 13) sees the uniform pipe of the rotor ring's starting radius;
@@ -543,6 +558,12 @@ class MujocoPlant(Plant):
         m.opt.gravity[:] = g
         if _settle_only:
             return
+        if self.whirl_seed is not None:   # on the axis (the symmetric equilibrium), then the seed
+            a = ix.stator_qpos
+            d.qpos[a:a + 2] = (self.whirl_seed, 0.0)
+            quat = d.qpos[a + 3:a + 7]
+            quat[1:3] = 0.0
+            quat /= np.linalg.norm(quat)
         pose()
         d.qvel[:] = rolling_qvel(m, ix, self.params, phid, alpha, alphad)
         d.time = float(t0)
@@ -1051,7 +1072,7 @@ class MujocoPlant(Plant):
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,
                                    "slip_rel": self.slip_rel, "slip_time": self.slip_time,
                                    "whirl_amplitude": self.whirl_amplitude},
-            "settle_time": self.settle_time, "axle_friction_law": self.axle_friction_law,
+            "settle_time": self.settle_time, "whirl_seed": self.whirl_seed, "axle_friction_law": self.axle_friction_law,
             "wall_tilt": self.wall_tilt, "stop_on": list(self.stop_on),
             "stuck": {"speed": self.stuck_speed, "time": self.stuck_time, "torque_limit": self.motor_limit},
             "loads": self.plugin.describe()["loads"],
