@@ -38,6 +38,9 @@ def test_a_run_that_failed_at_2_ms_gives_its_frames_and_says_so(tmp_path, capsys
     status = main(["video", str(out), "--width", "160", "--height", "128", "--no-progress"])
     stdout = capsys.readouterr().out
     assert status == 0 and (out / "video.mp4").stat().st_size > 0
+    mask = __import__("os").umask(0o022)
+    __import__("os").umask(mask)
+    assert (out / "video.mp4").stat().st_mode & 0o777 == 0o666 & ~mask     # as any output, not owner-only
     assert "the run itself failed at t = 0.002 s" in stdout and "every control interval is a frame" in stdout
 
 

@@ -352,6 +352,9 @@ def _film(plant, controller, reference, simulate_kwargs, out, *, fps, frame_fps,
         if writer is not None:
             w, writer = writer, None
             w.close()
+            mask = os.umask(0o022)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)   # as any output file, not mkstemp's owner-only 0600
             os.replace(tmp, out)       # complete: renamed into place (a symbolic link is replaced, not followed)
             tmp = None
     finally:
