@@ -616,3 +616,12 @@ def test_sweep_resume_recomputes_a_member_file_that_is_not_a_record(tmp_path, ca
     assert main(argv + ["--resume"]) == 0
     assert "(2 now" in capsys.readouterr().out
     assert (out / "summary.csv").read_text() == before
+
+
+@pytest.mark.parametrize("value, off", [("1", True), ("yes", True), ("0", False), ("false", False), ("", False),
+                                        (" Off ", False)])
+def test_pipesim_no_native_zero_means_native_on(monkeypatch, value, off):
+    from pipesim.multibody.native_walls import no_native_requested
+
+    monkeypatch.setenv("PIPESIM_NO_NATIVE", value)
+    assert no_native_requested() is off

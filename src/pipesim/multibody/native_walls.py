@@ -189,11 +189,17 @@ def _compile() -> ctypes.CDLL:
     return load_library(_build_description())
 
 
+def no_native_requested() -> bool:
+    """``PIPESIM_NO_NATIVE`` set to anything but empty, ``0``, ``false``, ``no`` or ``off`` (so that
+    ``PIPESIM_NO_NATIVE=0`` means what it says)."""
+    return os.environ.get("PIPESIM_NO_NATIVE", "").strip().lower() not in ("", "0", "false", "no", "off")
+
+
 def install() -> bool:
     """Compile (once) and install the callback as ``mjcb_control``; True if it is in place."""
     if not _STATE["tried"]:
         _STATE["tried"] = True
-        if os.environ.get("PIPESIM_NO_NATIVE"):
+        if no_native_requested():
             _STATE["error"] = "PIPESIM_NO_NATIVE is set"
         else:
             try:
