@@ -10,6 +10,7 @@ check the direction of each criterion, not its rounding.
 from __future__ import annotations
 
 import dataclasses
+import math
 import numpy as np
 import pytest
 
@@ -435,3 +436,15 @@ def test_no_claim_cell_writes_a_percentage_in_powers_of_ten():
     r = row("model_vs_adams", CASES["model_vs_adams"][0]())
     assert re.search(r"relative RMS from MuJoCo: phi [\d.]+ %, alpha [\d.]+ %, z [\d.]+ %", " ".join(r.values)), r.values
     assert re.search(r"deviate from MuJoCo by [\d.]+ % and [\d.]+ %", r.why), r.why
+
+
+def test_obstacle_bypass_why_names_deposits_and_goal_times_in_words():
+    """The bypass verdict's text lists the deposits hit and the goal times as words ("hit deposit
+    0", "not reached"), never a Python list or "nan s"."""
+    hit = row("obstacle_bypass", study(dict(zip(BYPASS, (
+        _bypass(-0.014, planned=-0.014, overlaps=[("rotor_0", 0), ("rotor_1", 2)]), _bypass(0.008),
+        _bypass(0.0075, t_goal=math.nan))))))
+    assert "hit deposits 0, 2" in hit.why and "2.8 s (SMC), not reached (FL)" in hit.why
+    assert "[" not in hit.why and "nan" not in hit.why
+    miss = row("obstacle_bypass", study(dict(zip(BYPASS, (_bypass(0.01), _bypass(0.008), _bypass(0.0075))))))
+    assert "hit no deposit" in miss.why

@@ -858,12 +858,16 @@ def _crit_bypass(groups, s):
     where = ("with the deposits as collision geometry in the MuJoCo plant" if bf["deposits_in_plant"] else
              "measured as overlaps of the recorded wheel paths with the deposits' footprints (the plant ran without "
              "the deposits: it does not represent them)")
+    hit_text = (f"hit deposit{'s' if len(hits) > 1 else ''} {', '.join(str(h) for h in hits)}" if hits
+                else "hit no deposit")
+    reached = [f"{b['time_to_goal']:.3g} s" if math.isfinite(b["time_to_goal"]) else "not reached"
+               for b in (bs, bl)]
     return hit and all(keeps) and goal, (
-        f"the fixed pitch's rotor wheels hit deposits {hits} ({bf['contacts']} contact(s) recorded, smallest clearance "
+        f"the fixed pitch's rotor wheels {hit_text} ({bf['contacts']} contact(s) recorded, smallest clearance "
         f"{1e3 * bf['recorded_clearance_rotor']:.3g} mm); along the planned pitch the recorded rotor paths keep "
         f"{1e3 * bs['recorded_clearance_rotor']:.3g} mm (SMC) and {1e3 * bl['recorded_clearance_rotor']:.3g} mm (FL) "
-        f"against {1e3 * bs['planned_clearance_rotor']:.3g} mm planned, and reach the goal in "
-        f"{bs['time_to_goal']:.3g} s and {bl['time_to_goal']:.3g} s; the fixed-pitch robot {fate}; "
+        f"against {1e3 * bs['planned_clearance_rotor']:.3g} mm planned; the goal: {reached[0]} (SMC), "
+        f"{reached[1]} (FL); the fixed-pitch robot {fate}; "
         f"criterion: the fixed pitch hits one or more deposits, both planned runs keep half the planned clearance "
         f"and reach the goal; {where}.")
 
