@@ -630,14 +630,14 @@ def test_pipesim_no_native_zero_means_native_on(monkeypatch, value, off):
 @pytest.mark.parametrize("run, needle", [
     ('plant = "mujoco"\nmodel = "paper"\n', "key 'model' does not apply to plant 'mujoco'"),
     ('flow_speed = 3.0\n', "key 'flow_speed' does not apply to drag 'none'"),
-    ('controller = "none"\ninputs = "x.csv"\ncontroller_model = "paper"\n', "key 'controller_model' does not apply"),
+    ('controller = "none"\ninputs = "X"\ncontroller_model = "paper"\n', "key 'controller_model' does not apply"),
 ])
 def test_scenario_run_key_that_does_not_apply_is_refused_like_the_flag(tmp_path, run, needle):
     from pipesim.study.scenarios import load_scenario
 
     (tmp_path / "x.csv").write_text("t,T_m,T_s\n0,0,0\n1,0,0\n")
     f = tmp_path / "s.toml"
-    f.write_text(f'name = "s"\n[[runs]]\nid = "a"\nt_end = 0.05\n{run}')
+    f.write_text(f'name = "s"\n[[runs]]\nid = "a"\nt_end = 0.05\n{run}'.replace('"X"', f'"{tmp_path / "x.csv"}"'))
     with pytest.raises(ConfigError) as err:
         load_scenario(f)
     assert needle in str(err.value) and "run 'a'" in str(err.value)
@@ -650,3 +650,17 @@ def test_scenario_defaults_may_hold_keys_some_runs_do_not_use(tmp_path):
     f.write_text('name = "s"\n[defaults]\nflow_speed = 4.0\nmodel = "corrected"\nt_end = 0.05\n'
                  '[[runs]]\nid = "a"\nplant = "mujoco"\n[[runs]]\nid = "b"\ndrag = "eq60"\n')
     assert [r.plant for r in load_scenario(f).runs] == ["mujoco", "analytic"]
+
+
+@pytest.mark.parametrize("base, axis, needle", [
+    ("", 'key = "flow_speed"\nvalues = [1, 2]\n', "member 0 (flow_speed = 1): key 'flow_speed' does not apply to drag 'none'"),
+    ('plant = "mujoco"\n', 'key = "model"\nvalues = ["paper", "corrected"]\n',
+     "key 'model' does not apply to plant 'mujoco'"),
+    ("", 'key = "variant"\nvalues = [{ name = "a", drag = "eq60", flow_speed = 2 }, { name = "b", flow_speed = 3 }]\n',
+     "member 1 (variant = 'b'): key 'flow_speed' does not apply to drag 'none'"),
+])
+def test_sweep_axis_over_a_key_the_member_ignores_is_refused(tmp_path, capsys, base, axis, needle):
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'name = "s"\n[base]\nt_end = 0.05\n{base}[[axes]]\n{axis}')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--no-progress"]) == 2
+    one_line_error(capsys, needle)

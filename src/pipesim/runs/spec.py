@@ -366,6 +366,23 @@ class RunSpec:
         """Control intervals in the horizon, ``t_end / control_dt`` (a float: it may be huge)."""
         return self.t_end / self.control_dt
 
+    def refuse_keys_that_do_not_apply(self, keys, where: str) -> None:
+        """Refuse (:class:`ConfigError`) any of ``keys`` given for this run that means nothing for it,
+        as ``pipesim run`` refuses the flag: ``model`` off the analytic plant, ``flow_speed`` without
+        a drag that takes it, ``controller_model`` or ``compensate`` without a controller. For keys the
+        user set for this run alone (a scenario run's own table, a sweep's axes), not defaults."""
+        from pipesim.loads import DRAGS
+
+        names = [e.name for e in DRAGS]
+        takes_flow = self.drag not in names or DRAGS.get(self.drag).option("flow_speed") is not None
+        for key, applies, why in (
+                ("model", self.plant == "analytic", f"plant {self.plant!r} (the analytic plant's equations)"),
+                ("flow_speed", takes_flow, f"drag {self.drag!r}"),
+                ("controller_model", self.controller != "none", "controller 'none'"),
+                ("compensate", self.controller != "none", "controller 'none'")):
+            if key in keys and not applies:
+                raise ConfigError(f"{where}: key {key!r} does not apply to {why}")
+
     def short(self) -> str:
         """Short description: controller[internal model] on plant[/equations]."""
         if self.controller == "none":

@@ -54,24 +54,6 @@ _OUTPUT_KEYS = ("figures", "video_run")
 _VALIDATION_KEYS = ("id", "step", "base", "t_end", "quick")
 
 
-def _refuse_irrelevant(scen: str, rid: str, own: Mapping[str, Any], merged: Mapping[str, Any]) -> None:
-    """A key of a run's own table that means nothing for that run is refused, as ``pipesim run``
-    refuses the flag (``model`` on the MuJoCo plant, ``flow_speed`` without a drag that takes it,
-    ``controller_model`` or ``compensate`` without a model-based controller). Keys from
-    ``[defaults]`` are not: they serve runs of every kind."""
-    from pipesim.loads import DRAGS
-
-    drag = merged.get("drag", "none")
-    entry = DRAGS.get(drag) if isinstance(drag, str) and drag in [e.name for e in DRAGS] else None
-    for key, applies, why in (
-            ("model", merged.get("plant") == "analytic", f"plant {merged.get('plant')!r} (the analytic plant's equations)"),
-            ("flow_speed", entry is None or entry.option("flow_speed") is not None, f"drag {drag!r}"),
-            ("controller_model", merged.get("controller") != "none", "controller 'none'"),
-            ("compensate", merged.get("controller") != "none", "controller 'none'")):
-        if key in own and not applies:
-            raise ConfigError(f"scenario {scen!r}, run {rid!r}: key {key!r} does not apply to {why}")
-
-
 def _where(scen: str, run: str | None, key: str) -> str:
     return f"scenario {scen!r}" + (f", run {run!r}" if run else "") + f": key {key!r}"
 
@@ -232,9 +214,11 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
                                   "contradict each other: a replay of another run's inputs has no controller "
                                   "(leave 'controller' out, or set it to 'none')")
             merged["controller"] = "none"
-        _refuse_irrelevant(name, rid, {**vals, **(rq if quick else {})}, merged)
         seen.add(rid)
-        runs.append(RunSpec.from_mapping(merged, where=f"scenario {name!r}, run {rid!r}"))
+        run = RunSpec.from_mapping(merged, where=f"scenario {name!r}, run {rid!r}")
+        # a key of the run's own table that means nothing for it ([defaults] serve runs of every kind)
+        run.refuse_keys_that_do_not_apply({**vals, **(rq if quick else {})}, f"scenario {name!r}, run {rid!r}")
+        runs.append(run)
     vrun = outputs.get("video_run", runs[0].id)
     if not isinstance(vrun, str) or vrun not in seen:
         raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id, got {vrun!r}")

@@ -397,6 +397,10 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
                               f"limit |alpha| < {alpha_limit:.4f} rad")
         _check_horizon(run, where, horizons)
         _check_pipe_fits(run, where, fits)
+        varied = {a.key for a in axes}            # an axis over a key the member ignores varies nothing
+        if variants and "variant" in inputs:
+            varied |= set(variants[inputs["variant"]])
+        run.refuse_keys_that_do_not_apply(varied, where)
         out.append(Member(index=idx, inputs=inputs, run=run))
     return tuple(out)
 
