@@ -664,3 +664,16 @@ def test_sweep_axis_over_a_key_the_member_ignores_is_refused(tmp_path, capsys, b
     spec.write_text(f'name = "s"\n[base]\nt_end = 0.05\n{base}[[axes]]\n{axis}')
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--no-progress"]) == 2
     one_line_error(capsys, needle)
+
+
+@pytest.mark.parametrize("kind, text, needle", [
+    ("scenario", 'name = "s"\n[[runs]]\nid = "a"\nfoo = 1\n', "scenario 's', run 'a': key 'foo' is unknown"),
+    ("sweep", 'name = "s"\n[base]\nt_end = 0.05\n[[axes]]\nkey = "offset.phi"\nstart = 0\nstop = 1\nnum = 0\n',
+     "key 'num' must be an integer >= 1, got 0"),
+])
+def test_scenario_and_sweep_file_errors_name_the_file_as_well_as_the_key(tmp_path, capsys, kind, text, needle):
+    f = tmp_path / "mine.toml"
+    f.write_text(text)
+    argv = ["run", "--scenario", str(f), "--t-end", "0.01"] if kind == "scenario" else ["sweep", str(f)]
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    one_line_error(capsys, needle, f"(in {f})")

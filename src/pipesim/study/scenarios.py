@@ -146,7 +146,12 @@ def load_scenario(name_or_file: str | Path, *, quick: bool = False) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"cannot parse scenario {source}: {exc}") from None
-    return scenario_from_mapping(data, source=source, quick=quick)
+    try:
+        return scenario_from_mapping(data, source=source, quick=quick)
+    except ConfigError as exc:
+        if source.startswith("built-in") or source in str(exc):
+            raise
+        raise type(exc)(f"{exc} (in {source})") from None       # the file as well as the key
 
 
 def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", quick: bool = False) -> Scenario:

@@ -525,5 +525,10 @@ def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"sweep spec {source}: not valid TOML ({exc})") from None
-    return sweep_from_mapping(data, source=source, text=text, quick=quick, scenario_run=scenario_run,
-                              max_num=max_num)
+    try:
+        return sweep_from_mapping(data, source=source, text=text, quick=quick, scenario_run=scenario_run,
+                                  max_num=max_num)
+    except ConfigError as exc:
+        if source.startswith("built-in") or source in str(exc):
+            raise
+        raise type(exc)(f"{exc} (in {source})") from None       # the file as well as the key
