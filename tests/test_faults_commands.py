@@ -677,3 +677,15 @@ def test_scenario_and_sweep_file_errors_name_the_file_as_well_as_the_key(tmp_pat
     argv = ["run", "--scenario", str(f), "--t-end", "0.01"] if kind == "scenario" else ["sweep", str(f)]
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     one_line_error(capsys, needle, f"(in {f})")
+
+
+@pytest.mark.parametrize("option, needle", [
+    ("stop_on=5", "MujocoPlant(stop_on=...) must list event kinds among"),
+    ("lost_wall_fraction=2", "MujocoPlant(lost_wall_fraction=...) must be <= 1"),
+    ("settle_time=1e9", "MujocoPlant(settle_time=...) must be <= 1"),
+])
+def test_mujoco_plant_options_out_of_their_sense_are_one_line(tmp_path, capsys, option, needle):
+    out = tmp_path / "r"
+    assert main(["run", "--plant", "mujoco", "--t-end", "0.01", "--plant-option", option, "--out", str(out)]) == 2
+    one_line_error(capsys, needle)
+    assert not out.exists()

@@ -283,7 +283,8 @@ class MujocoPlant(Plant):
             self.contact = dataclasses.replace(
                 self.contact, impratio=check_number(impratio, "MujocoPlant(impratio=...)", positive=True))
         self.check_failures = bool(check_failures)
-        self.lost_wall_fraction = float(lost_wall_fraction)
+        self.lost_wall_fraction = check_number(lost_wall_fraction, "MujocoPlant(lost_wall_fraction=...)",
+                                               positive=True, high=1.0)   # of F_N: above 1 every wheel is "lost"
         self.slip_abs = float(slip_abs)
         self.slip_rel = float(slip_rel)
         self.slip_time = float(slip_time)
@@ -293,7 +294,8 @@ class MujocoPlant(Plant):
         self.whirl_amplitude = check_number(
             0.04 * params.normal_force / params.spring_stiffness if whirl_amplitude is None else whirl_amplitude,
             "MujocoPlant(whirl_amplitude=...)", positive=True)
-        self.settle_time = float(settle_time)
+        # simulated at every reset: more than a second of settling is a mistyped value, not a setting
+        self.settle_time = check_number(settle_time, "MujocoPlant(settle_time=...)", positive=True, high=1.0)
         self.whirl_seed = None if whirl_seed is None else check_number(whirl_seed, "MujocoPlant(whirl_seed=...)")
         if axle_friction_law not in ("dry", "regularized"):
             raise ConfigError(f"axle_friction_law must be 'dry' or 'regularized', got {axle_friction_law!r}")
@@ -301,6 +303,9 @@ class MujocoPlant(Plant):
         self.wall_tilt = check_bool(wall_tilt, "MujocoPlant(wall_tilt=...)")
 
 
+        if not isinstance(stop_on, (str, list, tuple)) or not all(isinstance(k, str) for k in stop_on):
+            raise ConfigError(f"MujocoPlant(stop_on=...) must list event kinds among {', '.join(ONLINE_KINDS)}, "
+                              f"got {stop_on!r} ({type(stop_on).__name__})")
         stop_on = [k.strip() for k in stop_on.split(",") if k.strip()] if isinstance(stop_on, str) else list(stop_on)
         for kind in stop_on:
             if kind not in ONLINE_KINDS:
