@@ -689,3 +689,8 @@ def test_mujoco_plant_options_out_of_their_sense_are_one_line(tmp_path, capsys, 
     assert main(["run", "--plant", "mujoco", "--t-end", "0.01", "--plant-option", option, "--out", str(out)]) == 2
     one_line_error(capsys, needle)
     assert not out.exists()
+
+
+def test_analytic_plant_substeps_beyond_the_limit_is_one_line(tmp_path, capsys):
+    assert main(["run", "--t-end", "0.01", "--plant-option", "substeps=1000000000", "--out", str(tmp_path / "r")]) == 2
+    one_line_error(capsys, "substeps must be at most 100000 RK4 steps per control interval")

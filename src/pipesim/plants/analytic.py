@@ -78,6 +78,8 @@ from pipesim.plants.base import ChannelRecorder, Plant
 __all__ = ["AnalyticPlant", "INTEGRATORS", "DEFAULT_MAX_RK4_STEP"]
 
 INTEGRATORS = ("rk4", "LSODA", "Radau", "BDF", "RK45", "DOP853")
+#: Most RK4 steps per control interval a user may ask for (substeps=1e9 would run for days).
+MAX_SUBSTEPS = 100_000
 DEFAULT_MAX_RK4_STEP = 2.5e-4
 
 
@@ -120,6 +122,9 @@ class AnalyticPlant(Plant):
             integrator = "rk4" if model.name == "corrected" else "LSODA"
         if integrator not in INTEGRATORS:
             raise ConfigError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
+        if substeps is not None and isinstance(substeps, int) and substeps > MAX_SUBSTEPS:
+            raise ConfigError(f"substeps must be at most {MAX_SUBSTEPS} RK4 steps per control interval (finer is "
+                              f"round-off, and hours of CPU), got {substeps!r}")
         if substeps is None:
             substeps = max(1, math.ceil(control_dt / DEFAULT_MAX_RK4_STEP - 1e-9))
             # the contact patches' scrub law is a linear creep of rate Gamma T_sc / (omega_s m_alpha)
