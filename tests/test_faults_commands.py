@@ -694,3 +694,9 @@ def test_mujoco_plant_options_out_of_their_sense_are_one_line(tmp_path, capsys, 
 def test_analytic_plant_substeps_beyond_the_limit_is_one_line(tmp_path, capsys):
     assert main(["run", "--t-end", "0.01", "--plant-option", "substeps=1000000000", "--out", str(tmp_path / "r")]) == 2
     one_line_error(capsys, "substeps must be at most 100000 RK4 steps per control interval")
+
+
+def test_mujoco_timestep_of_more_than_1e5_steps_per_interval_is_one_line(tmp_path, capsys):
+    assert main(["run", "--plant", "mujoco", "--t-end", "0.01", "--plant-option", "timestep=1e-9",
+                 "--out", str(tmp_path / "r")]) == 2
+    one_line_error(capsys, "gives 1000000 physics steps per control interval of 0.001 s, more than 100000")

@@ -253,6 +253,9 @@ class MujocoPlant(Plant):
                 f"control_dt = {control_dt} s is not a whole number of physics steps of "
                 f"timestep = {timestep} s (ratio {ratio:.6g})"
             )
+        if nstep > 100_000:     # as the analytic plant's substeps: a mistyped timestep, not a setting
+            raise ConfigError(f"MujocoPlant(timestep=...) gives {nstep} physics steps per control interval of "
+                              f"{control_dt:g} s, more than 100000; got timestep = {timestep:g} s")
         for key, val, allowed in (("wall_update", wall_update, _WALL_UPDATES),
                                   ("load_update", load_update, _LOAD_UPDATES)):
             if val not in allowed:
