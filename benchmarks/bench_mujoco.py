@@ -28,7 +28,8 @@ configuration over its replay's; the real-time factor is simulated time over tha
 ``--opcodes`` instead counts the Python bytecodes each closed loop executes per control
 interval, by function (a deterministic count: the same on every machine, unlike the times).
 ``--breakdown`` also times the SMC run with each piece of its per-interval Python stubbed
-(controller, failure checks, axle friction, loads, channel recording) and prints what each costs. For context, bare ``mj_step`` on the robot
+(controller, failure checks, axle friction, loads, channel recording) and prints what each costs,
+and once with the plant's four pieces stubbed together (the most that moving them into C could win). For context, bare ``mj_step`` on the robot
 spinning at ``alpha = 0`` (the former reference) is printed first. OpenBLAS is held to one
 thread: the loop's numpy calls are on vectors of at most 24 entries, and a BLAS thread pool woken
 by the LQR design spins for a while and, on a shared 2-core machine, takes the CPU from the timed
@@ -42,6 +43,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import time  # noqa: E402
 
 import mujoco  # noqa: E402
@@ -272,6 +274,10 @@ def bytecodes_per_interval(setup, t_short: float = 0.5, t_long: float = 1.5) -> 
     return {k: v for k, v in sorted(per.items(), key=lambda kv: -kv[1]) if abs(v) >= 0.5}
 
 
+#: the pieces of the plant's own per-interval Python (not the controller's, not the runner's)
+_PLANT_PIECES = ("failure checks", "axle friction", "loads", "channel recording")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="interleaved rounds, best of N (default 5)")
@@ -323,6 +329,10 @@ def main() -> None:
             for piece in _Stubbed.PIECES:
                 with _Stubbed(piece, setups["smc"], inputs):
                     keep(("smc", piece), run_config("smc", setups["smc"], clock)[0])
+            with contextlib.ExitStack() as stack:   # the plant's own pieces all free at once
+                for piece in _PLANT_PIECES:
+                    stack.enter_context(_Stubbed(piece, setups["smc"], inputs))
+                keep(("smc", "plant pieces"), run_config("smc", setups["smc"], clock)[0])
         for name, setup in setups.items():
             seconds, final = replay(setup[0], recs[name], clock)
             keep((name, "replay"), seconds)
@@ -369,8 +379,16 @@ def main() -> None:
         for piece, us in parts.items():
             print(f"  {piece:18s} {us:5.2f} us")
         print(f"  {'fixed costs':18s} {fixed:5.2f} us (reset with its 30 ms leg settle, checks, result assembly)")
-        print(f"  {'the rest':18s} {total - fixed - sum(parts.values()):5.2f} us (runner loop and its recording, "
+        rest = total - fixed - sum(parts.values())
+        print(f"  {'the rest':18s} {rest:5.2f} us (runner loop and its recording, "
               "reading the state, the plant's step around mj_step)")
+        if min(rest, *parts.values()) < 0:
+            print("  (a negative figure: the pieces' costs are not additive, each one stubbed also frees cache for "
+                  "the others, and each is a difference of two short runs; read them as rough sizes)")
+        free = best[("smc", "plant pieces")]
+        print(f"with {', '.join(_PLANT_PIECES)} all stubbed at once (what moving them out of Python, into C, could "
+              f"win at most): ratio {best[('smc', 'replay')] / free:.2f}, {(free - best[('smc', 'replay')]) / n_int * 1e6:.1f} "
+              "us per interval beyond the replay")
 
 
 if __name__ == "__main__":
