@@ -109,6 +109,7 @@ def grid(cells, t_end=3.5):
                         ok = oc in ("attracted", "not attracted")
                         rows.append({"variant": v, "t_end": repr(t), "offset.phi": repr(p), "offset.alpha": repr(a),
                                      "status": "ok" if ok else "failed", "outcome": oc,
+                                     "failure_cause": "" if ok else oc,
                                      "phi_err_final": repr(ep), "alpha_err_final": repr(ea),
                                      "phi_err_max": repr(abs(p)), "alpha_err_max": repr(abs(a)),
                                      "phi_overshoot": repr(ov), "alpha_overshoot": repr(ov)})
@@ -446,5 +447,20 @@ def test_obstacle_bypass_why_names_deposits_and_goal_times_in_words():
         _bypass(0.0075, t_goal=math.nan))))))
     assert "hit deposits 0, 2" in hit.why and "2.8 s (SMC), not reached (FL)" in hit.why
     assert "[" not in hit.why and "nan" not in hit.why
+    cells = " ".join(hit.values)
+    assert "rotor overlaps deposits 0, 2" in cells and "rotor overlaps no deposit" in cells, cells
+    assert "[" not in cells, cells
     miss = row("obstacle_bypass", study(dict(zip(BYPASS, (_bypass(0.01), _bypass(0.008), _bypass(0.0075))))))
     assert "hit no deposit" in miss.why
+
+
+def test_a_failed_cell_names_its_cause_once():
+    """A DoA cell that failed (outcome 'slip', cause 'slip') reads 'not settled (slip)', not
+    'not settled (slip: slip)'."""
+    def cells(v, p, a):
+        if v.endswith("mujoco"):
+            return "slip", p, a, 0.0
+        return "attracted", 0.0, 0.0, 0.0
+    r = row("overdamped", study(sweeps=grid(cells)))
+    text = " ".join(r.values)
+    assert "not settled (slip)" in text and "slip: slip" not in text, text

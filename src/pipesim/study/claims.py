@@ -614,7 +614,8 @@ def _overshoot_part(sw: Sweep, variant: str) -> str:
             continue
         off = _num(r[f"offset.{ax}"])
         if r["outcome"] != "attracted":
-            why = r["outcome"] + (f": {r['failure_cause']}" if r.get("failure_cause") else "")
+            cause = r.get("failure_cause")
+            why = r["outcome"] + (f": {cause}" if cause and cause != r["outcome"] else "")
             parts.append(f"{ax} from {off:g} rad: not settled ({why})")
         else:
             parts.append(f"{ax} overshoot {_f(_num(r[f'{ax}_overshoot']), 'rad')} from {off:g} rad")
@@ -835,13 +836,21 @@ def _bp(r) -> dict:
     return dict(r.manifest.get("bypass", {}))
 
 
+def _deposits_words(ids) -> str:
+    """``[0, 2]`` -> ``"deposits 0, 2"``, ``[0]`` -> ``"deposit 0"``, ``[]`` -> ``"no deposit"``."""
+    ids = sorted(ids)
+    return f"deposit{'s' if len(ids) > 1 else ''} {', '.join(str(i) for i in ids)}" if ids else "no deposit"
+
+
 def _bypass_text(r) -> str:
     b = _bp(r)
-    hit = sorted({o["deposit"] for o in b["overlaps"] if o["wheel"].startswith("rotor")})
+    hit = {o["deposit"] for o in b["overlaps"] if o["wheel"].startswith("rotor")}
     where = "deposits in the plant" if b["deposits_in_plant"] else "plant without deposits: geometric overlaps"
-    contacts = f", {b['contacts']} contact events (peak {_f(b['peak_contact_force'], 'N')})" if b["contacts"] else ""
+    n = b["contacts"]
+    contacts = (f", {n} contact event{'s' if n > 1 else ''} (peak {_f(b['peak_contact_force'], 'N')})"
+                if n else "")
     return (f"recorded rotor clearance {_f(1e3 * b['recorded_clearance_rotor'], 'mm')} (reference "
-            f"{_f(1e3 * b['planned_clearance_rotor'], 'mm')}), rotor overlaps with deposits {hit or 'none'}{contacts}, "
+            f"{_f(1e3 * b['planned_clearance_rotor'], 'mm')}), rotor overlaps {_deposits_words(hit)}{contacts}, "
             f"time to goal {_f(b['time_to_goal'], 's')}, energy {_f(b['energy'], 'J')} ({where})")
 
 
@@ -858,8 +867,7 @@ def _crit_bypass(groups, s):
     where = ("with the deposits as collision geometry in the MuJoCo plant" if bf["deposits_in_plant"] else
              "measured as overlaps of the recorded wheel paths with the deposits' footprints (the plant ran without "
              "the deposits: it does not represent them)")
-    hit_text = (f"hit deposit{'s' if len(hits) > 1 else ''} {', '.join(str(h) for h in hits)}" if hits
-                else "hit no deposit")
+    hit_text = f"hit {_deposits_words(hits)}"
     reached = [f"{b['time_to_goal']:.3g} s" if math.isfinite(b["time_to_goal"]) else "not reached"
                for b in (bs, bl)]
     return hit and all(keeps) and goal, (
