@@ -310,13 +310,21 @@ def test_scenario_contradictions_and_duplicate_ids_refused_at_load(tmp_path, tai
     assert needle in str(err.value) and "\n" not in str(err.value)
 
 
-def test_scenario_replay_under_a_default_controller_still_loads(tmp_path):
+@pytest.mark.parametrize("text, field, expected", [
+    # a replay under a default controller still loads (the replay's controller is 'none')
+    ('[defaults]\ncontroller = "smc"\nt_end = 0.05\n[[runs]]\nid = "a"\n[[runs]]\nid = "b"\ninputs_from = "a"\n',
+     "controller", ["smc", "none"]),
+    # defaults may hold keys some runs do not use (model off the analytic plant, flow_speed without a drag)
+    ('[defaults]\nflow_speed = 4.0\nmodel = "corrected"\nt_end = 0.05\n'
+     '[[runs]]\nid = "a"\nplant = "mujoco"\n[[runs]]\nid = "b"\ndrag = "eq60"\n',
+     "plant", ["mujoco", "analytic"]),
+], ids=["replay-under-default-controller", "defaults-with-keys-some-runs-do-not-use"])
+def test_scenario_defaults_that_some_runs_do_not_use_still_load(tmp_path, text, field, expected):
     from pipesim.study.scenarios import load_scenario
 
     f = tmp_path / "s.toml"
-    f.write_text('name = "s"\n[defaults]\ncontroller = "smc"\nt_end = 0.05\n[[runs]]\nid = "a"\n'
-                 '[[runs]]\nid = "b"\ninputs_from = "a"\n')
-    assert [r.controller for r in load_scenario(f).runs] == ["smc", "none"]
+    f.write_text('name = "s"\n' + text)
+    assert [getattr(r, field) for r in load_scenario(f).runs] == expected
 
 
 @pytest.mark.parametrize("call, needle", [
@@ -641,15 +649,6 @@ def test_scenario_run_key_that_does_not_apply_is_refused_like_the_flag(tmp_path,
     with pytest.raises(ConfigError) as err:
         load_scenario(f)
     assert needle in str(err.value) and "run 'a'" in str(err.value)
-
-
-def test_scenario_defaults_may_hold_keys_some_runs_do_not_use(tmp_path):
-    from pipesim.study.scenarios import load_scenario
-
-    f = tmp_path / "s.toml"
-    f.write_text('name = "s"\n[defaults]\nflow_speed = 4.0\nmodel = "corrected"\nt_end = 0.05\n'
-                 '[[runs]]\nid = "a"\nplant = "mujoco"\n[[runs]]\nid = "b"\ndrag = "eq60"\n')
-    assert [r.plant for r in load_scenario(f).runs] == ["mujoco", "analytic"]
 
 
 @pytest.mark.parametrize("base, axis, needle", [

@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 from typing import Any, Callable, Iterable
 
 from pipesim.errors import ConfigError
 
-__all__ = ["checked", "finite_positive", "number", "integer", "floats", "key_values", "params_from_args"]
+__all__ = ["Parser", "checked", "finite_positive", "number", "integer", "floats", "key_values", "params_from_args"]
+
+
+class Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line and raise :class:`ConfigError` (exit 2)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)   # --t-en is a typo, refused, not taken for --t-end
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise ConfigError(message)
 
 
 def checked(text: str, name: str, convert: Callable[[str], Any], expected: str,

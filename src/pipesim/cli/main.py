@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pipesim.cli.args import floats, integer, key_values, number
+from pipesim.cli.args import Parser, floats, integer, key_values, number
 from pipesim.errors import ConfigError, OutputError, PipesimError
 
 #: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
@@ -31,17 +31,6 @@ EXIT_NOT_SAVED = 4
 EXIT_INTERRUPTED = 130
 
 __all__ = ["main", "build_parser", "spec_from_args"]
-
-
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line and raise :class:`ConfigError` (exit 2)."""
-
-    def __init__(self, *args, **kwargs):
-        kwargs.setdefault("allow_abbrev", False)   # --t-en is a typo, refused, not taken for --t-end
-        super().__init__(*args, **kwargs)
-
-    def error(self, message):  # noqa: D401 - argparse API
-        raise ConfigError(message)
 
 
 
@@ -152,8 +141,8 @@ def add_spec_arguments(a) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    parser = Parser(prog="pipesim", description="Plants and controllers of a steerable screw-drive in-pipe robot.")
+    sub = parser.add_subparsers(dest="command", parser_class=Parser)
     run = sub.add_parser("run", help="run one closed loop and save results.csv, results.mat, manifest.json",
                          description="One closed-loop run. Every flag typed replaces the default (or, with "
                                      "--scenario, the scenario's value), even when equal to it.",

@@ -19,21 +19,10 @@ import math
 import sys
 from typing import Sequence
 
-from pipesim.cli.args import checked, finite_positive, integer
+from pipesim.cli.args import Parser, checked, finite_positive, integer
 from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["register", "main", "build_parser"]
-
-
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors raise :class:`ConfigError` (one line, exit 2)."""
-
-    def __init__(self, *args, **kwargs):
-        kwargs.setdefault("allow_abbrev", False)   # --t-en is a typo, refused, not taken for --t-end
-        super().__init__(*args, **kwargs)
-
-    def error(self, message):  # noqa: D401 - argparse API
-        raise ConfigError(message)
 
 
 def _positive_int(text: str, name: str) -> int:
@@ -232,8 +221,8 @@ def register(subparsers) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Parser with only the study commands (for ``python -m pipesim.cli.study``)."""
-    parser = _Parser(prog="pipesim", description="Study commands of pipesim: scenarios, reproduce, video.")
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    parser = Parser(prog="pipesim", description="Study commands of pipesim: scenarios, reproduce, video.")
+    sub = parser.add_subparsers(dest="command", parser_class=Parser)
     register(sub)
     return parser
 
