@@ -198,7 +198,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
 
         bar = tqdm(total=len(spec.members), initial=sum(1 for m in spec.members if m.key in done), unit="run",
                    desc=spec.name, dynamic_ncols=True, smoothing=0.1)
-        bar.set_postfix(failed=failed)
+        bar.set_postfix(failed=failed, refresh=False)
     by_key = {}
     for m in spec.members:
         by_key.setdefault(m.key, []).append(m)
@@ -220,9 +220,9 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, workers: int | None = 
                                           durable=False)
                         done[key] = rec
                         failed += rec["metrics"]["status"] != "ok"
-                        if bar is not None:
+                        if bar is not None:   # postfix first, unrefreshed: one line per member in a log file
+                            bar.set_postfix(failed=failed, refresh=False)
                             bar.update(len(by_key[key]))
-                            bar.set_postfix(failed=failed)
     except KeyboardInterrupt:
         interrupted = True
     finally:
