@@ -83,3 +83,15 @@ def test_bad_video_options_exit_2(tmp_path, capsys, argv, match):
     args += argv + ["--t-end", "0.1", "--no-progress"]
     assert main(args) == 2
     assert re.search(match, capsys.readouterr().err)
+
+
+def test_the_caption_strip_fits_a_long_label_in_the_frame():
+    """The overlay's font shrinks until the widest line fits: a long run label is not cut at the
+    frame's right edge (at 640 px the bypass runs' labels were)."""
+    from pipesim.study.video import _strip
+
+    label = "SMC along the planned pitch, 5 deposits: SMC[corrected] on mujoco, table3"
+    for width in (320, 480, 640):
+        img = _strip(width, 96, [label, "t =  2.000 s   z = +0.2809 m   phi =   5.330 rad   alpha =  0.585 rad"])
+        lit = np.nonzero(img.max(axis=(0, 2)) > 100)[0]
+        assert lit.size and lit[-1] < width - 2, (width, lit[-1])

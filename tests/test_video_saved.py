@@ -51,3 +51,18 @@ def test_an_analytic_run_is_refused_in_one_line(tmp_path, capsys):
     assert main(["video", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "needs a run on the MuJoCo plant" in err
+
+
+def test_a_bypass_step_part_is_filmed_in_its_pipe_with_deposits(tmp_path):
+    """A validation step's part (obstacle bypass, past wall deposits) records the plant it ran on
+    (``plant_run``): its folder is filmed like a run's, the replay retracing it exactly."""
+    from pipesim.study.bypass import obstacle_bypass
+    from pipesim.study.scenarios import load_scenario
+
+    parts = obstacle_bypass(load_scenario("obstacle_bypass", quick=True).run("setting"), 0.05)
+    res = parts["planned_fl"]
+    assert len(res.manifest["plant_run"]["pipe"]["deposits"]) == 5
+    assert res.manifest["plant_run"]["controller"] == "fl"
+    res.save(tmp_path / "planned_fl")
+    info, how = render_saved(tmp_path / "planned_fl", None, fps=60, width=160, height=128, progress=False)
+    assert info.frames >= 4 and "largest difference from the recorded states 0" in how, how

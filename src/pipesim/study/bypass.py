@@ -79,20 +79,23 @@ def bypass_references(params, pipe, *, stator: str = "refuse"):
 
 
 def _plant(base, params, pipe, loads):
-    """The base run's plant in ``pipe``, or in ``pipe`` without its deposits if the plant refuses them."""
+    """``(plant, deposits_in_plant, why_not, plant_spec)``: the base run's plant in ``pipe``, or in
+    ``pipe`` without its deposits if the plant refuses them; ``plant_spec`` is the base run's
+    description with the pipe the plant got (what ``pipesim video RUN_DIR`` rebuilds the plant from)."""
     from pipesim.plants import make_plant
 
     kw = dict(pipe=pipe, loads=loads, control_dt=base.control_dt, gravity=base.gravity, **dict(base.plant_options))
     if base.plant == "analytic":
         kw["model"] = base.model
     try:
-        return make_plant(base.plant, params, **kw), True, ""
+        return make_plant(base.plant, params, **kw), True, "", dataclasses.replace(base, pipe=pipe)
     except ConfigError as exc:
         if "deposit" not in str(exc):
             raise
         bare = dataclasses.replace(pipe, deposits=())
         kw["pipe"] = bare
-        return make_plant(base.plant, params, **kw), False, " ".join(str(exc).split())
+        return (make_plant(base.plant, params, **kw), False, " ".join(str(exc).split()),
+                dataclasses.replace(base, pipe=bare))
 
 
 def outcomes(result, params, pipe, reference, *, deposits_in_plant: bool) -> dict:
@@ -176,9 +179,13 @@ def _run_parts(step: str, base, t_end: float, *, wall_limit, step_budget, metada
     for part in PARTS:
         ref = fixed if part == "fixed_smc" else planned
         ctrl = make_controller("fl" if part.endswith("_fl") else "smc", model=cmodel, loads=loads)
-        plant, in_plant, why = _plant(base, params, pipe, loads)
+        plant, in_plant, why, plant_spec = _plant(base, params, pipe, loads)
+        label = (f"{'FL' if part.endswith('_fl') else 'SMC'} along the {'fixed' if part == 'fixed_smc' else 'planned'}"
+                 f" pitch, {len(plant_spec.pipe.deposits)} deposits")
+        plant_spec = dataclasses.replace(plant_spec, id=part, label=label,
+                                         controller="fl" if part.endswith("_fl") else "smc")
         meta = dict(metadata or {}, part=part, pipe_with_deposits=pipe.as_dict(),
-                    deposits_not_in_plant=why)
+                    deposits_not_in_plant=why, plant_run=plant_spec.as_dict())
         horizon = math.floor(min(t_end, ref.t1) / base.control_dt + 1e-9) * base.control_dt   # whole intervals
         res = simulate(plant, ctrl, ref, t_end=horizon, wall_limit=wall_limit, step_budget=step_budget,
                        alpha_margin=base.alpha_margin, metadata=meta)

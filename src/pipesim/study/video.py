@@ -137,10 +137,15 @@ def _strip(width: int, height: int, lines: list[str]) -> np.ndarray:
     img = Image.new("RGB", (width, height), (20, 20, 28))
     draw = ImageDraw.Draw(img)
     size = max(7, int(min(height / (len(lines) + 0.6), width / 30.0)))
-    try:
-        font = ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1
-        font = ImageFont.load_default()
+    while True:   # the largest size at which the widest line fits (a long run label would be cut)
+        try:
+            font = ImageFont.load_default(size=size)
+        except TypeError:  # Pillow < 10.1: one bitmap size
+            font = ImageFont.load_default()
+            break
+        if size <= 7 or max(draw.textlength(ln, font=font) for ln in lines) <= width - 8:
+            break
+        size -= 1
     y = 2
     for ln in lines:
         draw.text((4, y), ln, fill=(235, 235, 235), font=font)
@@ -390,7 +395,8 @@ def render_saved(run_dir: str | Path, out: str | Path | None, *, fps: float = 30
 
     The run folder holds the recorded inputs and states but not MuJoCo's full configuration (legs,
     wheels, stator pose), so the plant is rebuilt from the manifest's resolved description
-    (``run``: parameters, pipe, loads, control interval, plant options) and the recorded inputs
+    (``run``: parameters, pipe, loads, control interval, plant options; for a validation step's
+    part, such as an obstacle-bypass run, ``plant_run``: the same for the plant it ran on) and the recorded inputs
     are replayed from the recorded initial state under the same zero-order hold: the controller is
     not needed (nor its file), and MuJoCo being deterministic, the replay retraces the run. The
     second value returned says how it went (how far the replayed states are from the recorded
@@ -407,10 +413,13 @@ def render_saved(run_dir: str | Path, out: str | Path | None, *, fps: float = 30
     check_video_size(fps, width, height)
     res = load_result(run_dir)
     man = res.manifest
-    if "run" not in man:
+    # 'run': a run's own description; 'plant_run': a validation step's part (its controller and
+    # reference are the step's own; the description gives the plant it ran on)
+    key = "run" if "run" in man else "plant_run" if "plant_run" in man else None
+    if key is None:
         raise ConfigError(f"{run_dir}: the manifest has no 'run' description (saved by an older pipesim or by hand); "
                           "film it with pipesim video --scenario, or run it again")
-    spec = RunSpec.from_mapping(man["run"], where=f"{run_dir}/manifest.json: run")
+    spec = RunSpec.from_mapping(man[key], where=f"{run_dir}/manifest.json: {key}")
     if spec.plant != "mujoco":
         raise ConfigError(f"a video needs a run on the MuJoCo plant; {run_dir} ran on plant {spec.plant!r}")
     n = len(res.t)
