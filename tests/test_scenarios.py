@@ -185,3 +185,19 @@ def test_two_scenarios_of_one_name_are_refused_by_reproduce(tmp_path):
     with pytest.raises(ConfigError, match=r"have the same name 'mine'; their outputs would be merged"):
         reproduce(tmp_path / "out", scenarios=[str(a), str(b)], progress=False)
     assert not any((tmp_path / "out").iterdir())  # refused before any run
+
+
+def test_video_run_may_name_a_validation_result_and_nothing_else(tmp_path):
+    """outputs.video_run: a run id or a validation step's result id; anything else is refused with
+    the ids it may be."""
+    head = ('name = "v"\n[defaults]\nplant = "mujoco"\nt_end = 0.05\n[[runs]]\nid = "a"\n'
+            '[[validation]]\nid = "cmp"\nstep = "steered_comparison"\nbase = "a"\nt_end = 0.05\n')
+    ok = tmp_path / "ok.toml"
+    ok.write_text(head + '[outputs]\nvideo_run = "cmp_mujoco"\n')
+    sc = load_scenario(ok)
+    assert sc.video_run == "cmp_mujoco" and sc.validation_of("cmp_mujoco").id == "cmp"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(head + '[outputs]\nvideo_run = "b"\n')
+    with pytest.raises(ConfigError, match=r"'outputs.video_run' must be a run id or a validation step's result id "
+                                          r"\(a, cmp_mujoco, cmp_paper, cmp_corrected\), got 'b'"):
+        load_scenario(bad)

@@ -66,3 +66,35 @@ def test_a_bypass_step_part_is_filmed_in_its_pipe_with_deposits(tmp_path):
     res.save(tmp_path / "planned_fl")
     info, how = render_saved(tmp_path / "planned_fl", None, fps=60, width=160, height=128, progress=False)
     assert info.frames >= 4 and "largest difference from the recorded states 0" in how, how
+
+
+def test_a_scenario_whose_video_run_is_a_step_result_films_that_result():
+    """obstacle_bypass films the planned pitch past the deposits (outputs.video_run =
+    'bypass_planned_smc'), with the step's own result: its reference and errors."""
+    from pipesim.study.video import render_scenario
+
+    info = render_scenario("obstacle_bypass", None, quick=True, t_end=0.05, fps=60, width=160, height=128,
+                           progress=False)
+    assert info.frames >= 4
+    assert info.result.manifest["part"] == "planned_smc"
+    assert len(info.result.manifest["plant_run"]["pipe"]["deposits"]) == 5
+    assert np.isfinite(info.result.summary()["phi_err_rms"])
+
+
+def test_an_unknown_video_run_lists_the_runs_and_the_step_results():
+    from pipesim.errors import ConfigError
+    from pipesim.study.video import render_scenario
+
+    with pytest.raises(ConfigError, match=r"no run 'nope'; runs: setting; validation results: bypass_fixed_smc"):
+        render_scenario("obstacle_bypass", None, run="nope", quick=True, progress=False)
+
+
+def test_reproduce_films_a_step_result_from_its_saved_folder(tmp_path):
+    from pipesim.study.reproduce import reproduce
+
+    out = reproduce(tmp_path / "r", quick=True, videos=True, progress=False, scenarios=["obstacle_bypass"],
+                    video_options={"fps": 30, "width": 160, "height": 128})
+    path = tmp_path / "r" / "videos" / "obstacle_bypass.mp4"
+    assert out["videos"]["obstacle_bypass"] == str(path) and path.stat().st_size > 1000
+    rec = next(r for r in out["records"] if r.run_id.startswith("video:"))
+    assert rec.status == "ok" and rec.run_id == "video:bypass_planned_smc", rec.__dict__

@@ -207,7 +207,8 @@ def register(subparsers) -> None:
                         "its manifest")
     p.add_argument("--scenario", default=None, help="scenario NAME or FILE (instead of RUN_DIR): the run is simulated")
     p.add_argument("--out", default=None, help="output FILE.mp4 (default RUN_DIR/video.mp4; required with --scenario)")
-    p.add_argument("--run", default=None, help="run index or id (default the scenario's video run)")
+    p.add_argument("--run", default=None, help="run index or id, or a validation step's result id such as "
+                   "bypass_planned_smc (default the scenario's video run)")
     p.add_argument("--fps", default="30", help="frames per second of simulated time (default 30)")
     p.add_argument("--width", default="640", help="frame width [px], even (default 640)")
     p.add_argument("--height", default="480", help="frame height [px], even (default 480)")

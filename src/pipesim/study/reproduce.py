@@ -429,20 +429,27 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
 
     vids: dict[str, str] = {}
     if videos:
-        from pipesim.study.video import render_run
+        from pipesim.study.video import render_run, render_saved
 
         for name, sc in loaded.items():
-            spec = sc.run(sc.video_run)
+            vspec = sc.validation_of(sc.video_run)
+            # a validation step's result is filmed from its saved folder (its plant: manifest 'plant_run')
+            spec = sc.run(vspec.base if vspec is not None else sc.video_run)
             if spec.plant != "mujoco":
                 vids[name] = f"skipped: run {spec.id!r} is not on the MuJoCo plant"
                 continue
             path = out / "videos" / f"{name}.mp4"
             try:
-                render_run(spec, path, progress=progress, **(video_options or {}))
+                if vspec is None:
+                    render_run(spec, path, progress=progress, **(video_options or {}))
+                else:
+                    opts = {k: v for k, v in (video_options or {}).items() if k != "t_end"}
+                    render_saved(out / name / "validation" / sc.video_run, path, progress=progress, **opts)
                 vids[name] = str(path)
             except PipesimError as exc:
                 vids[name] = f"failed: {' '.join(str(exc).split())}"
-            records.append(RunRecord(name, f"video:{spec.id}", "video", "ok" if vids[name] == str(path) else "error",
+            records.append(RunRecord(name, f"video:{sc.video_run}", "video",
+                                     "ok" if vids[name] == str(path) else "error",
                                      None, 0.0, "" if vids[name] == str(path) else vids[name], str(path)))
 
     study = Study(results=results, scenarios=loaded, sweeps=sweeps, quick=quick)

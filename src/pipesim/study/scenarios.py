@@ -105,6 +105,10 @@ class Scenario:
                 return r
         raise ConfigError(f"scenario {self.name!r} has no run {run_id!r}; runs: {', '.join(r.id for r in self.runs)}")
 
+    def validation_of(self, result_id: str) -> "ValidationSpec | None":
+        """The validation step whose results include ``result_id`` (``<step id>_<part>``), or None."""
+        return next((v for v in self.validation if result_id in v.result_ids), None)
+
     @property
     def ids(self) -> tuple[str, ...]:
         return tuple(r.id for r in self.runs)
@@ -224,11 +228,13 @@ def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", q
         # a key of the run's own table that means nothing for it ([defaults] serve runs of every kind)
         run.refuse_keys_that_do_not_apply({**vals, **(rq if quick else {})}, f"scenario {name!r}, run {rid!r}")
         runs.append(run)
-    vrun = outputs.get("video_run", runs[0].id)
-    if not isinstance(vrun, str) or vrun not in seen:
-        raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id, got {vrun!r}")
     sweeps = _parse_sweeps(name, data.get("sweeps", []), source, quick)
     validation = _parse_validation(name, data.get("validation", []), {r.id: r for r in runs}, quick)
+    vrun = outputs.get("video_run", runs[0].id)
+    filmable = [*seen, *(rid for v in validation for rid in v.result_ids)]
+    if not isinstance(vrun, str) or vrun not in filmable:
+        raise ConfigError(f"scenario {name!r}: key 'outputs.video_run' must be a run id or a validation step's "
+                          f"result id ({', '.join(filmable)}), got {vrun!r}")
     return Scenario(name=name, title=data.get("title", name), description=data.get("description", ""),
                     paper_figures=tuple(figs), runs=tuple(runs), figures=tuple(ofigs), video_run=vrun,
                     quick=quick, source=source, sweeps=sweeps, validation=validation)

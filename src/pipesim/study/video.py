@@ -470,11 +470,35 @@ def render_scenario(name_or_file: str, out: str | Path | None, *, run: int | str
 
     sc = load_scenario(name_or_file, quick=quick)
     if run is None:
-        spec = sc.run(sc.video_run)
+        run = sc.video_run
     elif isinstance(run, int):
         if not 0 <= run < len(sc.runs):
             raise ConfigError(f"--run must be an index 0..{len(sc.runs) - 1} of scenario {sc.name!r}, got {run}")
-        spec = sc.runs[run]
-    else:
-        spec = sc.run(run)
-    return render_run(spec, out, **options)
+        run = sc.runs[run].id
+    vspec = sc.validation_of(run)
+    if vspec is None:
+        if run not in {r.id for r in sc.runs}:
+            steps = [rid for v in sc.validation for rid in v.result_ids]
+            raise ConfigError(f"scenario {sc.name!r} has no run {run!r}; runs: {', '.join(r.id for r in sc.runs)}"
+                              + (f"; validation results: {', '.join(steps)}" if steps else ""))
+        return render_run(sc.run(run), out, **options)
+    return _render_step_result(sc, vspec, run, out, **options)
+
+
+def _render_step_result(sc, vspec, result_id: str, out, *, t_end: float | None = None, **options) -> VideoInfo:
+    """Run validation step ``vspec`` of scenario ``sc`` (``t_end``: its horizon instead of the
+    step's) and film its result ``result_id`` as a saved run (:func:`render_saved`)."""
+    import dataclasses
+    import tempfile
+
+    from pipesim.study.steps import run_step
+
+    check_packages()
+    check_video_size(options.get("fps", 30.0), options.get("width", 640), options.get("height", 480))
+    if t_end is not None:
+        vspec = dataclasses.replace(vspec, t_end=float(t_end))
+    res = run_step(vspec, sc)[result_id]
+    with tempfile.TemporaryDirectory(prefix="pipesim-video-") as tmp:
+        res.save(Path(tmp) / result_id)
+        info, _how = render_saved(Path(tmp) / result_id, out, **options)
+    return dataclasses.replace(info, result=res)     # the step's own result (its reference, its errors)
