@@ -72,3 +72,45 @@ def test_no_relative_imports():
     rel = [f"{p.relative_to(ROOT)}:{n.lineno}" for p in ROOT.rglob("*.py")
            for n in ast.walk(ast.parse(p.read_text(encoding="utf-8"))) if isinstance(n, ast.ImportFrom) and n.level]
     assert not rel, f"relative imports (the package uses absolute ones): {rel}"
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _layout_rows() -> dict[str, str]:
+    """The README's Layout block as ``{path: its row's text, continuation lines included}``."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    block = text.split("\n## Layout\n", 1)[1].split("```", 2)[1]
+    rows: dict[str, str] = {}
+    key = None
+    for line in block.splitlines()[1:]:
+        if line and not line[0].isspace():
+            key, _, rest = line.partition(" ")
+            rows[key] = rest
+        elif key is not None:
+            rows[key] += " " + line.strip()
+    return rows
+
+
+def test_readme_layout_names_every_module_and_nothing_missing():
+    """Every module file of src/pipesim is in the README's layout: a top-level module as its own row,
+    a subpackage's module by name in its package's row; every row names a path that exists."""
+    import re
+
+    rows = _layout_rows()
+    src = REPO / "src" / "pipesim"
+    absent = []
+    for path in sorted(src.rglob("*.py")):
+        rel = path.relative_to(src)
+        if rel.name in ("__init__.py", "__main__.py") and len(rel.parts) <= 2:
+            continue
+        if len(rel.parts) == 1:
+            if f"src/pipesim/{rel.name}" not in rows:
+                absent.append(f"src/pipesim/{rel} (no row)")
+            continue
+        row = rows.get(f"src/pipesim/{rel.parts[0]}/")
+        if row is None or not re.search(rf"\b{re.escape(path.stem)}\b", row):
+            absent.append(f"src/pipesim/{rel} (not named in the row of src/pipesim/{rel.parts[0]}/)")
+    assert not absent, "modules missing from the README's Layout section:\n" + "\n".join(absent)
+    gone = [k for k in rows if not (REPO / k).exists()]
+    assert not gone, f"README's Layout lists paths that do not exist: {gone}"
