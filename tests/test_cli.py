@@ -300,6 +300,23 @@ def test_registries_drive_the_choices_and_help(capsys):
     assert all(a.default is None for a in run._actions if a.option_strings and a.dest not in ("help", "force", "quick"))
 
 
+def test_help_lists_every_shipped_parameter_set_and_views_own_plant_default():
+    # --params of every command names each shipped set (table3_actuated was missing), and pipesim view's
+    # --plant says mujoco, its default (it had inherited run's "default analytic")
+    from pipesim.cli.main import build_parser
+    from pipesim.params import builtin_param_sets
+
+    sub = build_parser()._subparsers._group_actions[0].choices
+    shipped = builtin_param_sets()
+    assert "table3_actuated" in shipped
+    for cmd in ("run", "view", "plan", "stability", "linearize"):
+        helps = {a.option_strings[0]: a.help for a in sub[cmd]._actions if a.option_strings}
+        assert helps["--params"].startswith(" | ".join(shipped) + " | FILE.toml"), (cmd, helps["--params"])
+        if cmd in ("run", "view"):
+            plant = helps["--plant"]
+            assert plant.endswith("(default analytic)") if cmd == "run" else plant.startswith("mujoco (default;")
+
+
 def test_generic_option_flags_reach_every_registry_option(tmp_path, capsys):
     status, _, stderr = _run(capsys, "--controller", "fl", "--controller-option", "kp=300", "--controller-option",
                              "kd=30,35", "--drag", "eq60", "--drag-option", "half=true", "--disturbance", "sin",

@@ -8,7 +8,8 @@ from typing import Any, Callable, Iterable
 
 from pipesim.errors import ConfigError
 
-__all__ = ["Parser", "checked", "finite_positive", "number", "integer", "floats", "key_values", "params_from_args"]
+__all__ = ["Parser", "checked", "finite_positive", "number", "integer", "floats", "key_values", "params_help",
+           "params_from_args"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -69,6 +70,13 @@ def key_values(items: Iterable[str], flag: str = "--set") -> dict[str, str]:
             raise ConfigError(f"{flag} expects KEY=VALUE, got {item!r}")
         out[k.strip()] = v.strip()
     return out
+
+
+def params_help(default: str) -> str:
+    """Help of a ``--params`` flag: every shipped parameter set (``table1 | table3 | ...``), a file, the default."""
+    from pipesim.params import builtin_param_sets
+
+    return f"{' | '.join(builtin_param_sets())} | FILE.toml (default {default})"
 
 
 def params_from_args(params: str, overrides: Iterable[str] | None):

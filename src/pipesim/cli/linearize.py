@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipesim.cli.args import floats, key_values, number, params_from_args
+from pipesim.cli.args import floats, key_values, number, params_from_args, params_help
 from pipesim.errors import ConfigError
 
 __all__ = ["register", "OUT_FILES"]
@@ -41,7 +41,7 @@ def register(sub) -> None:
     p = sub.add_parser("linearize", help="A, B of the plant about steady screw motion, full and reduced to the "
                                          "four states; --lqr: LQR designed on it, closed loop on MuJoCo")
     a = p.add_argument
-    a("--params", default="table3", help="table1 | table3 | FILE.toml (default table3)")
+    a("--params", default="table3", help=params_help("table3"))
     a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
     a("--pipe", default="vertical", help="vertical | horizontal | inclination in rad (default vertical)")
     a("--no-gravity", dest="gravity", action="store_false", help="gravity off (default on, as in runs)")

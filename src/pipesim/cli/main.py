@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pipesim.cli.args import Parser, floats, integer, key_values, number
+from pipesim.cli.args import Parser, floats, integer, key_values, number, params_help
 from pipesim.errors import ConfigError, OutputError, PipesimError
 
 #: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
@@ -50,7 +50,7 @@ def _run_flags():
 
     same = lambda text: text  # noqa: E731 - checked by RunSpec against the registries
     return [
-        ("--params", "params", same, "table1 | table3 | FILE.toml (default table1)"),
+        ("--params", "params", same, params_help(D["params"])),
         ("--plant", "plant", same, f"{PLANTS.choices_help()} (default {D['plant']})"),
         ("--model", "model", same, f"equations of the analytic plant: {MODELS.choices_help()} (default {D['model']})"),
         ("--controller", "controller", same, f"{CONTROLLERS.choices_help()} | FILE.py:Class | module:Class (your "

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from pipesim.errors import ConfigError
-from pipesim.cli.args import number, params_from_args
+from pipesim.cli.args import number, params_from_args, params_help
 
 __all__ = ["register"]
 
@@ -39,7 +39,7 @@ def register(sub) -> None:
 
     p = sub.add_parser("plan", help="plan a pitch reference around the pipe's deposits; write it as a reference CSV")
     a = p.add_argument
-    a("--params", default="table3", help="table1 | table3 | FILE.toml (default table3)")
+    a("--params", default="table3", help=params_help("table3"))
     a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
     a("--pipe", required=True, help="FILE.toml with a [pipe] table (its deposits), or vertical | horizontal | RAD")
     a("--from", dest="z_from", required=True, metavar="Z0", help="start: the stator origin's axial position [m]")

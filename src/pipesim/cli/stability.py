@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from pipesim.errors import ConfigError, PipesimError
-from pipesim.cli.args import number, params_from_args
+from pipesim.cli.args import number, params_from_args, params_help
 
 __all__ = ["register", "parse_sweep", "MAX_SWEEP_SPEEDS"]
 
@@ -53,7 +53,7 @@ def register(sub) -> None:
     """Add ``stability`` to an argparse subparsers object."""
     p = sub.add_parser("stability", help="growth rates of steady screw motion (MuJoCo linearisation or rolling model)")
     a = p.add_argument
-    a("--params", default="table3", help="table1 | table3 | FILE.toml (default table3)")
+    a("--params", default="table3", help=params_help("table3"))
     a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
     a("--pipe", default="horizontal", help="vertical | horizontal | inclination in rad (default horizontal)")
     a("--gravity", action="store_true",

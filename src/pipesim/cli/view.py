@@ -107,6 +107,12 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("view", help="MuJoCo's interactive viewer on a run being simulated (needs a display)",
                               description="Simulate one run (the flags of pipesim run; plant mujoco) with MuJoCo's "
                                           "viewer open: space pauses it, --speed 0.1 is ten times slower than real time.")
-    add_spec_arguments(p.add_argument)
+
+    def add(flag, *args, **kwargs):
+        if flag == "--plant":   # run's default is analytic; view shows the MuJoCo plant only
+            kwargs["help"] = "mujoco (default; a --scenario run's plant must be mujoco too)"
+        return p.add_argument(flag, *args, **kwargs)
+
+    add_spec_arguments(add)
     p.add_argument("--speed", default="1", help="simulated seconds per wall second (default 1; 0.1: slow motion)")
     p.set_defaults(func=_cmd_view)
