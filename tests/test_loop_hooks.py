@@ -47,8 +47,8 @@ def test_wall_limit_stops_the_run_and_keeps_its_rows():
 
 
 def test_wall_limit_acts_inside_the_integrator_stages_of_continuous_feedback():
-    # continuous hold: the controller runs at each of the 16 RK4 stages of an interval (4 substeps);
-    # at 20 ms a call the first interval alone takes 0.32 s, so a limit of 0.05 s must stop the run
+    # continuous hold: the controller runs at each RK4 stage of an interval (at least 16: 4 stages
+    # of 4 or more substeps); at 20 ms a call the first interval alone takes 0.32 s or more, so a limit of 0.05 s must stop the run
     # inside it (one row kept, failure time within the first interval), not after it
     plant, ctrl, ref = _setup()
     slow = _Slow(ctrl, 0.02)

@@ -255,15 +255,15 @@ def test_a_studys_sweep_members_run_under_its_step_budget(tmp_path):
     sc = tmp_path / "mine.toml"
     sc.write_text('name = "mine"\n[defaults]\nparams = "table1"\nt_end = 0.05\n[[runs]]\nid = "a"\n'
                   'controller = "smc"\n[[sweeps]]\nid = "g"\nspec = "grid.toml"\n')
-    info = reproduce(tmp_path / "o", progress=False, scenarios=[str(sc)], workers=1, step_budget=200)
+    info = reproduce(tmp_path / "o", progress=False, scenarios=[str(sc)], workers=1, step_budget=400)
     run = next(r for r in info["records"] if r.run_id == "a")
-    assert run.status == "failed: step budget"                      # the single run: 16 evaluations per ms
+    assert run.status == "failed: step budget"                      # the single run: 28 evaluations per ms (7 RK4 substeps)
     rows = read_summary(tmp_path / "o" / "mine" / "sweeps" / "g" / "summary.csv")
-    alone = execute(RunSpec(params="table1", controller="smc", t_end=0.05), step_budget=100)
+    alone = execute(RunSpec(params="table1", controller="smc", t_end=0.05), step_budget=200)
     assert [(r["status"], r["failure_cause"]) for r in rows] == [("ok", ""), ("failed", "step budget")]
     assert float(rows[1]["t_reached"]) == pytest.approx(float(alone.t[-1])) and alone.failure_cause == "step budget"
     man = json.loads((tmp_path / "o" / "mine" / "sweeps" / "g" / "manifest.json").read_text())
-    assert man["step_budget"] == 100
+    assert man["step_budget"] == 200
 
 def test_a_study_without_the_papers_scenarios_reports_the_claims_its_runs_judge():
     """obstacle_bypass alone: its claims row (judged on its own runs) and no other; a study whose

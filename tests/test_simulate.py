@@ -36,8 +36,9 @@ def _reference_solution(model, loads, x0, u, t_end):
 @pytest.mark.parametrize("table", ["table1", "table3"])
 def test_rk4_plant_matches_a_tight_reference_solution(table):
     # Corrected model, vertical pipe, drag and d(t), constant input over 0.5 s (500 intervals):
-    # fixed-step RK4 with 4 substeps against DOP853 at rtol 1e-12. Bound 1e-7 (rad, rad/s, m):
-    # measured 1.1e-10 (Table 1), 9.3e-9 (Table 3); 1e-7 still catches a wrong stage (errors ~1e-3).
+    # fixed-step RK4 with the default substeps (7 on Table 1, 6 on Table 3) against DOP853 at rtol
+    # 1e-12. Bound 1e-7 (rad, rad/s, m): measured 1.1e-10 (Table 1), 9.3e-9 (Table 3) at 4 substeps;
+    # 1e-7 still catches a wrong stage (errors ~1e-3).
     p = load_params(table)
     m = make_model("corrected", p)
     loads = [make_drag("eq60", p), make_disturbance("sin")]
@@ -237,3 +238,26 @@ def test_plant_reports_divergence_as_a_failure():
         for _ in range(100):
             plant.step(np.zeros(2))
     assert info.value.time is not None and "non-finite" in info.value.cause
+
+
+def test_default_substeps_resolve_a_stiffer_axle_friction():
+    """The default RK4 substeps keep h lambda <= 2 for the axle friction's creep near phi' = 0:
+    with omega_f = 1e-3 rad/s (rate 1.07e5 1/s on Table 3) 54 substeps, and SMC on the ADAMS
+    study tracks as on a finely resolved plant. Tolerance 2 %: 54 and 128 substeps agree to 1e-4
+    relative; the former fixed 4 substeps (h lambda 27) gave 1.4e-4 rad RMS against 9.3e-3 over 4 s."""
+    import dataclasses
+
+    from pipesim.dynamics.corrected import CorrectedModel
+    from pipesim.runs.execute import build_loads, build_params, build_run
+    from pipesim.study.scenarios import load_scenario
+
+    spec = dataclasses.replace(load_scenario("adams_study").run("smc_corrected"), plant="analytic", t_end=1.0)
+    built, p = build_run(spec), build_params(spec)
+    model = CorrectedModel(p, pipe=spec.pipe, gravity=spec.gravity, friction_velocity=1e-3)
+    assert model.friction_rate == pytest.approx(1.068e5, rel=1e-3)
+    rms = {}
+    for n in (None, 128):
+        plant = AnalyticPlant(model, loads=build_loads(spec, p), control_dt=spec.control_dt, substeps=n)
+        rms[plant.substeps] = simulate(plant, built.controller, built.reference, t_end=spec.t_end).summary()["phi_err_rms"]
+    assert sorted(rms) == [54, 128]
+    assert rms[54] == pytest.approx(rms[128], rel=0.02) and rms[128] > 5e-3, rms

@@ -186,7 +186,8 @@ def test_resume_runs_again_the_members_whose_gains_file_changed(tmp_path):
 def test_members_stop_on_the_step_budget_where_their_runs_alone_would(tmp_path):
     # batched (rk4) and single (RK45) members, short (within the budget) and long (beyond it): a
     # member beyond the budget fails alone with cause 'step budget' at the instant execute() stops
-    # it; the others reach their horizon
+    # it; the others reach their horizon. Budget 150 right-hand-side evaluations: Table 1's rk4 at
+    # 7 substeps uses 140 over 0.005 s and 308 over 0.02 s; RK45 52 and 172
     from pipesim.runs import execute
     from pipesim.sweeps.engine import _finished
     from pipesim.sweeps.tasks import make_tasks, run_task
@@ -197,11 +198,11 @@ def test_members_stop_on_the_step_budget_where_their_runs_alone_would(tmp_path):
                                 '[[axes]]\nkey = "t_end"\nvalues = [0.005, 0.02]\n'
                                 '[[axes]]\nkey = "offset.phi"\nvalues = [0.0, 0.1]\n')
     spec = load_sweep(spec_file)
-    tasks = make_tasks(spec.members, spec.batch_size, (0.05, 0.05), step_budget=100)
+    tasks = make_tasks(spec.members, spec.batch_size, (0.05, 0.05), step_budget=150)
     assert sorted(len(t["members"]) for t in tasks if t["batch"]) == [2, 2]      # the rk4 members: batched
     got = {r["index"]: r["metrics"] for t in tasks for r in run_task(t)}
     for m in spec.members:
-        alone = execute(m.run, step_budget=100)
+        alone = execute(m.run, step_budget=150)
         assert (got[m.index]["status"], got[m.index]["failure_cause"]) == (alone.status, alone.failure_cause)
         assert got[m.index]["t_reached"] == pytest.approx(float(alone.t[-1]), abs=1e-12)
     causes = {(m.inputs["variant"], m.inputs["t_end"]): got[m.index]["failure_cause"] for m in spec.members}
@@ -209,15 +210,15 @@ def test_members_stop_on_the_step_budget_where_their_runs_alone_would(tmp_path):
                       ("rk45", 0.02): "step budget"}
     # the engine passes the budget on, records it, and keeps a member only under the same budget
     out = tmp_path / "o"
-    res = run_sweep(spec, out, workers=1, step_budget=100)
+    res = run_sweep(spec, out, workers=1, step_budget=150)
     rows = read_summary(out / "summary.csv")
     assert res.complete and [r["failure_cause"] for r in rows] == [got[m.index]["failure_cause"] for m in spec.members]
-    assert run_sweep(spec, out, workers=1, resume=True, step_budget=100).computed == 0
-    assert len(_finished(out, spec, 100)) == 8 and _finished(out, spec, None) == {} == _finished(out, spec, 200)
+    assert run_sweep(spec, out, workers=1, resume=True, step_budget=150).computed == 0
+    assert len(_finished(out, spec, 150)) == 8 and _finished(out, spec, None) == {} == _finished(out, spec, 200)
     with pytest.raises(ConfigError, match=r"run_sweep\(step_budget=...\) must be an integer >= 1 or None, got 0"):
         run_sweep(spec, tmp_path / "p", step_budget=0)
     # the command line: the same budget from pipesim sweep --step-budget, a bad one refused in one line
-    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "c"), "--workers", "1", "--step-budget", "100",
+    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "c"), "--workers", "1", "--step-budget", "150",
                  "--no-progress"]) == 0
     assert [r["failure_cause"] for r in read_summary(tmp_path / "c" / "summary.csv")] == \
         [r["failure_cause"] for r in rows]

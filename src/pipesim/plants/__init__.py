@@ -50,7 +50,8 @@ PLANTS = Registry.of("plant", [
     Entry("analytic", _analytic, "the analytic model's equations integrated (corrected or paper, see --model)", (
         Option("integrator", "choice", None, "integration method (default rk4 on the corrected model, LSODA on the paper's)",
                choices=INTEGRATORS, flag="--integrator"),
-        Option("substeps", "int", None, "RK4 steps per control interval (default ceil(control_dt / 0.25 ms))"),
+        Option("substeps", "int", None, "RK4 steps per control interval (default ceil(control_dt / 0.25 ms), "
+               "more where the stiff friction laws need h lambda <= 2: 7 on Table 1, 6 on Table 3 at 1 kHz)"),
         Option("rtol", "positive", 1e-9, "relative tolerance of the solve_ivp integrators"),
         Option("atol", "positive", 1e-11, "absolute tolerance of the solve_ivp integrators"),
         Option("alpha_limit", "positive", "pi/2 - 1e-3", "|alpha| [rad] at which the run stops as singular"),

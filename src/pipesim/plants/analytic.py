@@ -8,12 +8,15 @@ Integrators (``integrator=``):
 
 * ``"rk4"``: classical fixed-step Runge-Kutta with ``substeps`` steps per control interval,
   written on Python floats for a single run and on numpy arrays for a batch ``(n, 4)``.
-  Default ``substeps`` = ceil(control_dt / 2.5e-4), i.e. 4 at 1 kHz. Why 2.5e-4 s: the corrected
-  model's smoothed axle friction ``T_f tanh(phi'/omega_f)`` has, near ``phi' = 0``, the rate
-  ``T_f |sin alpha| / (omega_f m_phi)``, up to about 1e4 1/s on Table 1; RK4 is stable for
-  ``h lambda < 2.78``. The other rates of the corrected model are below 1e3 1/s, but for the
-  contact patches' scrub creep ``Gamma T_sc / (omega_s m_alpha)`` (``scrub_rate``), for which
-  the default takes enough substeps that ``h lambda <= 2``.
+  Default ``substeps``: at least ceil(control_dt / 2.5e-4), and enough that ``h lambda <= 2``
+  (:data:`MAX_STIFF_STEP`; RK4 is stable for ``h lambda < 2.78`` on the real axis) for the
+  model's two stiff laws: the smoothed axle friction ``T_f tanh(phi'/omega_f)``, whose rate near
+  ``phi' = 0`` is ``T_f |sin alpha| / (omega_f m_phi)`` (``friction_rate``: 1.21e4 1/s on Table 1,
+  1.07e4 on Table 3, so 7 and 6 substeps at 1 kHz), and the contact patches' scrub creep
+  ``Gamma T_sc / (omega_s m_alpha)`` (``scrub_rate``). The other rates of the corrected model are
+  below 1e3 1/s. A smaller ``omega_f`` raises the friction rate and the default with it: with
+  ``omega_f`` = 1e-3 and the former fixed 4 substeps (``h lambda`` = 27) SMC on the ADAMS study
+  tracked to 1.4e-4 rad RMS where the resolved plant gives 9.3e-3.
 * ``"LSODA"``, ``"Radau"``, ``"BDF"``, ``"RK45"``, ``"DOP853"``: ``scipy.integrate.solve_ivp``
   over each control interval (``rtol``, ``atol``), single runs only.
 
@@ -81,6 +84,9 @@ INTEGRATORS = ("rk4", "LSODA", "Radau", "BDF", "RK45", "DOP853")
 #: Most RK4 steps per control interval a user may ask for (substeps=1e9 would run for days).
 MAX_SUBSTEPS = 100_000
 DEFAULT_MAX_RK4_STEP = 2.5e-4
+#: Largest ``h lambda`` the default substeps allow for the model's stiff laws (RK4's real-axis
+#: stability limit is 2.785; 2 leaves the creep damped, not ringing).
+MAX_STIFF_STEP = 2.0
 
 
 class AnalyticPlant(Plant):
@@ -127,11 +133,11 @@ class AnalyticPlant(Plant):
                               f"round-off, and hours of CPU), got {substeps!r}")
         if substeps is None:
             substeps = max(1, math.ceil(control_dt / DEFAULT_MAX_RK4_STEP - 1e-9))
-            # the contact patches' scrub law is a linear creep of rate Gamma T_sc / (omega_s m_alpha)
-            # below its bound (up to 4e4 1/s without motor armature): keep h lambda <= 2
-            rate = getattr(model, "scrub_rate", 0.0)
+            # the stiff laws: the axle friction's creep near phi' = 0 and the contact patches' scrub
+            # creep (up to 4e4 1/s without motor armature): keep h lambda <= MAX_STIFF_STEP
+            rate = max(getattr(model, "friction_rate", 0.0), getattr(model, "scrub_rate", 0.0))
             if rate > 0:
-                substeps = max(substeps, math.ceil(control_dt * rate / 2.0 - 1e-9))
+                substeps = max(substeps, math.ceil(control_dt * rate / MAX_STIFF_STEP - 1e-9))
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ConfigError(f"substeps must be an integer >= 1, got {substeps!r}")
         self.model = model
