@@ -51,14 +51,24 @@ TRANSITION_PIECES = 8
 DEPOSIT_SHAPES = ("cap", "box", "ellipsoid")
 
 
-def _number(where: str, key: str, value: Any, *, positive: bool = False, unit: str = "") -> float:
-    """``value`` as a finite float (``> 0`` if ``positive``), or a ConfigError naming ``key``."""
+#: Largest axial position or length [m] of a pipe feature: MuJoCo's ``mjMAXVAL`` (1e10), beyond
+#: which it refuses a state (a robot cannot reach the feature) and a visual mesh overflows.
+MAX_AXIAL = 1e10
+
+
+def _number(where: str, key: str, value: Any, *, positive: bool = False, unit: str = "",
+            axial: bool = False) -> float:
+    """``value`` as a finite float (``> 0`` if ``positive``; ``|value| <= MAX_AXIAL`` if ``axial``),
+    or a ConfigError naming ``key``."""
     ok = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(value)
     if ok and positive:
         ok = value > 0
     if not ok:
         need = "a finite number > 0" if positive else "a finite number"
         raise ConfigError(f"{where}: key {key!r} must be {need}{' ' + unit if unit else ''}, got {value!r}")
+    if axial and abs(value) > MAX_AXIAL:
+        raise ConfigError(f"{where}: key {key!r} must be at most {MAX_AXIAL:g} m in size (MuJoCo's largest "
+                          f"coordinate), got {value!r}")
     return float(value)
 
 
@@ -75,13 +85,25 @@ def _table(where: str, data: Any, keys: tuple[str, ...], required: tuple[str, ..
     return data
 
 
+def _built(cls, where: str, values: Mapping[str, Any]):
+    """``cls(**values)``, its refusal (which names the class) naming ``where`` instead."""
+    try:
+        return cls(**values)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {str(exc).removeprefix(cls.__name__ + ': ')}") from None
+
+
+def _set(obj, key: str, value: Any) -> None:
+    object.__setattr__(obj, key, value)
+
+
 @dataclass(frozen=True)
 class Deposit:
     """A solid deposit on the wall (pipe frame: z along the axis from the robot's start, angle as phi).
 
     ``z`` centre [m], ``angle`` centre [rad], ``height`` radial protrusion [m] (> 0), ``length``
-    axial extent [m] (> 0), ``width`` angular extent [rad] (> 0), ``shape`` one of
-    :data:`DEPOSIT_SHAPES`.
+    axial extent [m] (> 0), ``width`` angular extent [rad] (> 0, at most 2 pi), ``shape`` one of
+    :data:`DEPOSIT_SHAPES`. Checked when made (a refusal names the key).
     """
 
     z: float
@@ -93,18 +115,19 @@ class Deposit:
 
     KEYS = ("z", "angle", "height", "length", "width", "shape")
 
+    def __post_init__(self):
+        where = type(self).__name__
+        if not isinstance(self.shape, str) or self.shape not in DEPOSIT_SHAPES:
+            raise ConfigError(f"{where}: key 'shape' must be one of {', '.join(DEPOSIT_SHAPES)}, got {self.shape!r}")
+        _set(self, "z", _number(where, "z", self.z, unit="m", axial=True))
+        _set(self, "angle", _number(where, "angle", self.angle, unit="rad"))
+        _set(self, "height", _number(where, "height", self.height, positive=True, unit="m"))
+        _set(self, "length", _number(where, "length", self.length, positive=True, unit="m", axial=True))
+        _set(self, "width", _deposit_width(where, self.width))
+
     @classmethod
     def from_mapping(cls, data: Any, *, where: str) -> "Deposit":
-        d = _table(where, data, cls.KEYS, cls.KEYS[:5])
-        shape = d.get("shape", "cap")
-        if shape not in DEPOSIT_SHAPES:
-            raise ConfigError(f"{where}: key 'shape' must be one of {', '.join(DEPOSIT_SHAPES)}, got {shape!r}")
-        return cls(
-            z=_number(where, "z", d["z"], unit="m"), angle=_number(where, "angle", d["angle"], unit="rad"),
-            height=_number(where, "height", d["height"], positive=True, unit="m"),
-            length=_number(where, "length", d["length"], positive=True, unit="m"),
-            width=_deposit_width(where, d["width"]), shape=shape,
-        )
+        return _built(cls, where, _table(where, data, cls.KEYS, cls.KEYS[:5]))
 
 
 def _deposit_width(where: str, value: Any) -> float:
@@ -125,12 +148,15 @@ class WeldBead:
 
     KEYS = ("z", "height", "width")
 
+    def __post_init__(self):
+        where = type(self).__name__
+        _set(self, "z", _number(where, "z", self.z, unit="m", axial=True))
+        _set(self, "height", _number(where, "height", self.height, positive=True, unit="m"))
+        _set(self, "width", _number(where, "width", self.width, positive=True, unit="m", axial=True))
+
     @classmethod
     def from_mapping(cls, data: Any, *, where: str) -> "WeldBead":
-        d = _table(where, data, cls.KEYS, cls.KEYS)
-        return cls(z=_number(where, "z", d["z"], unit="m"),
-                   height=_number(where, "height", d["height"], positive=True, unit="m"),
-                   width=_number(where, "width", d["width"], positive=True, unit="m"))
+        return _built(cls, where, _table(where, data, cls.KEYS, cls.KEYS))
 
 
 @dataclass(frozen=True)
@@ -145,6 +171,7 @@ class FrictionZone:
     linearly from the wall's to the zone's over this distance inside each border (axial borders
     by ``edge`` along the axis, angular ones over the same arc length on the wall), at most
     half the length (and half the arc of the width, checked against the robot's radius).
+    Checked when made (a refusal names the key).
     """
 
     z: float
@@ -156,26 +183,33 @@ class FrictionZone:
 
     KEYS = ("z", "length", "wall_friction", "angle", "width", "edge")
 
+    def __post_init__(self):
+        where = type(self).__name__
+        mu = _number(where, "wall_friction", self.wall_friction)
+        if mu < 0:
+            raise ConfigError(f"{where}: key 'wall_friction' must be >= 0, got {mu!r}")
+        length = _number(where, "length", self.length, positive=True, unit="m", axial=True)
+        width = _number(where, "width", self.width, positive=True, unit="rad")
+        if width > 2.0 * math.pi + 1e-12:
+            raise ConfigError(f"{where}: key 'width' must be at most 2 pi = {2.0 * math.pi:.6g} rad (the whole "
+                              f"circumference), got {width!r}")
+        edge = _number(where, "edge", self.edge, unit="m")
+        if not 0.0 <= edge <= 0.5 * length:
+            raise ConfigError(f"{where}: key 'edge' must lie in [0, length / 2 = {0.5 * length:g}] m, got {edge!r}")
+        _set(self, "z", _number(where, "z", self.z, unit="m", axial=True))
+        _set(self, "length", length)
+        _set(self, "wall_friction", mu)
+        _set(self, "angle", _number(where, "angle", self.angle, unit="rad"))
+        _set(self, "width", min(width, 2.0 * math.pi))
+        _set(self, "edge", edge)
+
     @classmethod
     def from_mapping(cls, data: Any, *, where: str) -> "FrictionZone":
         d = _table(where, data, cls.KEYS, cls.KEYS[:3])
         if "angle" in d and "width" not in d:
             raise ConfigError(f"{where}: key 'angle' places a patch of 'width' rad, and 'width' is missing (without "
                               "it the zone covers the whole circumference: leave 'angle' out, or give 'width')")
-        mu = _number(where, "wall_friction", d["wall_friction"])
-        if mu < 0:
-            raise ConfigError(f"{where}: key 'wall_friction' must be >= 0, got {mu!r}")
-        length = _number(where, "length", d["length"], positive=True, unit="m")
-        width = _number(where, "width", d.get("width", 2.0 * math.pi), positive=True, unit="rad")
-        if width > 2.0 * math.pi + 1e-12:
-            raise ConfigError(f"{where}: key 'width' must be at most 2 pi = {2.0 * math.pi:.6g} rad (the whole "
-                              f"circumference), got {width!r}")
-        edge = _number(where, "edge", d.get("edge", 0.0), unit="m")
-        if not 0.0 <= edge <= 0.5 * length:
-            raise ConfigError(f"{where}: key 'edge' must lie in [0, length / 2 = {0.5 * length:g}] m, got {edge!r}")
-        return cls(z=_number(where, "z", d["z"], unit="m"), length=length, wall_friction=mu,
-                   angle=_number(where, "angle", d.get("angle", 0.0), unit="rad"), width=min(width, 2.0 * math.pi),
-                   edge=edge)
+        return _built(cls, where, d)
 
     @property
     def full_circle(self) -> bool:
@@ -285,11 +319,15 @@ class Pipe:
             if isinstance(r, bool) or not isinstance(r, numbers.Real) or not (math.isfinite(r) and r > 0):
                 raise ConfigError(f"pipe radius must be a finite number > 0 m, got {r!r}")
             object.__setattr__(self, "radius", float(r))
-        prof = tuple(tuple(pt) for pt in self.radius_profile)
+        raw = self.radius_profile
+        if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple)):
+            raise ConfigError(f"pipe radius_profile must be a list of [z, radius] pairs [m], got {raw!r}")
+        for i, pt in enumerate(raw):
+            if isinstance(pt, (str, bytes)) or not isinstance(pt, (list, tuple)) or len(pt) != 2:
+                raise ConfigError(f"pipe radius_profile point {i} must be [z, radius], got {pt!r}")
+        prof = tuple(tuple(pt) for pt in raw)
         for i, pt in enumerate(prof):
-            if len(pt) != 2:
-                raise ConfigError(f"pipe radius_profile point {i} must be [z, radius], got {list(pt)!r}")
-            _number(f"pipe radius_profile point {i}", "z", pt[0], unit="m")
+            _number(f"pipe radius_profile point {i}", "z", pt[0], unit="m", axial=True)
             _number(f"pipe radius_profile point {i}", "radius", pt[1], positive=True, unit="m")
             if i and not pt[0] > prof[i - 1][0]:
                 raise ConfigError(f"pipe radius_profile: z must increase strictly, got {prof[i - 1][0]!r} "

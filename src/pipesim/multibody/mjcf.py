@@ -380,6 +380,9 @@ def build_spec(
     """
     if params.n_wheels != _N:
         raise ParameterError(f"the MuJoCo model has {_N} wheels per ring, got n_wheels = {params.n_wheels}")
+    if not params.leg_travel > 0:
+        raise ParameterError(f"parameter leg_travel must be > 0 on the MuJoCo plant (each leg slides within "
+                             f"+-leg_travel), got {params.leg_travel!r}{params._where()}")
     contact = contact or ContactSettings()
     if not timestep > 0:
         raise ConfigError(f"timestep must be > 0 s, got {timestep}")
@@ -564,7 +567,16 @@ def build_spec(
 def build_model(params: RobotParams, **kwargs) -> mujoco.MjModel:
     """Compile :func:`build_spec` (same keyword arguments); the keyframe's leg slides sit at
     ``rho - R`` of their ring's starting position (:func:`leg_slide_offset`)."""
-    m = build_spec(params, **kwargs).compile()
+    spec = build_spec(params, **kwargs)
+    try:
+        m = spec.compile()
+    except ValueError as exc:      # MuJoCo's compiler: "Error: <what>\nElement name '<name>', id ..."
+        what, _, rest = str(exc).removeprefix("Error: ").partition("\n")
+        element = rest.split("'")[1] if rest.count("'") >= 2 else ""
+        src = Pipe.parse(kwargs.get("pipe", "vertical")).source
+        raise ParameterError(f"MuJoCo cannot build the model of parameter set {params.name!r}{params._where()}"
+                             f"{f' in the pipe of {src}' if src else ''}: {what.strip()}"
+                             f"{f' (element {element!r})' if element else ''}") from None
     key = int(m.key("home").id)
     for kind in ("rotor", "stator"):
         q0 = leg_slide_offset(m, params, ring=kind)
