@@ -74,3 +74,117 @@ def test_pipe_features_made_in_python_are_checked_by_name():
     # made whole, they are the ones a file gives
     d = Deposit(z=0.2, angle=1, height=0.003, length=0.02, width=0.3)
     assert isinstance(d.angle, float) and Pipe(deposits=(d,)).deposits == (d,)
+
+
+# ---- pipesim linearize and pipesim.stability.linearize ----------------------------------------
+
+def test_linearize_of_a_pipe_the_model_cannot_hold_is_exit_2_before_any_work(tmp_path, capsys):
+    f = tmp_path / "wet.toml"
+    f.write_text("[pipe]\ninclination = 'vertical'\n[[pipe.friction_zones]]\nz = 0.3\nlength = 0.1\n"
+                 "wall_friction = 0.3\n")
+    for plant in ("model", "mujoco"):       # was exit 1 ("pipesim: linearize: ..."), after MuJoCo's settle
+        assert main(["linearize", "--plant", plant, "--pipe", str(f)]) == 2
+        one_line_error(capsys, "1 friction zone", str(f))
+
+
+def test_linearize_at_a_speed_that_overflows_is_one_line(capsys):
+    assert main(["linearize", "--plant", "model", "--speed", "1e300"]) == 2     # LinAlgError traceback before
+    one_line_error(capsys, "speed 1e+300 rad/s", "not finite")
+
+
+@pytest.fixture(scope="module")
+def table3():
+    from pipesim.params import load_params
+
+    return load_params("table3")
+
+
+def _calls_lin(P):
+    from pipesim.stability.linearize import compare, design_lqr_pair, linearize, model_at
+
+    lin = linearize(P, 1.0, 0.2, plant="model")
+    return [
+        (lambda: linearize(P, 1.0, 0.2, plant="model", eps=0), ["linearize(eps=...)", "> 0"]),
+        (lambda: linearize(P, 1.0, 0.2, plant="model", tolerance="x"), ["linearize(tolerance=...)", "'x' (str)"]),
+        (lambda: linearize(P, 1.0, 0.2, plant="mujoco", settle=-1), ["linearize(settle=...)", "> 0"]),
+        (lambda: linearize(P, 1.0, 0.2, plant="mujoco", plant_options=[1]), ["linearize(plant_options=...)",
+                                                                              "(list)"]),
+        (lambda: linearize(P, 1.0, 0.2, plant="model", plant_options={"timestep": 1e-3}),
+         ["linearize(plant_options=...) applies to plant 'mujoco'"]),
+        (lambda: linearize(P, 1.0, 0.2, plant="model", settle=0.1), ["linearize(settle=...) applies to plant"]),
+        (lambda: model_at(P, "lin.npz"), ["model_at(lin=...)", "a Linearization", "(str)"]),
+        (lambda: compare(lin, None), ["compare(model_lin=...)", "(NoneType)"]),
+        (lambda: design_lqr_pair(P, None), ["design_lqr_pair(lin=...)", "(NoneType)"]),
+    ]
+
+
+def test_linearize_entry_points_check_their_arguments_by_name(table3):
+    for call, needles in _calls_lin(table3):
+        with pytest.raises(ConfigError) as exc:
+            call()
+        for n in needles:
+            assert n in str(exc.value), (n, str(exc.value))
+
+
+# ---- pipesim stability and pipesim.stability.analysis -------------------------------------------
+
+def _pipe_file(tmp_path, text):
+    f = tmp_path / "p.toml"
+    f.write_text("[pipe]\ninclination = 'horizontal'\n" + text)
+    return str(f)
+
+
+@pytest.mark.parametrize("plant", ["model", "kane", "mujoco"])
+def test_stability_refuses_pipe_features_it_would_ignore(tmp_path, capsys, plant):
+    f = _pipe_file(tmp_path, "[[pipe.deposits]]\nz = 0.3\nangle = 0.0\nheight = 0.003\nlength = 0.02\nwidth = 0.3\n")
+    assert main(["stability", "--plant", plant, "--pipe", f]) == 2     # exit 0, the deposit unused, before
+    one_line_error(capsys, "--pipe", "straight pipe of one radius", "1 deposit", f)
+
+
+@pytest.mark.parametrize("argv", [["--plant", "model"], ["--plant", "kane"], ["--sweep-speed", "1:2:2"]])
+def test_stability_refuses_a_radius_the_model_plants_would_ignore(tmp_path, capsys, argv):
+    f = _pipe_file(tmp_path, "radius = 0.105\n")
+    out = ["--out", str(tmp_path / "s")] if "--sweep-speed" in argv else []
+    assert main(["stability", "--pipe", f] + argv + out) == 2       # the model plants ran at R = 0.11 m
+    one_line_error(capsys, "--pipe", "own radius R = b + r = 0.11 m", "got radius 0.105 m")
+    assert not (tmp_path / "s").exists()
+
+
+def test_stability_at_the_robots_own_radius_is_the_default_pipe(tmp_path, table3):
+    from pipesim.stability.analysis import stability
+
+    f = _pipe_file(tmp_path, "radius = 0.11\n")
+    a, b = stability(table3, 10.0, 0.3, plant="model", pipe=f), stability(table3, 10.0, 0.3, plant="model")
+    assert a.largest_growth == b.largest_growth
+
+
+def test_sweep_speed_refuses_bad_arguments_instead_of_recording_them_in_every_row(table3):
+    from pipesim.stability.analysis import sweep_speed
+
+    for kw, needles in [
+        (dict(params="table3"), ["sweep_speed(params=...)", "(str)"]),     # each row's model_error before
+        (dict(alpha="0.3"), ["sweep_speed(alpha=...)", "(str)"]),
+        (dict(alpha=2.0), ["sweep_speed(alpha=...)", "(-pi/2, pi/2)"]),
+        (dict(bogus=1), ["sweep_speed: option(s) bogus", "plant 'model'"]),
+        (dict(creep=0.0), ["sweep_speed(creep=...)", "> 0"]),
+        (dict(horizon=-1.0), ["sweep_speed(horizon=...)"]),
+    ]:
+        args = dict(params=table3, speeds=[5.0, 10.0], alpha=0.3, plants=("model",))
+        args.update(kw)
+        with pytest.raises(ConfigError) as exc:
+            sweep_speed(**args)
+        for n in needles:
+            assert n in str(exc.value), (n, str(exc.value))
+
+
+def test_held_screw_checks_its_arguments_by_name(table3):
+    from pipesim.stability.held import HeldScrew, OperatingPoint
+
+    for kw, needle in [(dict(point=None), "HeldScrew(point=...)"), (dict(params="table3"), "HeldScrew(params=...)"),
+                       (dict(speed_bandwidth=-1.0), "HeldScrew(speed_bandwidth=...)"),
+                       (dict(plant_options=[1]), "HeldScrew(plant_options=...)"),
+                       (dict(model_edit=5), "HeldScrew(model_edit=...)")]:
+        args = dict(params=table3, point=OperatingPoint(10.0, 0.3))
+        args.update(kw)
+        with pytest.raises(ConfigError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+            HeldScrew(**args)

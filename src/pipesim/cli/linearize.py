@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from pipesim.cli.args import floats, key_values, number, params_from_args, params_help
-from pipesim.errors import ConfigError
+from pipesim.errors import ConfigError, PipesimError
 
 __all__ = ["register", "OUT_FILES"]
 
@@ -113,6 +113,8 @@ def _cmd_linearize(args) -> int:
     try:
         lin = linearize(params, speed, alpha, plant=args.plant, pipe=args.pipe, gravity=args.gravity)
     except ValueError as exc:           # the held MuJoCo plant did not reach steady motion
+        if isinstance(exc, PipesimError):
+            raise
         print(f"pipesim: linearize: {exc}", file=sys.stderr)
         return 1
     print(f"plant {lin.plant}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "

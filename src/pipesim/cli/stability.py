@@ -55,7 +55,8 @@ def register(sub) -> None:
     a = p.add_argument
     a("--params", default="table3", help=params_help("table3"))
     a("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one parameter")
-    a("--pipe", default="horizontal", help="vertical | horizontal | inclination in rad (default horizontal)")
+    a("--pipe", default="horizontal", help="vertical | horizontal | inclination in rad | FILE.toml of a straight "
+                                           "pipe without features (default horizontal)")
     a("--gravity", action="store_true",
       help="gravity on (default off: the instability needs none); across the pipe the steady motion "
            "is found by shooting (about 5x the cost)")
@@ -75,9 +76,7 @@ def register(sub) -> None:
 
 
 def _cmd_stability(args) -> int:
-    from pipesim.stability.analysis import PLANTS, stability, sweep_speed
-
-    from pipesim.pipe import Pipe
+    from pipesim.stability.analysis import PLANTS, check_pipe, stability, sweep_speed
 
     params = params_from_args(args.params, args.overrides)
     alpha = number(args.alpha, "--alpha")
@@ -86,7 +85,8 @@ def _cmd_stability(args) -> int:
     horizon = number(args.horizon, "--horizon", positive=True)
     if args.plant not in PLANTS:
         raise ConfigError(f"--plant expects one of {', '.join(PLANTS)}, got {args.plant!r}")
-    Pipe.parse(args.pipe, where="--pipe")
+    sweep_model = args.plant if args.plant != "mujoco" else "model"
+    check_pipe(args.pipe, params, (args.plant,) if args.sweep_speed is None else ("mujoco", sweep_model), "--pipe")
     creep = None
     if args.creep is not None:
         creep = "mujoco" if args.creep == "mujoco" else number(args.creep, "--creep", positive=True)

@@ -34,7 +34,7 @@ from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
 from pipesim.stability.held import OperatingPoint
 
-__all__ = ["StabilityResult", "stability", "sweep_speed", "PLANTS"]
+__all__ = ["StabilityResult", "stability", "sweep_speed", "check_pipe", "PLANTS"]
 
 PLANTS = ("mujoco", "model", "kane")
 
@@ -104,30 +104,50 @@ def _options_of(plant: str) -> tuple[str, ...]:
     return ()
 
 
-def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep, options):
-    """The arguments of :func:`stability` checked by name (one line each); returns them normalised."""
-    from pipesim.checks import check_bool, check_choice, check_instance, check_number
+def check_pipe(pipe, params: RobotParams, plants, where: str):
+    """``pipe`` parsed, refused (one line naming ``where``) where the analysis of one of ``plants``
+    would not use it as given: a feature beyond a straight pipe of one radius (steady screw motion
+    has none), or, for ``model`` and ``kane`` (which hold the robot in a pipe of its own radius
+    ``R = b + r``), a radius other than ``R``."""
     from pipesim.pipe import Pipe
 
-    check_instance(params, "stability(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
-    omega = check_number(omega, "stability(omega=...)", positive=True)
-    alpha = check_number(alpha, "stability(alpha=...)")
-    check_choice(plant, "stability(plant=...)", PLANTS)
-    Pipe.parse(pipe, where="stability(pipe=...)")
-    gravity = check_bool(gravity, "stability(gravity=...)")
-    horizon = check_number(horizon, "stability(horizon=...)", positive=True)
+    p = Pipe.parse(pipe, where=where)
+    p.refuse_features(f"{where}: the stability analyses", "steady screw motion in a straight pipe of one radius")
+    held = [pl for pl in plants if pl != "mujoco"]
+    if held and p.radius is not None and p.radius != params.pipe_radius:
+        raise ConfigError(f"{where}: plant {held[0]!r} holds the robot in a pipe of its own radius R = b + r = "
+                          f"{params.pipe_radius:g} m (only plant 'mujoco' seats it in another), got radius "
+                          f"{p.radius:g} m{' in ' + p.source if p.source else ''}")
+    return p
+
+
+def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep, options, func="stability"):
+    """The arguments of :func:`stability` checked by name (one line each); returns them normalised."""
+    from pipesim.checks import check_bool, check_choice, check_instance, check_number
+
+    check_instance(params, f"{func}(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+    omega = check_number(omega, f"{func}(omega=...)", positive=True)
+    alpha = check_number(alpha, f"{func}(alpha=...)")
+    if not abs(alpha) < 0.5 * math.pi - 1e-3:
+        raise ConfigError(f"{func}(alpha=...) must be a steering angle in (-pi/2, pi/2) rad, got {alpha!r}")
+    check_choice(plant, f"{func}(plant=...)", PLANTS)
+    check_pipe(pipe, params, (plant,), f"{func}(pipe=...)")
+    gravity = check_bool(gravity, f"{func}(gravity=...)")
+    horizon = check_number(horizon, f"{func}(horizon=...)", positive=True)
     if creep is not None:
         if plant == "mujoco":
-            raise ConfigError(f"stability(creep=...) applies to plant model or kane (MuJoCo has its own contact "
+            raise ConfigError(f"{func}(creep=...) applies to plant model or kane (MuJoCo has its own contact "
                               f"creep), got creep={creep!r} with plant 'mujoco'")
         if not (creep == "mujoco" if isinstance(creep, str) else
                 isinstance(creep, (int, float, np.integer, np.floating)) and not isinstance(creep, (bool, np.bool_))):
-            raise ConfigError(f"stability(creep=...) must be a number of N s/m > 0 or 'mujoco', got {creep!r} "
+            raise ConfigError(f"{func}(creep=...) must be a number of N s/m > 0 or 'mujoco', got {creep!r} "
                               f"({type(creep).__name__})")
+        if not isinstance(creep, str):
+            check_number(creep, f"{func}(creep=...)", positive=True)
     known = _options_of(plant)
     unknown = sorted(set(options) - set(known))
     if unknown:
-        raise ConfigError(f"stability: option(s) {', '.join(unknown)} do not apply to plant {plant!r}; its options: "
+        raise ConfigError(f"{func}: option(s) {', '.join(unknown)} do not apply to plant {plant!r}; its options: "
                           f"{', '.join(known) or 'none'}")
     return omega, alpha, pipe, gravity, horizon
 
@@ -202,6 +222,12 @@ def sweep_speed(params: RobotParams, speeds, alpha: float, *, plants=("mujoco", 
     if isinstance(plants, str) or not hasattr(plants, "__len__") or len(plants) == 0 \
             or any(p not in PLANTS for p in plants):
         raise ConfigError(f"sweep_speed(plants=...) must be a non-empty list of {', '.join(PLANTS)}, got {plants!r}")
+    known = {"pipe", "gravity", "horizon"}
+    for plant in plants:      # the arguments once, up front: a bad one is refused, not recorded in every row
+        _check_arguments(params, speeds[0], alpha, plant, kwargs.get("pipe", "horizontal"),
+                         kwargs.get("gravity", False), kwargs.get("horizon", 5.0),
+                         creep if plant != "mujoco" else None, {k: v for k, v in kwargs.items() if k not in known},
+                         func="sweep_speed")
     rows = []
     for w in speeds:
         row = {"speed": float(w)}

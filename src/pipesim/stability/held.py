@@ -88,6 +88,15 @@ class HeldScrew:
     model_edit: object = None
 
     def __post_init__(self):
+        from pipesim.checks import check_instance, check_mapping, check_number
+
+        check_instance(self.params, "HeldScrew(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+        check_instance(self.point, "HeldScrew(point=...)", OperatingPoint, "an OperatingPoint(omega, alpha, ...)")
+        self.speed_bandwidth = check_number(self.speed_bandwidth, "HeldScrew(speed_bandwidth=...)", positive=True)
+        self.plant_options = check_mapping(self.plant_options, "HeldScrew(plant_options=...)")
+        if self.model_edit is not None and not callable(self.model_edit):
+            raise ConfigError(f"HeldScrew(model_edit=...) must be a function of the MjModel or None, "
+                              f"got {self.model_edit!r}")
         opts = {"check_failures": False, **self.plant_options}
         self.plant = MujocoPlant(self.params, pipe=self.point.pipe, gravity=self.point.gravity, **opts)
         pl, m = self.plant, self.plant.model

@@ -266,7 +266,7 @@ def linearize(params: RobotParams, speed: float, alpha: float, *, plant: str = "
     ``tests/test_linearize.py``'s step check). ``plant_options``: extra :class:`MujocoPlant`
     options (``timestep``, ``contact``, ``wall_update``...).
     """
-    from pipesim.checks import check_bool, check_instance, check_number
+    from pipesim.checks import check_bool, check_instance, check_mapping, check_number
 
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
@@ -274,19 +274,40 @@ def linearize(params: RobotParams, speed: float, alpha: float, *, plant: str = "
     speed = check_number(speed, "linearize(speed=...)")
     alpha = check_number(alpha, "linearize(alpha=...)")
     gravity = check_bool(gravity, "linearize(gravity=...)")
+    eps = check_number(eps, "linearize(eps=...)", positive=True)
+    settle = check_number(settle, "linearize(settle=...)", positive=True, allow_none=True)
+    tolerance = check_number(tolerance, "linearize(tolerance=...)", positive=True)
+    plant_options = check_mapping({} if plant_options is None else plant_options, "linearize(plant_options=...)")
     point = OperatingPoint(speed, alpha, pipe, gravity)   # checks the ranges of speed and alpha
+    if plant == "model":
+        for name, given in (("settle", settle is not None), ("plant_options", bool(plant_options))):
+            if given:
+                raise ConfigError(f"linearize({name}=...) applies to plant 'mujoco' (the held MuJoCo plant), "
+                                  f"got it with plant 'model'")
+    model = _analytic(params, pipe, gravity)    # refuses a pipe the model cannot represent before any work
     t0 = time.perf_counter()
     if plant == "model":
         from pipesim.controllers.lqr import linearize as lin4
 
-        model = _analytic(params, pipe, gravity)
         x_op = np.array([0.0, point.omega, point.alpha, 0.0])
-        A, B, u_op = lin4(model, x_op)
-        return Linearization(plant="model", params_name=params.name, speed=point.omega, alpha=point.alpha,
-                             pipe=pipe, gravity=bool(gravity), x_op=x_op, u_op=np.asarray(u_op, float), A_r=A, B_r=B,
-                             seconds=time.perf_counter() - t0)
-    return _linearize_mujoco(params, point, eps=eps, settle=settle, tolerance=tolerance,
-                             plant_options=dict(plant_options or {}), t0=t0)
+        with np.errstate(all="ignore"):          # an overflow is refused below, in one line
+            A, B, u_op = lin4(model, x_op)
+        lin = Linearization(plant="model", params_name=params.name, speed=point.omega, alpha=point.alpha,
+                            pipe=pipe, gravity=bool(gravity), x_op=x_op, u_op=np.asarray(u_op, float), A_r=A, B_r=B,
+                            seconds=time.perf_counter() - t0)
+    else:
+        lin = _linearize_mujoco(params, point, eps=eps, settle=settle, tolerance=tolerance,
+                                plant_options=plant_options, t0=t0)
+    if not all(np.isfinite(M).all() for M in (lin.A_r, lin.B_r, lin.u_op)):
+        raise ConfigError(f"linearize: the {plant} plant's linearisation at speed {point.omega:g} rad/s, alpha "
+                          f"{point.alpha:g} rad is not finite (its terms overflow at this speed)")
+    return lin
+
+
+def _check_linearization(lin, where: str) -> None:
+    from pipesim.checks import check_instance
+
+    check_instance(lin, where, Linearization, "a Linearization (see linearize())")
 
 
 def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t0) -> Linearization:
@@ -457,6 +478,8 @@ def compare(mujoco_lin: Linearization, model_lin: Linearization) -> dict:
     each; ``eig_*`` both sets of eigenvalues and ``eig_max`` the largest ``|lambda_mj -
     lambda_an| / |lambda_an|`` over the non-zero ones (paired by nearness).
     """
+    _check_linearization(mujoco_lin, "compare(mujoco_lin=...)")
+    _check_linearization(model_lin, "compare(model_lin=...)")
     out = {}
     a, b = mujoco_lin.A_r, model_lin.A_r
     rows = {}
@@ -519,6 +542,7 @@ def model_at(params: RobotParams, lin: Linearization) -> Linearization:
     """The analytic corrected model's linearisation at ``lin``'s operating state ``x_op``."""
     from pipesim.controllers.lqr import linearize as lin4
 
+    _check_linearization(lin, "model_at(lin=...)")
     t0 = time.perf_counter()
     model = _analytic(params, lin.pipe, lin.gravity)
     A, B, u_op = lin4(model, lin.x_op)
@@ -536,6 +560,7 @@ def design_lqr_pair(params: RobotParams, lin: Linearization, *, Q=None, R=None) 
 
     from pipesim.controllers.lqr import design_lqr
 
+    _check_linearization(lin, "design_lqr_pair(lin=...)")
     model = _analytic(params, lin.pipe, lin.gravity)
     des = design_lqr(model, method="continuous", operating_point=lin.x_op, Q=Q, R=R)
     P = scipy.linalg.solve_continuous_are(lin.A_r, lin.B_r, des.Q, des.R)
