@@ -188,3 +188,24 @@ def test_held_screw_checks_its_arguments_by_name(table3):
         args.update(kw)
         with pytest.raises(ConfigError, match=needle.replace("(", r"\(").replace(")", r"\)")):
             HeldScrew(**args)
+
+
+# ---- pipesim robustness --------------------------------------------------------------------------
+
+def test_robustness_of_two_monte_carlo_sweeps_into_one_folder_is_refused_before_drawing(tmp_path, capsys):
+    import os
+    import shutil
+
+    mc = os.path.join(os.path.dirname(__file__), "..", "src", "pipesim", "data", "robustness", "montecarlo_adams.csv")
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    shutil.copy(mc, a)
+    shutil.copy(mc, b)
+    out = tmp_path / "o"
+    # the first was drawn into o, then the second refused ("already holds"), or with --force replaced it
+    for extra in ([], ["--force"]):
+        assert main(["robustness", str(a), str(b), "--out", str(out)] + extra) == 2
+        one_line_error(capsys, "a.csv'", "b.csv'", "same folder", "one pipesim robustness each")
+        assert not out.exists()
+    assert main(["robustness", str(a), str(a)]) == 2          # the same DIR twice: its default folder twice
+    one_line_error(capsys, "same folder")
+    assert not (tmp_path / "robustness").exists()

@@ -16,6 +16,7 @@ without a readable summary, one line.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from pipesim.errors import ConfigError
@@ -95,6 +96,7 @@ def _cmd(args) -> int:
 
     oat: dict[str, object] = {}
     oat_home: Path | None = None
+    montecarlo = []              # (name, table, output folder): drawn once every DIR has been read
     for d in args.dirs:
         path = Path(d)
         if path.is_dir() and not (path / "summary.csv").is_file():
@@ -114,18 +116,32 @@ def _cmd(args) -> int:
         name = _title(path)
         if _random(path, t):
             out = Path(args.out) if args.out else (path if path.is_dir() else path.parent) / "robustness"
-            paths = _drawn(out, args.force, lambda tmp: draw_montecarlo(t, tmp, title=name))
-            for s in success_stats(t):
-                print(f"{name} {s['variant']}: {s['successes']}/{s['n']} succeed ({100 * s['rate']:.1f} %, 95 % Wilson "
-                      f"[{100 * s['wilson_lo']:.1f}, {100 * s['wilson_hi']:.1f}] %); median RMS phi error "
-                      f"{s['phi_err_rms_q50']:.3g} rad")
-            print(f"figures -> {', '.join(str(p) for k, p in paths.items())}")
+            montecarlo.append((d, name, t, out))
         elif is_one_at_a_time(t) and _sensitivity_name(path):
             oat[_sensitivity_name(path).removeprefix("sensitivity_")] = t
             oat_home = oat_home or (path.parent if path.is_dir() else path.parent)
         else:
             raise ConfigError(f"DIR {d!r} holds neither a Monte Carlo sweep (random axes) nor one of the "
                               f"one-at-a-time sweeps {', '.join(SENSITIVITY_SWEEPS)}")
+    # one output folder per Monte Carlo sweep (and the one-at-a-time figures'): two would write the
+    # same files, the second replacing the first's (or refused after the first was written)
+    outs = [(d, out) for d, _, _, out in montecarlo] + ([("the one-at-a-time sweeps", Path(args.out) if args.out
+                                                           else oat_home)] if oat else [])
+    seen: dict[str, str] = {}
+    for d, out in outs:
+        key = os.path.realpath(out)
+        if key in seen:
+            raise ConfigError(f"DIR {d!r} and {seen[key]!r} would write their figures into the same folder "
+                              f"{str(out)!r}; give them one pipesim robustness each"
+                              + (" (without --out: each Monte Carlo sweep's own DIR/robustness)" if args.out else ""))
+        seen[key] = d
+    for d, name, t, out in montecarlo:
+        paths = _drawn(out, args.force, lambda tmp: draw_montecarlo(t, tmp, title=name))
+        for s in success_stats(t):
+            print(f"{name} {s['variant']}: {s['successes']}/{s['n']} succeed ({100 * s['rate']:.1f} %, 95 % Wilson "
+                  f"[{100 * s['wilson_lo']:.1f}, {100 * s['wilson_hi']:.1f}] %); median RMS phi error "
+                  f"{s['phi_err_rms_q50']:.3g} rad")
+        print(f"figures -> {', '.join(str(p) for k, p in paths.items())}")
     if oat:
         from pipesim.study.claims import CLAIMS
 
