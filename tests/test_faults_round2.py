@@ -209,3 +209,42 @@ def test_robustness_of_two_monte_carlo_sweeps_into_one_folder_is_refused_before_
     assert main(["robustness", str(a), str(a)]) == 2          # the same DIR twice: its default folder twice
     one_line_error(capsys, "same folder")
     assert not (tmp_path / "robustness").exists()
+
+
+# ---- pipesim.planning -----------------------------------------------------------------------------
+
+BYPASS = "src/pipesim/data/pipes/obstacle_bypass.toml"
+
+
+def test_planning_entry_points_check_their_arguments_by_name(table3):
+    import os
+
+    from pipesim.planning import WheelLayout, check_reference, recorded_clearance
+    from pipesim.planning.planner import fixed_pitch_reference, plan_pitch
+    from pipesim.references import make_reference
+
+    pipe = os.path.join(os.path.dirname(__file__), "..", BYPASS)
+    ref = make_reference("eq61")
+    for call, needles in [
+        # raw AttributeError, ZeroDivisionError, TypeError, ValueError or KeyError before
+        (lambda: fixed_pitch_reference("table3", pipe, 0.0, 0.1, 0.5), ["fixed_pitch_reference(params=...)", "(str)"]),
+        (lambda: fixed_pitch_reference(table3, pipe, 0.0, 0.1, -1.0), ["fixed_pitch_reference(alpha=...)",
+                                                                       "in (0, 1.4]"]),   # "> 0 in [-inf, 1.4]"
+        (lambda: plan_pitch(table3, pipe, 0.0, 0.1, alpha_min=-0.2), ["plan_pitch(alpha_min=...)", "in (0, 1.4]"]),
+        (lambda: plan_pitch(table3, pipe, 0.0, 0.1, hold=-1.0), ["plan_pitch(hold=...)", ">= 0, got -1.0"]),
+        (lambda: check_reference(None, table3, pipe, t_end=0.1), ["check_reference(reference=...)", "(NoneType)"]),
+        (lambda: check_reference(ref, "table3", pipe, t_end=0.1), ["check_reference(params=...)", "(str)"]),
+        (lambda: check_reference(ref, table3, pipe, t_end=0.1, dt=0), ["check_reference(dt=...)", "> 0"]),
+        (lambda: check_reference(ref, table3, pipe, t_end=math.nan), ["check_reference(t_end=...)"]),
+        (lambda: check_reference(ref, table3, pipe, t_end=-1.0), ["check_reference(t_end=...)", "> 0"]),
+        (lambda: check_reference(ref, table3, pipe, t_end=1e9), ["check_reference: t_end / dt", "at most"]),
+        (lambda: check_reference(ref, table3, pipe, t_end=0.1, z_start="0"), ["check_reference(z_start=...)"]),
+        (lambda: check_reference(ref, table3, pipe), ["check_reference(t_end=...) is needed"]),
+        (lambda: recorded_clearance(None, table3, pipe), ["recorded_clearance(result=...)", "(NoneType)"]),
+        (lambda: WheelLayout.of("table3", pipe), ["WheelLayout.of(params=...)", "(str)"]),
+    ]:
+        with pytest.raises(ConfigError) as exc:
+            call()
+        for n in needles:
+            assert n in str(exc.value), (n, str(exc.value))
+    assert check_reference(ref, table3, pipe, t_end=0.1).z.shape == (401,)

@@ -18,11 +18,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipesim.errors import ConfigError
 from pipesim.pipe import Pipe
 from pipesim.planning.geometry import N_WHEELS, WheelLayout, clearance
 
 __all__ = ["WheelClearance", "wheel_clearance", "paths_clearance", "ReferenceCheck", "check_reference",
            "recorded_clearance", "WHEEL_NAMES"]
+
+#: Most samples of one :func:`check_reference` (8 floats each per wheel and deposit: 1e7 is about a GB).
+MAX_CHECK_SAMPLES = 1e7
 
 WHEEL_NAMES = tuple(f"rotor_{k}" for k in range(N_WHEELS)) + tuple(f"stator_{k}" for k in range(N_WHEELS))
 
@@ -99,10 +103,24 @@ def check_reference(reference, params, pipe, *, z_start: float = 0.0, t_end: flo
                     dt: float = 2.5e-4) -> ReferenceCheck:
     """Sample ``reference`` every ``dt`` [s] over ``[0, t_end]`` (default its end), integrate Eq. 1
     from ``z_start`` with the trapezoid rule, and measure the wheels' clearance (see module)."""
-    pipe = Pipe.parse(pipe)
-    layout = WheelLayout.of(params, pipe)
+    from pipesim.checks import check_instance, check_number
+    from pipesim.references import Reference
+
+    check_instance(reference, "check_reference(reference=...)", Reference,
+                   "a Reference (make_reference(...), a PlannedReference)")
+    pipe = Pipe.parse(pipe, where="check_reference(pipe=...)")
+    layout = WheelLayout.of(params, pipe, where="check_reference")
+    z_start = check_number(z_start, "check_reference(z_start=...)")
+    dt = check_number(dt, "check_reference(dt=...)", positive=True)
     if t_end is None:
-        t_end = float(getattr(reference, "t1"))
+        t_end = getattr(reference, "t1", None)
+        if t_end is None:
+            raise ConfigError(f"check_reference(t_end=...) is needed for a reference without an end "
+                              f"({type(reference).__name__}), got None")
+    t_end = check_number(t_end, "check_reference(t_end=...)", positive=True)
+    if t_end / dt > MAX_CHECK_SAMPLES:
+        raise ConfigError(f"check_reference: t_end / dt must be at most {MAX_CHECK_SAMPLES:g} samples, got "
+                          f"{t_end:g} s / {dt:g} s = {t_end / dt:.3g}")
     n = max(int(math.ceil(t_end / dt)) + 1, 2)
     t = np.linspace(0.0, t_end, n)
     s = reference.sample(t)
@@ -121,8 +139,12 @@ def recorded_clearance(result, params, pipe) -> WheelClearance:
     ``wheel_angle_<wheel>`` channels where it records them (the MuJoCo plant: the wheel centres,
     whose contact points share their axial position and azimuth), else the recorded ``z`` and
     ``phi`` through the wheel layout (the analytic plant)."""
-    pipe = Pipe.parse(pipe)
-    layout = WheelLayout.of(params, pipe)
+    from pipesim.checks import check_instance
+    from pipesim.results.result import Result
+
+    check_instance(result, "recorded_clearance(result=...)", Result, "a Result (of a run: execute(...), load_result)")
+    pipe = Pipe.parse(pipe, where="recorded_clearance(pipe=...)")
+    layout = WheelLayout.of(params, pipe, where="recorded_clearance")
     ch = getattr(result, "channels", None) or {}
     if all(f"wheel_z_{w}" in ch and f"wheel_angle_{w}" in ch for w in WHEEL_NAMES):
         return paths_clearance(layout, pipe.deposits,

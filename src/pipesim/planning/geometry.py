@@ -56,8 +56,14 @@ class WheelLayout:
     stator_wheel_radius: float
 
     @classmethod
-    def of(cls, params, pipe: Pipe) -> "WheelLayout":
-        """The layout of the robot ``params`` seated in ``pipe`` (its radius, or ``R = b + r``)."""
+    def of(cls, params, pipe: Pipe, *, where: str = "WheelLayout.of") -> "WheelLayout":
+        """The layout of the robot ``params`` seated in ``pipe`` (its radius, or ``R = b + r``);
+        ``where`` names the caller in a refusal of either."""
+        from pipesim.checks import check_instance
+        from pipesim.params import RobotParams
+
+        check_instance(params, f"{where}(params=...)", RobotParams, "a RobotParams (load_params('table3'))")
+        pipe = Pipe.parse(pipe, where=f"{where}(pipe=...)")
         return cls(radius=float(pipe.radius_for(params)), ring_spacing=float(params.ring_spacing),
                    wheel_radius=float(params.wheel_radius), stator_wheel_radius=float(params.stator_wheel_radius))
 

@@ -121,13 +121,19 @@ class PlannedReference(SplineReference):
         return write_file_atomic(path, ("\n".join(lines) + "\n").encode())
 
 
+def _check_params(params, func: str) -> None:
+    if not isinstance(params, RobotParams):
+        raise ConfigError(f"{func}(params=...) must be a RobotParams (load_params('table3')), got {params!r} "
+                          f"({type(params).__name__})")
+
+
 def _check_distance(func: str, z0: float, z1: float) -> None:
     if abs(z1 - z0) > MAX_PLAN_DISTANCE:
         raise ConfigError(f"{func}: z_goal - z_start must be at most {MAX_PLAN_DISTANCE:g} m, got {z1 - z0:g} m "
                           f"(from {z0:g} to {z1:g} m)")
 
 
-def _num(name, v, *, positive=False, allow_none=False, lo=None, hi=None):
+def _num(name, v, *, positive=False, allow_none=False, lo=None, hi=None, func="plan_pitch"):
     if v is None and allow_none:
         return None
     ok = not isinstance(v, bool) and isinstance(v, numbers.Real) and math.isfinite(v)
@@ -138,10 +144,14 @@ def _num(name, v, *, positive=False, allow_none=False, lo=None, hi=None):
     if ok and hi is not None:
         ok = v <= hi
     if not ok:
-        rng = " > 0" if positive else ""
-        if lo is not None or hi is not None:
-            rng += f" in [{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
-        raise ConfigError(f"plan_pitch({name}=...) must be a finite number{rng}, got {v!r}")
+        low = "(0" if positive else (f"[{lo:g}" if lo is not None else None)
+        if low is not None and hi is not None:
+            rng = f" in {low}, {hi:g}]"
+        elif low is not None:
+            rng = " > 0" if positive else f" >= {lo:g}"
+        else:
+            rng = f" <= {hi:g}" if hi is not None else ""
+        raise ConfigError(f"{func}({name}=...) must be a finite number{rng}, got {v!r}")
     return float(v)
 
 
@@ -256,30 +266,32 @@ def fixed_pitch_reference(params: RobotParams, pipe, z_start: float, z_goal: flo
     if unknown:
         raise ConfigError(f"fixed_pitch_reference: unknown option(s) {', '.join(unknown)}; options are: {', '.join(keys)}")
     o = {**{k: PLAN_DEFAULTS[k] for k in keys}, **options}
+    _check_params(params, "fixed_pitch_reference")
     pipe = Pipe.parse(pipe, where="fixed_pitch_reference(pipe=...)")
-    z0, z1 = _num("z_start", z_start), _num("z_goal", z_goal)
-    a = _num("alpha", alpha, positive=True, hi=1.4)
+    f = "fixed_pitch_reference"
+    z0, z1 = _num("z_start", z_start, func=f), _num("z_goal", z_goal, func=f)
+    a = _num("alpha", alpha, positive=True, hi=1.4, func=f)
     if z0 == z1:
         raise ConfigError(f"fixed_pitch_reference: z_goal must differ from z_start, got both {z0:g} m")
     _check_distance("fixed_pitch_reference", z0, z1)
     layout = WheelLayout.of(params, pipe)
     rho, sign, dist = layout.radius, (1.0 if z1 > z0 else -1.0), abs(z1 - z0)
-    safety = _num("safety", o["safety"], positive=True, hi=1.0)
-    phi0 = _num("phi_start", o["phi_start"])
+    safety = _num("safety", o["safety"], positive=True, hi=1.0, func=f)
+    phi0 = _num("phi_start", o["phi_start"], func=f)
     s_f = np.linspace(0.0, dist, max(int(math.ceil(dist / 2.5e-4)), 50) + 1)
     slope = 1.0 / (rho * math.tan(a))
     spl = UnivariateSpline(s_f, phi0 + slope * s_f, k=5, s=0)
     zeros = np.zeros_like(s_f)
-    vz = _num("z_rate_max", o["z_rate_max"], positive=True, allow_none=True)
-    bounds = dict(phi_rate_max=_num("phi_rate_max", o["phi_rate_max"], positive=True) * safety,
+    vz = _num("z_rate_max", o["z_rate_max"], positive=True, allow_none=True, func=f)
+    bounds = dict(phi_rate_max=_num("phi_rate_max", o["phi_rate_max"], positive=True, func=f) * safety,
                   alpha_rate_max=1.0, alpha_acc_max=1.0,
-                  phi_acc_max=_num("phi_acc_max", o["phi_acc_max"], positive=True) * safety,
+                  phi_acc_max=_num("phi_acc_max", o["phi_acc_max"], positive=True, func=f) * safety,
                   z_rate_max=None if vz is None else vz * safety)
     plan = {"z_start": z0, "z_goal": z1, "phi_start": phi0, "alpha_fixed": sign * a, "safety": safety,
             "phi_rate_max": o["phi_rate_max"], "phi_acc_max": o["phi_acc_max"], "z_rate_max": vz,
-            "hold": _num("hold", o["hold"], lo=0.0), "cost": "time to goal (pitch fixed)", "climbs": []}
+            "hold": _num("hold", o["hold"], lo=0.0, func=f), "cost": "time to goal (pitch fixed)", "climbs": []}
     ref = _timed_reference(spl, s_f, np.full_like(s_f, sign * a), np.full_like(s_f, slope), zeros, zeros, zeros,
-                           z0, sign, dist, bounds, plan["hold"], _num("sample_dt", o["sample_dt"], positive=True),
+                           z0, sign, dist, bounds, plan["hold"], _num("sample_dt", o["sample_dt"], positive=True, func=f),
                            plan, lattice_path=(s_f[:0], s_f[:0]))
     ref.check = check_reference(ref, params, pipe, z_start=z0, t_end=ref.t1)
     plan["check"] = {"rotor_clearance": ref.check.clearance.rotor_minimum(),
@@ -308,8 +320,7 @@ def plan_pitch(params: RobotParams, pipe, z_start: float, z_goal: float, **optio
     if unknown:
         raise ConfigError(f"plan_pitch: unknown option(s) {', '.join(unknown)}; options are: {', '.join(PLAN_DEFAULTS)}")
     o = {**PLAN_DEFAULTS, **options}
-    if not isinstance(params, RobotParams):
-        raise ConfigError(f"plan_pitch(params=...) must be a RobotParams (load_params('table3')), got {type(params).__name__}")
+    _check_params(params, "plan_pitch")
     pipe = Pipe.parse(pipe, where="plan_pitch(pipe=...)")
     z0, z1 = _num("z_start", z_start), _num("z_goal", z_goal)
     if z0 == z1:
