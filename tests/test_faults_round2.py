@@ -248,3 +248,38 @@ def test_planning_entry_points_check_their_arguments_by_name(table3):
         for n in needles:
             assert n in str(exc.value), (n, str(exc.value))
     assert check_reference(ref, table3, pipe, t_end=0.1).z.shape == (401,)
+
+
+# ---- pipesim sweep ---------------------------------------------------------------------------------
+
+SPEC = 'name = "tiny"\n{top}[base]\nplant = "analytic"\nt_end = 0.05\n[[axes]]\nkey = "set.normal_force"\n{axis}\n'
+
+
+@pytest.mark.parametrize("top, axis, needles", [
+    ('title = 5\n', "values = [10.0]", ["key 'title' must be a string", "5 (int)"]),             # kept as '5'
+    ('description = ["x"]\n', "values = [10.0]", ["key 'description' must be a string", "(list)"]),
+    ("", "start = -1e308\nstop = 1e308\nnum = 3", ["start = -1e+308 to stop = 1e+308", "wider than a float"]),
+])
+def test_sweep_spec_metadata_and_an_overflowing_range_are_one_line(tmp_path, capsys, top, axis, needles):
+    f = tmp_path / "tiny.toml"
+    f.write_text(SPEC.format(top=top, axis=axis))
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--workers", "1"]) == 2
+    one_line_error(capsys, "tiny.toml", *needles)      # the range: two numpy RuntimeWarnings first, before
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_never_writes_its_members_through_a_symbolic_link(tmp_path, capsys):
+    f = tmp_path / "tiny.toml"
+    f.write_text(SPEC.format(top="", axis="values = [10.0, 12.0]"))
+    out = tmp_path / "o"
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
+    capsys.readouterr()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for p in (out / "members").iterdir():
+        p.unlink()
+    (out / "members").rmdir()
+    (out / "members").symlink_to(elsewhere)
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"]) == 2
+    one_line_error(capsys, "members/ is a symbolic link")
+    assert list(elsewhere.iterdir()) == []          # both member records had been written into it

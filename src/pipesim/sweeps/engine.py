@@ -65,6 +65,10 @@ def _identity(spec: SweepSpec) -> dict[str, Any]:
 def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
+    for sub in ("members", "series"):       # the member records and run folders are never written through a link
+        if (out / sub).is_symlink():
+            raise ConfigError(f"--out {str(out)!r}: {sub}/ is a symbolic link; a sweep writes its {sub} only into "
+                              f"a folder of its own")
     ident_file = out / "sweep.json"
     if out.is_dir() and any(out.iterdir()):
         if not resume:

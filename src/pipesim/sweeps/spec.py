@@ -240,6 +240,8 @@ def _parse_axis(name: str, raw: Any, i: int, quick_num: int | None) -> Axis:
         num = min(num, quick_num)
     if num > 1 and not a < b:
         raise ConfigError(f"{where}: an empty range, start = {a!r} must be < stop = {b!r}")
+    if not math.isfinite(b - a):
+        raise ConfigError(f"{where}: the range from start = {a!r} to stop = {b!r} is wider than a float holds")
     return Axis(key=key, values=tuple(float(v) for v in np.linspace(a, b, num)))
 
 
@@ -497,6 +499,9 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
                            positive=True)
     tol_alpha = check_number(oraw.get("alpha_tolerance", 0.05), f"sweep {name!r}, outcome: key 'alpha_tolerance'",
                              positive=True)
+    for k in ("title", "description"):
+        if k in data:
+            check_str(data[k], _where(name, k))
     base = _base_run(name, data.get("base", {}), quick, quick_keys, scenario_run)
     members = _members(name, base, axes, samples, seed)
     return SweepSpec(name=name, title=str(data.get("title", name)), description=str(data.get("description", "")),
