@@ -283,3 +283,20 @@ def test_sweep_never_writes_its_members_through_a_symbolic_link(tmp_path, capsys
     assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume"]) == 2
     one_line_error(capsys, "members/ is a symbolic link")
     assert list(elsewhere.iterdir()) == []          # both member records had been written into it
+
+
+# ---- --set and the option flags ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv, needles", [
+    (["run", "--set", "wall_friction=1", "--set", "wall_friction=2"], ["--set expects each KEY once",
+                                                                       "'wall_friction' twice"]),
+    (["run", "--plant-option", "substeps=2", "--plant-option", "substeps=3"], ["--plant-option", "'substeps' twice"]),
+    (["run", "--controller", "smc", "--switching", "sign", "--controller-option", "switching=tanh"],
+     ["--controller-option 'switching=tanh'", "--switching 'sign'", "give one"]),
+    (["stability", "--plant", "model", "--set", "normal_force=10", "--set", "normal_force=20"], ["twice"]),
+])
+def test_a_key_given_twice_is_refused_not_taken_last(tmp_path, capsys, argv, needles):
+    out = ["--t-end", "0.05", "--out", str(tmp_path / "r")] if argv[0] == "run" else []
+    assert main(argv + out) == 2          # the last one had silently won
+    one_line_error(capsys, *needles)
+    assert not (tmp_path / "r").exists()

@@ -8,8 +8,8 @@ from typing import Any, Callable, Iterable
 
 from pipesim.errors import ConfigError
 
-__all__ = ["Parser", "checked", "finite_positive", "number", "integer", "floats", "key_values", "params_help",
-           "params_from_args"]
+__all__ = ["Parser", "checked", "finite_positive", "number", "integer", "floats", "key_values", "once",
+           "params_help", "params_from_args"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -64,10 +64,12 @@ def floats(text: str, n: int, name: str) -> tuple[float, ...]:
 def key_values(items: Iterable[str], flag: str = "--set") -> dict[str, str]:
     """``KEY=VALUE`` items (e.g. repeated ``--set``) as a dict of stripped strings."""
     out: dict[str, str] = {}
+    given: dict[str, str] = {}
     for item in items:
         k, sep, v = item.partition("=")
         if not sep or not k.strip():
             raise ConfigError(f"{flag} expects KEY=VALUE, got {item!r}")
+        once(flag, k.strip(), item, given)
         out[k.strip()] = v.strip()
     return out
 
@@ -77,6 +79,14 @@ def params_help(default: str) -> str:
     from pipesim.params import builtin_param_sets
 
     return f"{' | '.join(builtin_param_sets())} | FILE.toml (default {default})"
+
+
+def once(flag: str, key: str, item: str, given: dict[str, str]) -> None:
+    """Refuse ``key`` given twice to a repeatable ``flag`` (the last would silently win); ``given``
+    maps the keys seen to their items."""
+    if key in given:
+        raise ConfigError(f"{flag} expects each KEY once, got {key!r} twice ({given[key]!r} and {item!r})")
+    given[key] = item
 
 
 def params_from_args(params: str, overrides: Iterable[str] | None):

@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pipesim.cli.args import Parser, floats, integer, key_values, number, params_help
+from pipesim.cli.args import Parser, floats, integer, key_values, number, once, params_help
 from pipesim.errors import ConfigError, OutputError, PipesimError
 
 #: Exit status of a run whose results could not be saved, and of an interrupted one (128 + SIGINT).
@@ -277,11 +277,19 @@ def _generic_option_values(args, typed, mapping, chosen: dict[str, str]) -> None
         typed[flag] = list(items)
         entry = registries()[kind].get(chosen[kind])
         opts = dict(mapping.get(key, {}))
+        given: dict[str, str] = {}
+        flagged = {o.name: f for f, (_reg, k, pairs) in _option_flags().items() if f in typed and k == key
+                   for e, o in pairs if e.name == chosen[kind]}     # options a typed flag (--switching) set
         for item in items:
             name, sep, text = item.partition("=")
             name = name.strip()
             if not sep or not name:
                 raise ConfigError(f"{flag} expects KEY=VALUE, got {item!r}")
+            once(flag, name, item, given)
+            if name in flagged:
+                other = flagged[name]
+                raise ConfigError(f"{flag} {item!r} sets the option that {other} {typed[other]!r} sets too; "
+                                  "give one of them")
             o = entry.option(name)
             if o is None:
                 known = ", ".join(x.name for x in entry.options if x.data_valued) or "none"
