@@ -300,3 +300,14 @@ def test_a_key_given_twice_is_refused_not_taken_last(tmp_path, capsys, argv, nee
     assert main(argv + out) == 2          # the last one had silently won
     one_line_error(capsys, *needles)
     assert not (tmp_path / "r").exists()
+
+
+def test_plan_refuses_a_radius_profile_it_would_ignore(tmp_path, capsys):
+    f = tmp_path / "prof.toml"
+    f.write_text("[pipe]\nradius_profile = [[0.0, 0.11], [0.3, 0.105]]\n[[pipe.deposits]]\nz = 0.25\nangle = 1.0\n"
+                 "height = 0.002\nlength = 0.02\nwidth = 0.3\n")
+    out = tmp_path / "ref.csv"
+    # planned at R = 0.11 m throughout (alpha 0.691 rad where 0.105 m needs 0.714), exit 0
+    assert main(["plan", "--params", "table3", "--pipe", str(f), "--from", "0", "--to", "0.3", "--out", str(out)]) == 2
+    one_line_error(capsys, "the planner represents a pipe of one radius", "radius profile of 2 points", str(f))
+    assert not out.exists()

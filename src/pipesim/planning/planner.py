@@ -121,6 +121,13 @@ class PlannedReference(SplineReference):
         return write_file_atomic(path, ("\n".join(lines) + "\n").encode())
 
 
+def _plannable(pipe: Pipe, func: str) -> Pipe:
+    """``pipe``, refused if it has a radius profile: the wheel paths and Eq. 1 of the plan use one radius."""
+    pipe.refuse_features(f"{func}(pipe=...): the planner", "a pipe of one radius (its wheel paths and Eq. 1 use it)",
+                         allowed=("deposits", "weld_beads", "friction_zones"))
+    return pipe
+
+
 def _check_params(params, func: str) -> None:
     if not isinstance(params, RobotParams):
         raise ConfigError(f"{func}(params=...) must be a RobotParams (load_params('table3')), got {params!r} "
@@ -267,7 +274,7 @@ def fixed_pitch_reference(params: RobotParams, pipe, z_start: float, z_goal: flo
         raise ConfigError(f"fixed_pitch_reference: unknown option(s) {', '.join(unknown)}; options are: {', '.join(keys)}")
     o = {**{k: PLAN_DEFAULTS[k] for k in keys}, **options}
     _check_params(params, "fixed_pitch_reference")
-    pipe = Pipe.parse(pipe, where="fixed_pitch_reference(pipe=...)")
+    pipe = _plannable(Pipe.parse(pipe, where="fixed_pitch_reference(pipe=...)"), "fixed_pitch_reference")
     f = "fixed_pitch_reference"
     z0, z1 = _num("z_start", z_start, func=f), _num("z_goal", z_goal, func=f)
     a = _num("alpha", alpha, positive=True, hi=1.4, func=f)
@@ -321,7 +328,7 @@ def plan_pitch(params: RobotParams, pipe, z_start: float, z_goal: float, **optio
         raise ConfigError(f"plan_pitch: unknown option(s) {', '.join(unknown)}; options are: {', '.join(PLAN_DEFAULTS)}")
     o = {**PLAN_DEFAULTS, **options}
     _check_params(params, "plan_pitch")
-    pipe = Pipe.parse(pipe, where="plan_pitch(pipe=...)")
+    pipe = _plannable(Pipe.parse(pipe, where="plan_pitch(pipe=...)"), "plan_pitch")
     z0, z1 = _num("z_start", z_start), _num("z_goal", z_goal)
     if z0 == z1:
         raise ConfigError(f"plan_pitch: z_goal must differ from z_start, got both {z0:g} m")
