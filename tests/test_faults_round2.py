@@ -311,3 +311,10 @@ def test_plan_refuses_a_radius_profile_it_would_ignore(tmp_path, capsys):
     assert main(["plan", "--params", "table3", "--pipe", str(f), "--from", "0", "--to", "0.3", "--out", str(out)]) == 2
     one_line_error(capsys, "the planner represents a pipe of one radius", "radius profile of 2 points", str(f))
     assert not out.exists()
+
+
+def test_stability_speed_with_a_sweep_is_refused_not_ignored(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["stability", "--plant", "model", "--speed", "5", "--sweep-speed", "1:2:2", "--out", str(out)]) == 2
+    one_line_error(capsys, "--speed applies only without --sweep-speed", "'5'")
+    assert not out.exists()

@@ -60,7 +60,7 @@ def register(sub) -> None:
     a("--gravity", action="store_true",
       help="gravity on (default off: the instability needs none); across the pipe the steady motion "
            "is found by shooting (about 5x the cost)")
-    a("--speed", default="10", help="rotor speed held [rad/s] (default 10)")
+    a("--speed", default=None, help="rotor speed held [rad/s] (default 10; a sweep's speeds are its --sweep-speed)")
     a("--alpha", default="0.3", help="steering angle held [rad] (default 0.3)")
     a("--plant", default="mujoco",
       help="mujoco | model (rolling kinematics) | kane (dynamic 3-D model) (default mujoco); a sweep runs "
@@ -98,7 +98,7 @@ def _cmd_stability(args) -> int:
         for flag, typed in (("--out", args.out is not None), ("--force", args.force)):
             if typed:
                 raise ConfigError(f"{flag} applies only with --sweep-speed (one operating point prints its result)")
-        speed = number(args.speed, "--speed", positive=True)
+        speed = number("10" if args.speed is None else args.speed, "--speed", positive=True)
         try:
             r = stability(params, speed, alpha, plant=args.plant, creep=creep if args.plant != "mujoco" else None,
                           **common)
@@ -142,6 +142,9 @@ def _cmd_stability(args) -> int:
         return 0
     from pipesim.results.store import check_output_files, publish_files, staging_folder
 
+    if args.speed is not None:
+        raise ConfigError(f"--speed applies only without --sweep-speed (the sweep's speeds are its A:B:N), got "
+                          f"--speed {args.speed!r} with --sweep-speed {args.sweep_speed!r}")
     speeds = parse_sweep(args.sweep_speed)
     out = check_output_files(args.out or "runs/stability", SWEEP_FILES, force=args.force)
     model = args.plant if args.plant != "mujoco" else "model"
