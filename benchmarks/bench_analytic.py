@@ -3,9 +3,11 @@
 Scenario: Table 1, corrected plant in the vertical pipe with Eq. 60 drag (3 m/s) and
 d(t) = sin t, SMC (tanh, Table 2 gains, corrected internal model), Eq. 61 reference over 4 s
 (Eqs. 50-51 would be refused: alpha_d reaches the 1.4 rad margin at 3.74 s), 1 kHz control,
-RK4 with 4 substeps.
+RK4 with the plant's default substeps (7 on Table 1: h lambda <= 2 for the axle friction's creep).
 
-1. Wall time of one 4 s run (best and median of ``--repeat`` runs; target < 0.3 s).
+1. Wall time of one 4 s run (best and median of ``--repeat`` runs; target < 0.3 s), interleaved
+   with the same run at ``--baseline-substeps`` (default 4, the fixed default before the stiff
+   friction set it), and the ratio of the two.
 2. A batch of ``--batch`` (1024) runs from different initial states, vectorised over the batch,
    against the same runs one by one (``--separate`` of them timed; fewer than the batch size
    extrapolates per run and says so). Target: the batch at least 20x faster per run.
@@ -39,10 +41,10 @@ T_END = 4.0
 DT = 1e-3
 
 
-def build():
+def build(substeps: int | None = None):
     p = load_params("table1")
     loads = [make_drag("eq60", p), make_disturbance("sin")]
-    plant = AnalyticPlant(make_model("corrected", p), loads=loads, control_dt=DT)
+    plant = AnalyticPlant(make_model("corrected", p), loads=loads, control_dt=DT, substeps=substeps)
     ctrl = SlidingModeController(make_model("corrected", p), switching="tanh")
     return plant, ctrl, eq61_reference()
 
@@ -59,6 +61,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--batch", type=int, default=1024)
     ap.add_argument("--separate", type=int, default=None, help="separate runs to time (default: the batch size)")
+    ap.add_argument("--baseline-substeps", type=int, default=4,
+                    help="RK4 substeps of the single run timed beside the default's (default 4)")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="wall: perf_counter (default); cpu: this process's CPU time")
     args = ap.parse_args()
@@ -66,16 +70,23 @@ def main() -> None:
     n_sep = args.batch if args.separate is None else min(args.separate, args.batch)
 
     plant, ctrl, ref = build()
+    base_plant = build(args.baseline_substeps)[0]
     simulate(plant, ctrl, ref, t_end=0.1)  # warm-up (imports, caches)
-    walls = []
-    for _ in range(args.repeat):
+    walls, base_walls = [], []
+    for _ in range(args.repeat):       # interleaved: both see the same machine
         t0 = clock()
         r = simulate(plant, ctrl, ref, t_end=T_END)
         walls.append(clock() - t0)
-    print(f"single run: 4 s closed-loop SMC at 1 kHz (4000 control steps, RK4 x4 substeps): "
+        t0 = clock()
+        rb = simulate(base_plant, ctrl, ref, t_end=T_END)
+        base_walls.append(clock() - t0)
+    print(f"single run: 4 s closed-loop SMC at 1 kHz (4000 control steps, RK4 x{plant.substeps} substeps): "
           f"best {min(walls):.3f} s, median {statistics.median(walls):.3f} s over {args.repeat} runs "
           f"(target < 0.3 s; {args.clock} clock); status {r.status}")
     print(f"  {r.summary_line()}")
+    print(f"  at {base_plant.substeps} substeps: best {min(base_walls):.3f} s; the default costs "
+          f"{min(walls) / min(base_walls):.2f} times as much; phi err rms {rb.summary()['phi_err_rms']:.4g} against "
+          f"{r.summary()['phi_err_rms']:.4g} rad")
 
     x0 = initial_states(args.batch)
     t0 = clock()
