@@ -318,3 +318,20 @@ def test_stability_speed_with_a_sweep_is_refused_not_ignored(tmp_path, capsys):
     assert main(["stability", "--plant", "model", "--speed", "5", "--sweep-speed", "1:2:2", "--out", str(out)]) == 2
     one_line_error(capsys, "--speed applies only without --sweep-speed", "'5'")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("flag, value, needle", [("--hold", "1e9", "1e+09 s hold"),
+                                                 ("--phi-rate-max", "1e-9", "3.94e+08 s to the goal"),
+                                                 ("--phi-acc-max", "1e-12", "to the goal")])
+def test_plan_of_a_reference_too_long_to_sample_is_one_line(tmp_path, capsys, flag, value, needle):
+    out = tmp_path / "r.csv"        # MemoryError tracebacks before (1.46 TiB for hold 1e9 s)
+    assert main(["plan", "--pipe", "vertical", "--from", "0", "--to", "0.05", flag, value, "--out", str(out)]) == 2
+    one_line_error(capsys, "plan_pitch: the reference would last", needle, "beyond 2000 s")
+    assert not out.exists()
+
+
+def test_fixed_pitch_reference_too_long_is_refused_by_name(table3):
+    from pipesim.planning.planner import fixed_pitch_reference
+
+    with pytest.raises(ConfigError, match=r"fixed_pitch_reference: the reference would last .* beyond 2000 s"):
+        fixed_pitch_reference(table3, "vertical", 0.0, 0.05, 0.5, hold=1e9)

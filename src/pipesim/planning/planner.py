@@ -58,6 +58,10 @@ __all__ = ["plan_pitch", "fixed_pitch_reference", "PlannedReference", "PlanInfea
 #: Longest distance [m] a plan may cover: its paths are sampled every 0.25 mm (a longer one is a
 #: mistyped goal, whose samples would not fit in memory: 1e9 m is 4e12 samples).
 MAX_PLAN_DISTANCE = 100.0
+#: Longest reference [s] a plan may write, time to goal and hold: 2,000,000 control intervals of
+#: 1 ms, the run-size limit of ``pipesim run`` (a longer one is a mistyped bound or hold, whose
+#: samples would not fit in memory: hold 1e9 s is 2e11 samples).
+MAX_REFERENCE_DURATION = 2000.0
 
 PLAN_DEFAULTS = {
     "clearance": 0.003, "alpha_min": 0.15, "alpha_max": 1.0, "alpha_rate_max": 1.5, "alpha_acc_max": 6.0,
@@ -243,6 +247,11 @@ def _timed_reference(spl, s_f, al, p, dp, al1, al2, z0, sign, dist, bounds, hold
     stations ``s_f``), sampled every ``sdt``, a ``hold`` at the goal: the :class:`PlannedReference`."""
     v, t = time_optimal_profile(s_f, p, dp, al1, al2, **bounds)
     T = float(t[-1])
+    if not T + hold <= MAX_REFERENCE_DURATION:
+        func = "fixed_pitch_reference" if "alpha_fixed" in plan else "plan_pitch"
+        raise ConfigError(f"{func}: the reference would last {T + hold:.4g} s ({T:.4g} s to the goal, {hold:g} s "
+                          f"hold), beyond {MAX_REFERENCE_DURATION:g} s (the run-size limit of pipesim run at its "
+                          f"default control interval); raise the rate and acceleration bounds or shorten the hold")
     nt = max(int(math.ceil(T / sdt)), 8)
     tk = np.linspace(0.0, T, nt + 1)
     sk = _position_at(tk, t, s_f, v)
