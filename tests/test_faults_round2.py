@@ -335,3 +335,18 @@ def test_fixed_pitch_reference_too_long_is_refused_by_name(table3):
 
     with pytest.raises(ConfigError, match=r"fixed_pitch_reference: the reference would last .* beyond 2000 s"):
         fixed_pitch_reference(table3, "vertical", 0.0, 0.05, 0.5, hold=1e9)
+
+
+@pytest.mark.parametrize("argv", [["--plant", "model", "--gravity"], ["--gravity", "--sweep-speed", "1:2:2"]])
+def test_stability_gravity_on_the_rolling_model_is_refused_not_ignored(tmp_path, capsys, argv):
+    out = ["--out", str(tmp_path / "s")] if "--sweep-speed" in argv else []
+    assert main(["stability"] + argv + out) == 2      # printed 'gravity on' over the gravity-free exponents
+    one_line_error(capsys, "--gravity does not apply to the rolling model", "--plant kane")
+    assert not (tmp_path / "s").exists()
+
+
+def test_stability_api_gravity_on_the_rolling_model_is_refused(table3):
+    from pipesim.stability.analysis import stability
+
+    with pytest.raises(ConfigError, match=r"stability\(gravity=True\) does not apply to plant 'model'"):
+        stability(table3, 10.0, 0.3, plant="model", pipe="vertical", gravity=True)

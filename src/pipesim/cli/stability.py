@@ -93,6 +93,10 @@ def _cmd_stability(args) -> int:
         if args.plant == "mujoco" and args.sweep_speed is None:
             raise ConfigError("--creep applies to --plant model or kane (MuJoCo has its own contact creep), "
                               "got --plant mujoco")
+    if args.gravity and (args.plant if args.sweep_speed is None else sweep_model) == "model":
+        raise ConfigError("--gravity does not apply to the rolling model (plant model: its exponents do not depend on "
+                          "gravity); use --plant kane" + (" for the sweep's model curve" if args.sweep_speed else
+                                                          " or mujoco"))
     common = dict(pipe=args.pipe, gravity=args.gravity, horizon=horizon)
     if args.sweep_speed is None:
         for flag, typed in (("--out", args.out is not None), ("--force", args.force)):

@@ -133,6 +133,9 @@ def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep,
     check_choice(plant, f"{func}(plant=...)", PLANTS)
     check_pipe(pipe, params, (plant,), f"{func}(pipe=...)")
     gravity = check_bool(gravity, f"{func}(gravity=...)")
+    if gravity and plant == "model":
+        raise ConfigError(f"{func}(gravity=True) does not apply to plant 'model': the rolling model has no gravity "
+                          f"(its exponents do not depend on it); plant 'kane' or 'mujoco' has")
     horizon = check_number(horizon, f"{func}(horizon=...)", positive=True)
     if creep is not None:
         if plant == "mujoco":
