@@ -350,3 +350,11 @@ def test_stability_api_gravity_on_the_rolling_model_is_refused(table3):
 
     with pytest.raises(ConfigError, match=r"stability\(gravity=True\) does not apply to plant 'model'"):
         stability(table3, 10.0, 0.3, plant="model", pipe="vertical", gravity=True)
+
+
+def test_a_pipe_file_whose_suffix_is_upper_case_is_read(tmp_path, capsys):
+    f = tmp_path / "NARROW.TOML"
+    f.write_text("[pipe]\nradius = 0.05\n")
+    # refused as "must be 'vertical', 'horizontal', ... or a TOML file, got 'NARROW.TOML'" before
+    assert main(["run", "--pipe", str(f), "--t-end", "0.05", "--out", str(tmp_path / "r")]) == 2
+    one_line_error(capsys, "NARROW.TOML", "radius 0.05 m needs every leg compressed")

@@ -591,7 +591,7 @@ class Pipe:
                 inc = None
             if inc is not None:
                 return cls._make(where, inclination=inc)
-            if value.endswith(".toml"):
+            if value.lower().endswith(".toml"):
                 return cls.from_toml(value, where=where)
         raise ConfigError(f"{where} must be 'vertical', 'horizontal', an inclination in rad, a [pipe] table or a "
                           f"TOML file, got {value!r}")
