@@ -88,3 +88,14 @@ def test_steered_step_is_the_dynamics_comparison_recorded_as_runs():
     np.testing.assert_allclose(res["steered_corrected"].x, ref["series"]["x_model"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(res["steered_corrected"].channels["z"], ref["series"]["z_model"], rtol=0, atol=1e-12)
     assert res["steered_paper"].ok
+    # the MuJoCo part records the plant it ran on (no loads, default options): pipesim video films it
+    from pipesim.runs import RunSpec
+    from pipesim.runs.execute import build_plant
+
+    spec = RunSpec.from_mapping(res["steered_mujoco"].manifest["plant_run"])
+    assert (spec.plant, spec.drag, spec.disturbance, dict(spec.plant_options)) == ("mujoco", "none", "none", {})
+    plant = build_plant(spec)
+    plant.reset(res["steered_mujoco"].x[0])
+    for u in res["steered_mujoco"].u[:20]:
+        plant.step(u)
+    np.testing.assert_array_equal(plant.state, res["steered_mujoco"].x[20])   # MuJoCo retraces it exactly

@@ -33,6 +33,7 @@ The plants are imported when a step runs (the scenarios validate step names agai
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Callable, Mapping
@@ -99,6 +100,10 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, s
                                control_dt=base.control_dt)
             steering_model = plant.model
         meta = dict(metadata or {}, part=part)
+        if part == "mujoco":   # the plant it ran on, for pipesim video RUN_DIR (no loads, default options)
+            meta["plant_run"] = dataclasses.replace(
+                base, id=part, label="steered comparison: the T_m profile and one steering law", controller="steer",
+                drag="none", disturbance="none", plant_options={}).as_dict()
         out[part] = simulate(plant, profile_steering(cm, steering_model), ProfileAlphaReference(), t_end=t_end,
                              wall_limit=wall_limit,
                              step_budget=step_budget, x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
