@@ -358,3 +358,28 @@ def test_a_pipe_file_whose_suffix_is_upper_case_is_read(tmp_path, capsys):
     # refused as "must be 'vertical', 'horizontal', ... or a TOML file, got 'NARROW.TOML'" before
     assert main(["run", "--pipe", str(f), "--t-end", "0.05", "--out", str(tmp_path / "r")]) == 2
     one_line_error(capsys, "NARROW.TOML", "radius 0.05 m needs every leg compressed")
+
+
+def test_sweeps_entry_points_check_their_arguments_by_name():
+    from pipesim.sweeps import load_sweep, read_summary, sweep_from_mapping
+    from pipesim.sweeps import robustness as rb
+
+    spec = {"name": "x", "base": {"t_end": 0.05}, "axes": [{"key": "t_end", "values": [0.05]}]}
+    for call, needles in [
+        (lambda: sweep_from_mapping(spec, quick="no"), ["sweep_from_mapping(quick=...)", "'no' (str)"]),  # was true
+        (lambda: load_sweep("doa_matlab", quick="yes"), ["load_sweep(quick=...)"]),
+        (lambda: load_sweep(None), ["load_sweep(name_or_file=...)", "None (NoneType)"]),     # 'None' as a name
+        (lambda: load_sweep("sensitivity_wall_friction", scenario_run=5), ["load_sweep(scenario_run=...)"]),
+        (lambda: read_summary(None), ["read_summary(path=...)"]),                            # TypeError before
+        (lambda: rb.read_table(None), ["read_table(path=...)"]),
+        (lambda: rb.success_stats([1, 2]), ["success_stats(t=...)", "a Table", "(list)"]),    # AttributeError
+        (lambda: rb.is_montecarlo(None), ["is_montecarlo(t=...)"]),
+        (lambda: rb.rank_sensitivity("x"), ["rank_sensitivity(t=...)"]),
+        (lambda: rb.draw_montecarlo(None, "o"), ["draw_montecarlo(t=...)"]),
+        (lambda: rb.one_at_a_time({}), ["one_at_a_time(t=...)"]),
+    ]:
+        with pytest.raises(ConfigError) as exc:
+            call()
+        for n in needles:
+            assert n in str(exc.value), (n, str(exc.value))
+    assert sweep_from_mapping(spec, quick=False).members

@@ -150,6 +150,9 @@ def _write_summary(out: Path, spec: SweepSpec, done: dict[str, dict[str, Any]]) 
 
 def read_summary(path: str | os.PathLike) -> list[dict[str, str]]:
     """Rows of a ``summary.csv`` as dicts of strings."""
+    if not isinstance(path, (str, os.PathLike)) or str(path) == "":
+        raise ConfigError(f"read_summary(path=...) must be the path of a summary.csv, got {path!r} "
+                          f"({type(path).__name__})")
     with open(path, newline="", encoding="utf-8") as fh:
         return list(csv.DictReader(fh))
 

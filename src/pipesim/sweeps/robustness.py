@@ -99,6 +99,9 @@ def read_table(path: str | os.PathLike) -> Table:
     from pipesim.inputfiles import read_text
     from pipesim.sweeps.metrics import METRIC_COLUMNS, OUTCOMES
 
+    if not isinstance(path, (str, os.PathLike)) or str(path) == "":
+        raise ConfigError(f"read_table(path=...) must be a sweep folder or a summary CSV, got {path!r} "
+                          f"({type(path).__name__})")
     p = Path(path)
     f = p / "summary.csv" if p.is_dir() else p
     if not f.exists():
@@ -136,6 +139,12 @@ def read_table(path: str | os.PathLike) -> Table:
     return Table(rows=tuple(rows), inputs=tuple(cols[1:cols.index("status")]), source=str(f))
 
 
+def _check_table(t, func: str) -> None:
+    if not isinstance(t, Table):
+        raise ConfigError(f"{func}(t=...) must be a Table (read_table(DIR) reads one), got {t!r} "
+                          f"({type(t).__name__})")
+
+
 def _is_number(s: str) -> bool:
     try:
         float(s)
@@ -151,6 +160,7 @@ def _is_numeric(t: Table, c: str) -> bool:
 def is_montecarlo(t: Table) -> bool:
     """Without the spec, whether a summary looks like a Monte Carlo sample: at least two numeric
     parameters, each with more distinct values per variant than half its rows (a grid repeats them)."""
+    _check_table(t, "is_montecarlo")
     params = [c for c in t.parameters if _is_numeric(t, c)]
     if len(params) < 2:
         return False
@@ -160,6 +170,7 @@ def is_montecarlo(t: Table) -> bool:
 
 def is_one_at_a_time(t: Table) -> bool:
     """One numeric parameter besides ``variant`` (a grid: the spec says which; see ``pipesim robustness``)."""
+    _check_table(t, "is_one_at_a_time")
     return len(t.parameters) == 1 and _is_numeric(t, t.parameters[0])
 
 
@@ -194,6 +205,7 @@ def clopper_pearson_interval(k: int, n: int, conf: float = 0.95) -> tuple[float,
 def success_stats(t: Table) -> list[dict[str, Any]]:
     """One dict per variant: ``n``, ``successes``, ``rate``, ``wilson_lo/hi``, ``cp_lo/hi``,
     ``outcomes`` (counts), and ``OUTPUT_qXX`` quantiles over the members that reached their horizon."""
+    _check_table(t, "success_stats")
     out = []
     for v in t.variants:
         rows = t.of(v)
@@ -278,6 +290,7 @@ def rank_sensitivity(t: Table, outputs: Sequence[str] = (*OUTPUTS, "failure")) -
     An error or input output is read over the members that reached their horizon (a failed run's
     errors cover part of it); ``failure`` (1 if the member did not succeed) over all members.
     Outputs that do not vary (no failure at all) give NaN."""
+    _check_table(t, "rank_sensitivity")
     from scipy.stats import spearmanr
 
     params = [c for c in t.parameters if _is_numeric(t, c)]
@@ -343,6 +356,7 @@ def _ecdf(ax, x: np.ndarray, label: str) -> None:
 
 def draw_montecarlo(t: Table, out_dir: str | os.PathLike, *, title: str = "") -> dict[str, Path]:
     """The Monte Carlo figures and tables (module docstring) into ``out_dir``; their paths by name."""
+    _check_table(t, "draw_montecarlo")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -477,6 +491,7 @@ def _save(fig, path: Path, rect: tuple[float, float, float, float], title: str) 
 
 def one_at_a_time(t: Table) -> tuple[str, list[float], dict[float, dict[str, dict[str, str]]]]:
     """``(parameter column, sorted values, {value: {variant: row}})`` of a one-at-a-time sweep."""
+    _check_table(t, "one_at_a_time")
     if not is_one_at_a_time(t):
         raise ConfigError(f"{t.source!r}: a one-at-a-time sweep has one numeric axis besides 'variant', "
                           f"found axes {', '.join(t.inputs) or 'none'}")
@@ -510,6 +525,7 @@ def verdict_flips(values: Sequence[float], verdicts: Sequence[bool | None]) -> l
 
 def verdicts_over(t: Table, verdict: Callable[[Mapping[str, Mapping[str, str]]], bool | None]):
     """``(parameter, values, [verdict per value], [Flip])`` of a one-at-a-time sweep."""
+    _check_table(t, "verdicts_over")
     p, vals, by = one_at_a_time(t)
     vs = []
     for v in vals:

@@ -433,6 +433,15 @@ def _check_pipe_fits(run: RunSpec, where: str, seen: dict) -> None:
     seen[key] = ""
 
 
+def _check_options(func: str, quick: Any, scenario_run: Any) -> None:
+    from pipesim.checks import check_bool
+
+    check_bool(quick, f"{func}(quick=...)")            # quick='no' was taken as true
+    if scenario_run is not None and not callable(scenario_run):
+        raise ConfigError(f"{func}(scenario_run=...) must be a function (scenario, run id) -> run keys, such as "
+                          f"pipesim.study.scenarios.scenario_run_keys, or None; got {found(scenario_run)}")
+
+
 def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text: str | None = None,
                        quick: bool = False, scenario_run=None, max_num: int | None = None) -> SweepSpec:
     """Validate a parsed spec (see the module docstring); every member's RunSpec is built.
@@ -443,6 +452,7 @@ def sweep_from_mapping(data: Mapping[str, Any], *, source: str = "mapping", text
     ``scenario_run(scenario, run_id) -> mapping of run keys`` reads a base that names a scenario's
     run (scenarios live in a layer above: :func:`pipesim.study.scenarios.scenario_run_keys`)."""
     check_mapping(data, "sweep spec")
+    _check_options("sweep_from_mapping", quick, scenario_run)
     name = data.get("name", "")
     check_str(name, "sweep spec: key 'name'", non_empty=True)
     if not ID_RE.match(name):
@@ -517,6 +527,10 @@ def load_sweep(name_or_file: str | os.PathLike, *, quick: bool = False, scenario
     ``max_num``: see :func:`sweep_from_mapping`; ``pipesim sweep`` passes the scenario reader)."""
     from pipesim.inputfiles import read_text
 
+    if not isinstance(name_or_file, (str, os.PathLike)):
+        raise ConfigError(f"load_sweep(name_or_file=...) must be a shipped spec's name ({', '.join(builtin_sweeps())}) "
+                          f"or the path of a TOML file, got {found(name_or_file)}")
+    _check_options("load_sweep", quick, scenario_run)
     s = str(name_or_file)
     if s in builtin_sweeps():
         text = (resources.files("pipesim") / _SWEEP_DIR / f"{s}.toml").read_text(encoding="utf-8")
