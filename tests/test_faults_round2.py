@@ -383,3 +383,14 @@ def test_sweeps_entry_points_check_their_arguments_by_name():
         for n in needles:
             assert n in str(exc.value), (n, str(exc.value))
     assert sweep_from_mapping(spec, quick=False).members
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["stability", "--plant", "model"], "three wheels per ring"),                  # ran as three, exit 0
+    (["plan", "--pipe", "vertical", "--from", "0", "--to", "0.05"], "plan_pitch: the planner's robot has 3 wheels"),
+])
+def test_four_wheels_where_the_analysis_has_three_is_refused(tmp_path, capsys, argv, needle):
+    out = ["--out", str(tmp_path / "r.csv")] if argv[0] == "plan" else []
+    assert main(argv + ["--set", "n_wheels=4"] + out) == 2
+    one_line_error(capsys, needle, "n_wheels 4")
+    assert not (tmp_path / "r.csv").exists()

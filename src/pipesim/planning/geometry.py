@@ -63,6 +63,11 @@ class WheelLayout:
         from pipesim.params import RobotParams
 
         check_instance(params, f"{where}(params=...)", RobotParams, "a RobotParams (load_params('table3'))")
+        if params.n_wheels != N_WHEELS:
+            from pipesim.errors import ParameterError
+
+            raise ParameterError(f"{where}: the planner's robot has {N_WHEELS} wheels per ring (the MJCF's), got "
+                                 f"n_wheels {params.n_wheels}")
         pipe = Pipe.parse(pipe, where=f"{where}(pipe=...)")
         return cls(radius=float(pipe.radius_for(params)), ring_spacing=float(params.ring_spacing),
                    wheel_radius=float(params.wheel_radius), stator_wheel_radius=float(params.stator_wheel_radius))

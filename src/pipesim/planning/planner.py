@@ -290,7 +290,7 @@ def fixed_pitch_reference(params: RobotParams, pipe, z_start: float, z_goal: flo
     if z0 == z1:
         raise ConfigError(f"fixed_pitch_reference: z_goal must differ from z_start, got both {z0:g} m")
     _check_distance("fixed_pitch_reference", z0, z1)
-    layout = WheelLayout.of(params, pipe)
+    layout = WheelLayout.of(params, pipe, where="fixed_pitch_reference")
     rho, sign, dist = layout.radius, (1.0 if z1 > z0 else -1.0), abs(z1 - z0)
     safety = _num("safety", o["safety"], positive=True, hi=1.0, func=f)
     phi0 = _num("phi_start", o["phi_start"], func=f)
@@ -361,7 +361,7 @@ def plan_pitch(params: RobotParams, pipe, z_start: float, z_goal: float, **optio
     sdt = _num("sample_dt", o["sample_dt"], positive=True, hi=0.1)
     if o["stator"] not in ("refuse", "climb"):
         raise ConfigError(f"plan_pitch(stator=...) must be 'refuse' or 'climb', got {o['stator']!r}")
-    layout = WheelLayout.of(params, pipe)
+    layout = WheelLayout.of(params, pipe, where="plan_pitch")
     pipe.seated_params(params)            # a radius the legs cannot reach is refused with the numbers
     rho = layout.radius
     sign = 1.0 if z1 > z0 else -1.0

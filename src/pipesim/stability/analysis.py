@@ -126,6 +126,9 @@ def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep,
     from pipesim.checks import check_bool, check_choice, check_instance, check_number
 
     check_instance(params, f"{func}(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
+    if params.n_wheels != 3:
+        raise ConfigError(f"{func}(params=...): every plant of the analysis has three wheels per ring (the MJCF's), "
+                          f"got n_wheels {params.n_wheels}{params._where()}")
     omega = check_number(omega, f"{func}(omega=...)", positive=True)
     alpha = check_number(alpha, f"{func}(alpha=...)")
     if not abs(alpha) < 0.5 * math.pi - 1e-3:

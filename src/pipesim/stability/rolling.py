@@ -76,6 +76,10 @@ class RollingGeometry:
 
     @classmethod
     def from_params(cls, p: RobotParams) -> "RollingGeometry":
+        if p.n_wheels != 3:
+            from pipesim.errors import ParameterError
+
+            raise ParameterError(f"the rolling model has three wheels per ring (the MJCF's), got n_wheels {p.n_wheels}")
         return cls(R=p.pipe_radius, r_rotor=p.wheel_radius, r_stator=p.stator_wheel_radius, L=p.ring_spacing)
 
     def wheels(self, q: np.ndarray, phi: float, alpha: float):
