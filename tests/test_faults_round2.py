@@ -394,3 +394,14 @@ def test_four_wheels_where_the_analysis_has_three_is_refused(tmp_path, capsys, a
     assert main(argv + ["--set", "n_wheels=4"] + out) == 2
     one_line_error(capsys, needle, "n_wheels 4")
     assert not (tmp_path / "r.csv").exists()
+
+
+def test_sweep_keep_series_on_a_resume_says_which_members_have_none(tmp_path, capsys):
+    f = tmp_path / "tiny.toml"
+    f.write_text(SPEC.format(top="", axis="values = [10.0, 12.0]"))
+    out = tmp_path / "o"
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
+    capsys.readouterr()
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume", "--keep-series"]) == 0
+    assert "note: 2 finished member(s) have no run folder" in capsys.readouterr().out   # nothing said before
+    assert not (out / "series").exists()

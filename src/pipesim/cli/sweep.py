@@ -74,6 +74,12 @@ def _cmd_sweep(args) -> int:
     state = "complete" if res.complete else ("INTERRUPTED" if res.interrupted else "incomplete")
     print(f"{spec.name}: {res.done}/{res.total} runs finished ({res.computed} now, {res.failed} failed; {outcomes}); "
           f"{state}, {res.wall_time:.3g} s -> {res.out / 'summary.csv'}")
+    if args.keep_series:        # members finished by an earlier session without --keep-series have none
+        bare = sum(1 for m in spec.members if not (res.out / "series" / f"m{m.index:06d}").is_dir()
+                   and (res.out / "members" / f"{m.key}.json").is_file())
+        if bare:
+            print(f"note: {bare} finished member(s) have no run folder in {res.out / 'series'} (run before without "
+                  f"--keep-series; --resume keeps them as they are)")
     if res.complete:
         from pipesim.sweeps.doa import draw_doa, is_doa
 
