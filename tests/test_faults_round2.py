@@ -405,3 +405,24 @@ def test_sweep_keep_series_on_a_resume_says_which_members_have_none(tmp_path, ca
     assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume", "--keep-series"]) == 0
     assert "note: 2 finished member(s) have no run folder" in capsys.readouterr().out   # nothing said before
     assert not (out / "series").exists()
+
+
+# ---- LQR weights the Riccati solver cannot take ----------------------------------------------------
+
+def test_lqr_weights_without_a_riccati_solution_are_one_line(tmp_path, capsys):
+    argv = ["run", "--controller", "lqr", "--controller-option", "Q=1e300,1e300,1e300,1e300", "--t-end", "0.05",
+            "--out", str(tmp_path / "r")]
+    assert main(argv) == 2          # a LinAlgError traceback, exit 1, before
+    one_line_error(capsys, "LQR: no continuous gain for Q = diag(1e+300", "no finite solution")
+    assert not (tmp_path / "r").exists()
+
+
+def test_linearize_lqr_failure_leaves_no_earlier_gain_beside_the_new_linearisation(tmp_path, capsys):
+    out = tmp_path / "lin"
+    out.mkdir()
+    (out / "lqr.npz").write_text("an earlier design\n")
+    argv = ["linearize", "--lqr", "--Q", "1e300,1e300,1e300,1e300", "--t-end", "0.05", "--out", str(out), "--force"]
+    assert main(argv) == 2
+    one_line_error(capsys, "no finite solution")
+    names = sorted(p.name for p in out.iterdir())
+    assert "linearize.npz" in names and "lqr.npz" not in names, names   # the old lqr.npz had stayed

@@ -160,7 +160,7 @@ def _cmd_linearize(args) -> int:
     if out is not None:
         tmp = staging_folder(out)
         paths = [out / p.name for p in lin.save(tmp)]
-        written = {p.name for p in paths} | ({"lqr.npz"} if args.lqr else set())
+        written = {p.name for p in paths}      # an earlier lqr.npz goes too: this one is written once designed
         publish_files(tmp, out, force=args.force, remove=tuple(n for n in OUT_FILES if n not in written))
         print(f"wrote {', '.join(str(p) for p in paths)}")
     if not args.lqr:

@@ -149,20 +149,28 @@ def design_lqr(model, *, method: str = "continuous", operating_point=DEFAULT_OPE
         raise ConfigError(f"accel_scale must be 2 positive numbers, got {accel_scale!r}")
     Q = np.diag(1.0 / ss**2) if Q is None else _diagonal(Q, 4, "Q")
     R = np.diag(1.0 / (model.mass(x_op) * acc) ** 2) if R is None else _diagonal(R, 2, "R")
-    if method == "continuous":
-        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
-        K = np.linalg.solve(R, B.T @ P)
-        poles = np.linalg.eigvals(A - B @ K)
-        dt = None
-    else:
-        if not control_dt > 0:
-            raise ConfigError(f"control_dt must be > 0 s, got {control_dt!r}")
-        Ad, Bd, *_ = scipy.signal.cont2discrete((A, B, np.eye(4), np.zeros((4, 2))), control_dt, method="zoh")
-        Qd, Rd = Q * control_dt, R * control_dt
-        P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd)
-        K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
-        poles = np.linalg.eigvals(Ad - Bd @ K)
-        dt = float(control_dt)
+    if method != "continuous" and not control_dt > 0:
+        raise ConfigError(f"control_dt must be > 0 s, got {control_dt!r}")
+    try:
+        with np.errstate(all="ignore"):        # a failed solve is refused below, in one line
+            if method == "continuous":
+                P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+                K = np.linalg.solve(R, B.T @ P)
+                poles = np.linalg.eigvals(A - B @ K)
+                dt = None
+            else:
+                Ad, Bd, *_ = scipy.signal.cont2discrete((A, B, np.eye(4), np.zeros((4, 2))), control_dt, method="zoh")
+                Qd, Rd = Q * control_dt, R * control_dt
+                P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd)
+                K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+                poles = np.linalg.eigvals(Ad - Bd @ K)
+                dt = float(control_dt)
+    except (np.linalg.LinAlgError, ValueError) as exc:      # weights too far apart for the Riccati solver
+        if isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(f"LQR: no {method} gain for Q = diag({', '.join(f'{v:g}' for v in np.diag(Q))}), R = "
+                          f"diag({', '.join(f'{v:g}' for v in np.diag(R))}): the Riccati equation has no finite "
+                          f"solution ({exc})") from None
     return LQRDesign(K=K, A=A, B=B, Q=Q, R=R, x_op=x_op, u_op=u_op, method=method, control_dt=dt, poles=poles)
 
 

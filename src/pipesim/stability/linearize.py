@@ -562,9 +562,15 @@ def design_lqr_pair(params: RobotParams, lin: Linearization, *, Q=None, R=None) 
 
     _check_linearization(lin, "design_lqr_pair(lin=...)")
     model = _analytic(params, lin.pipe, lin.gravity)
-    des = design_lqr(model, method="continuous", operating_point=lin.x_op, Q=Q, R=R)
-    P = scipy.linalg.solve_continuous_are(lin.A_r, lin.B_r, des.Q, des.R)
-    K = np.linalg.solve(des.R, lin.B_r.T @ P)
+    try:
+        with np.errstate(all="ignore"):        # a failed solve is refused below, in one line
+            des = design_lqr(model, method="continuous", operating_point=lin.x_op, Q=Q, R=R)
+            P = scipy.linalg.solve_continuous_are(lin.A_r, lin.B_r, des.Q, des.R)
+            K = np.linalg.solve(des.R, lin.B_r.T @ P)
+    except np.linalg.LinAlgError as exc:      # weights too far apart for the Riccati solver
+        raise ConfigError(f"design_lqr_pair: no LQR gain for the weights Q = {Q if Q is not None else 'Bryson'}, "
+                          f"R = {R if R is not None else 'Bryson'}: the Riccati equation has no finite solution "
+                          f"({exc})") from None
     diff = np.abs(K - des.K).max(axis=1) / np.abs(des.K).max(axis=1)
     return LQRComparison(K_mujoco=K, K_model=des.K, Q=des.Q, R=des.R, x_op=lin.x_op.copy(),
                          poles_mujoco=np.linalg.eigvals(lin.A_r - lin.B_r @ K), poles_model=des.poles,
