@@ -426,3 +426,22 @@ def test_linearize_lqr_failure_leaves_no_earlier_gain_beside_the_new_linearisati
     one_line_error(capsys, "no finite solution")
     names = sorted(p.name for p in out.iterdir())
     assert "linearize.npz" in names and "lqr.npz" not in names, names   # the old lqr.npz had stayed
+
+
+def test_kane3d_and_floquet_check_their_arguments_by_name(table3, tmp_path):
+    from pipesim.stability.kane3d import Kane3D
+    from pipesim.stability.mujoco_linear import floquet
+
+    f = _pipe_file(tmp_path, "radius = 0.105\n")
+    for call, needles in [
+        (lambda: Kane3D("table3"), ["Kane3D(params=...)", "(str)"]),                       # AttributeError
+        (lambda: Kane3D(table3, pipe=f), ["Kane3D(pipe=...)", "own radius", "0.105"]),     # ran at R = 0.11 m
+        (lambda: Kane3D(table3, gravity="no"), ["Kane3D(gravity=...)"]),
+        (lambda: Kane3D(table3, friction_velocity=0), ["Kane3D(friction_velocity=...)"]),
+        (lambda: Kane3D(table3).screw(1.0, "0.3"), ["Kane3D.screw(alpha=...)", "(str)"]),  # TypeError
+        (lambda: floquet(table3, None), ["floquet(point=...)", "(NoneType)"]),             # AttributeError
+    ]:
+        with pytest.raises(ConfigError) as exc:
+            call()
+        for n in needles:
+            assert n in str(exc.value), (n, str(exc.value))

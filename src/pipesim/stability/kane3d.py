@@ -70,7 +70,6 @@ import numpy as np
 
 from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
-from pipesim.pipe import Pipe
 from pipesim.stability.rolling import RollingGeometry, _rot
 
 __all__ = ["BodyData", "body_data", "Kane3D", "ScrewLinearisation", "CONTACTS"]
@@ -264,8 +263,14 @@ class Kane3D:
     def __init__(self, params: RobotParams, *, contact: str = "rolling", creep=None,
                  pipe: str | float = "horizontal", gravity: bool = False, friction_velocity: float = 1e-2,
                  scrub_velocity: float = 0.05):
+        from pipesim.checks import check_bool, check_instance, check_number
+        from pipesim.stability.analysis import check_pipe
+
+        check_instance(params, "Kane3D(params=...)", RobotParams, "a RobotParams (e.g. load_params('table3'))")
         if contact not in CONTACTS:
             raise ConfigError(f"contact must be one of {', '.join(CONTACTS)}, got {contact!r}")
+        gravity = check_bool(gravity, "Kane3D(gravity=...)")
+        friction_velocity = check_number(friction_velocity, "Kane3D(friction_velocity=...)", positive=True)
         if params.n_wheels != _N:
             raise ConfigError(f"the 3-D model has three legs per ring (the MJCF's), got n_wheels {params.n_wheels}")
         self.params = params
@@ -279,7 +284,7 @@ class Kane3D:
             self.creep = c
         else:
             self.creep = None
-        self.pipe = Pipe.parse(pipe)
+        self.pipe = check_pipe(pipe, params, ("kane",), "Kane3D(pipe=...)")   # features and radius: refused
         incl = self.pipe.inclination
         g = params.gravity if gravity else 0.0
         self.gravity = np.array([-g * math.cos(incl), 0.0, -g * math.sin(incl)])
@@ -471,6 +476,10 @@ class Kane3D:
         """Linearisation about steady screw motion at rotor speed ``omega`` [rad/s] and ``alpha``
         [rad] held (module docstring). ``speed_bandwidth`` ``k_v / m_phi`` [1/s] of the speed
         servo (the held MuJoCo plant's 50), ``inf``: the speed prescribed."""
+        from pipesim.checks import check_number
+
+        omega = check_number(omega, "Kane3D.screw(omega=...)")
+        alpha = check_number(alpha, "Kane3D.screw(alpha=...)")
         if not (math.isfinite(omega) and omega > 0):
             raise ConfigError(f"speed must be a finite rotor speed > 0 rad/s, got {omega}")
         if not (math.isfinite(alpha) and abs(alpha) < 0.5 * math.pi - 1e-3):

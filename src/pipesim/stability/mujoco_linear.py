@@ -219,6 +219,9 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     """
     import time
 
+    from pipesim.checks import check_instance
+
+    check_instance(point, "floquet(point=...)", OperatingPoint, "an OperatingPoint(omega, alpha, ...)")
     t_start = time.perf_counter()
     dt = float(held_options.get("plant_options", {}).get("timestep", 5e-4) or 5e-4)
     n = steps_per_third(point.omega, dt)
