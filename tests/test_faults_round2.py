@@ -445,3 +445,14 @@ def test_kane3d_and_floquet_check_their_arguments_by_name(table3, tmp_path):
             call()
         for n in needles:
             assert n in str(exc.value), (n, str(exc.value))
+
+
+@pytest.mark.parametrize("axis, needle", [("set.n_wheels", "values = [3, 4]"), ("set.leg_travel", "values = [0.01, 0.0]")])
+def test_sweep_members_mujoco_cannot_take_are_refused_at_load(tmp_path, capsys, axis, needle):
+    f = tmp_path / "mj.toml"
+    f.write_text(f'name = "mj"\n[base]\nplant = "mujoco"\nt_end = 0.05\n[[axes]]\nkey = "{axis}"\n{needle}\n')
+    out = tmp_path / "o"
+    # each such member had run and been recorded failed, exit 0
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 2
+    one_line_error(capsys, "member 1", "mj.toml")
+    assert not out.exists()

@@ -37,7 +37,7 @@ from pipesim.params import RobotParams
 from pipesim.pipe import Pipe
 
 __all__ = [
-    "ContactSettings", "ModelIndex", "models_root", "scene_path", "build_spec", "build_model",
+    "ContactSettings", "ModelIndex", "models_root", "scene_path", "check_params", "build_spec", "build_model",
     "rolling_qvel", "wall_poses", "model_pipe_radius", "leg_slide_offset", "DEFAULT_TIMESTEP",
     "MUJOCO_PIPE_SCOPE", "model_radius_profile", "BEAD_SEGMENTS", "WHEEL_BITS",
 ]
@@ -340,6 +340,16 @@ def _add_obstacles(spec: mujoco.MjSpec, pipe: Pipe, params: RobotParams, contact
 
 
 
+def check_params(params: RobotParams) -> None:
+    """Refuse (:class:`ParameterError`) a parameter set the MuJoCo model cannot be built from, as far as
+    that is known without building it: other than three wheels per ring, no leg travel."""
+    if params.n_wheels != _N:
+        raise ParameterError(f"the MuJoCo model has {_N} wheels per ring, got n_wheels = {params.n_wheels}")
+    if not params.leg_travel > 0:
+        raise ParameterError(f"parameter leg_travel must be > 0 on the MuJoCo plant (each leg slides within "
+                             f"+-leg_travel), got {params.leg_travel!r}{params._where()}")
+
+
 def build_spec(
     params: RobotParams,
     *,
@@ -378,11 +388,7 @@ def build_spec(
         the same without it). None (default): add it if trimesh (the ``video`` extra) is
         installed; True: require it.
     """
-    if params.n_wheels != _N:
-        raise ParameterError(f"the MuJoCo model has {_N} wheels per ring, got n_wheels = {params.n_wheels}")
-    if not params.leg_travel > 0:
-        raise ParameterError(f"parameter leg_travel must be > 0 on the MuJoCo plant (each leg slides within "
-                             f"+-leg_travel), got {params.leg_travel!r}{params._where()}")
+    check_params(params)
     contact = contact or ContactSettings()
     if not timestep > 0:
         raise ConfigError(f"timestep must be > 0 s, got {timestep}")

@@ -410,7 +410,8 @@ def _members(name: str, base: RunSpec, axes: tuple[Axis, ...], samples: int, see
 def _check_pipe_fits(run: RunSpec, where: str, seen: dict) -> None:
     """Refuse, before anything runs, a member whose robot cannot sit in its pipe (a radius or
     profile point beyond the legs' reach, a deposit or bead taller than the travel left, overlapping
-    deposits) or whose plant cannot represent the pipe's features: the checks the plants make when
+    deposits), whose plant cannot represent the pipe's features, or whose parameters the MuJoCo
+    model cannot take (other than three wheels, no leg travel): the checks the plants make when
     they are built, without building them. ``seen`` caches one result per parameter set and pipe."""
     from pipesim.pipe import Pipe
     from pipesim.runs.execute import build_params
@@ -427,6 +428,10 @@ def _check_pipe_fits(run: RunSpec, where: str, seen: dict) -> None:
         pipe.refuse_features(f"the {run.plant} plant", "the pipe features " + ", ".join(allowed), allowed=allowed)
         pipe.seated_params(params)
         pipe.check_for(params)
+        if run.plant == "mujoco":
+            from pipesim.multibody.mjcf import check_params
+
+            check_params(params)
     except PipesimError as exc:
         seen[key] = str(exc)
         raise ConfigError(f"{where}: {exc}") from None
