@@ -13,14 +13,7 @@ import pytest
 from pipesim.cli.main import main
 from pipesim.errors import ConfigError, PipesimError
 
-
-def one_line_error(capsys, *needles):
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err
-    for n in needles:
-        assert n in err, f"{n!r} not in {err!r}"
-    return err
+from _cli_errors import one_line_error, refused  # noqa: E402
 
 
 # ---- pipesim plan ------------------------------------------------------------------------------
@@ -685,9 +678,8 @@ def test_scenario_and_sweep_file_errors_name_the_file_as_well_as_the_key(tmp_pat
 ])
 def test_mujoco_plant_options_out_of_their_sense_are_one_line(tmp_path, capsys, option, needle):
     out = tmp_path / "r"
-    assert main(["run", "--plant", "mujoco", "--t-end", "0.01", "--plant-option", option, "--out", str(out)]) == 2
-    one_line_error(capsys, needle)
-    assert not out.exists()
+    refused(capsys, ["run", "--plant", "mujoco", "--t-end", "0.01", "--plant-option", option, "--out", str(out)],
+            needle, out=out)
 
 
 def test_analytic_plant_substeps_beyond_the_limit_is_one_line(tmp_path, capsys):

@@ -11,14 +11,7 @@ import pytest
 from pipesim.cli.main import main
 from pipesim.errors import ConfigError, PipesimError
 
-
-def one_line_error(capsys, *needles):
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1, err
-    assert "Traceback" not in err
-    for n in needles:
-        assert n in err, f"{n!r} not in {err!r}"
-    return err
+from _cli_errors import one_line_error, refused  # noqa: E402
 
 
 # ---- parameter sets and pipes the MuJoCo compiler refuses ----------------------------------------
@@ -36,9 +29,8 @@ def test_a_parameter_set_mujoco_cannot_compile_is_one_line(tmp_path, capsys):
 
 
 def test_no_leg_travel_on_mujoco_is_one_line(tmp_path, capsys):
-    assert main(["run", "--set", "leg_travel=0", "--plant", "mujoco", "--t-end", "0.05",
-                 "--out", str(tmp_path / "r")]) == 2
-    one_line_error(capsys, "leg_travel must be > 0 on the MuJoCo plant", "got 0.0")
+    refused(capsys, ["run", "--set", "leg_travel=0", "--plant", "mujoco", "--t-end", "0.05", "--out",
+                     str(tmp_path / "r")], "leg_travel must be > 0 on the MuJoCo plant", "got 0.0", out=tmp_path / "r")
 
 
 @pytest.mark.parametrize("table, key", [
@@ -268,12 +260,18 @@ def test_sweep_spec_metadata_and_an_overflowing_range_are_one_line(tmp_path, cap
     assert not (tmp_path / "o").exists()
 
 
-def test_sweep_never_writes_its_members_through_a_symbolic_link(tmp_path, capsys):
+def _finished_sweep(tmp_path, capsys):
+    """``(spec file, out)`` of a finished two-member sweep (its output read off)."""
     f = tmp_path / "tiny.toml"
     f.write_text(SPEC.format(top="", axis="values = [10.0, 12.0]"))
     out = tmp_path / "o"
     assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
     capsys.readouterr()
+    return f, out
+
+
+def test_sweep_never_writes_its_members_through_a_symbolic_link(tmp_path, capsys):
+    f, out = _finished_sweep(tmp_path, capsys)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     for p in (out / "members").iterdir():
@@ -397,11 +395,7 @@ def test_four_wheels_where_the_analysis_has_three_is_refused(tmp_path, capsys, a
 
 
 def test_sweep_keep_series_on_a_resume_says_which_members_have_none(tmp_path, capsys):
-    f = tmp_path / "tiny.toml"
-    f.write_text(SPEC.format(top="", axis="values = [10.0, 12.0]"))
-    out = tmp_path / "o"
-    assert main(["sweep", str(f), "--out", str(out), "--workers", "1"]) == 0
-    capsys.readouterr()
+    f, out = _finished_sweep(tmp_path, capsys)
     assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--resume", "--keep-series"]) == 0
     assert "note: 2 finished member(s) have no run folder" in capsys.readouterr().out   # nothing said before
     assert not (out / "series").exists()
