@@ -149,7 +149,8 @@ def _manifest(path):
 @pytest.mark.parametrize("flags, key, value", [
     (["--scenario", "adams_study", "--plant", "analytic"], "plant", "analytic"),   # analytic is the default
     (["--scenario", "adams_study", "--drag", "none"], "drag", "none"),            # none is the default
-    (["--scenario", "fluid_vs_empty", "--hold", "zoh"], "hold", "zoh"),           # zoh is the default
+    # zoh is the default; the paper model under zoh is slow (LSODA through its ringing): 20 ms only
+    (["--scenario", "fluid_vs_empty", "--hold", "zoh", "--t-end", "0.02"], "hold", "zoh"),
     (["--scenario", "matlab_study", "--run", "lqr_table2_paper", "--controller", "smc"], "controller", "smc"),
     (["--scenario", "adams_study", "--no-compensate"], "compensate", False),
 ])
@@ -164,7 +165,7 @@ def test_a_typed_flag_equal_to_its_default_overrides_the_scenario(tmp_path, caps
     assert man["run"][key] == value
     # everything not typed is the scenario's
     for k, v in sc.run(run_id).as_dict().items():
-        if k not in (key, "controller_options", "flow_speed"):
+        if k not in (key, "controller_options", "flow_speed") and not (k == "t_end" and "--t-end" in flags):
             assert man["run"][k] == v, k
     assert man["scenario"] == flags[1]
 
