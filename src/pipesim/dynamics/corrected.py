@@ -63,6 +63,8 @@ turn a resting rotor.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from pipesim.params import RobotParams
@@ -125,12 +127,16 @@ class CorrectedModel(AnalyticModel):
         self._gId, self._gIs, self._g2Id = g * self._Id, g * self._Is, 2.0 * g * self._Id
         self._MeR2 = self._Me * self._R**2
         self._Kf, self._cs = p.rotor_damping, p.steer_damping
-        #: Largest rate [1/s] of the axle friction's creep near ``phi_dot = 0``, the stiffest of the
-        #: model's laws: max over alpha of ``T_f |sin alpha| / (omega_f m_phi(alpha))`` (0: no friction;
-        #: 1.21e4 on Table 1 at alpha 0.12, 1.07e4 on Table 3 at the default omega_f = 1e-2 rad/s).
+
+    @functools.cached_property
+    def friction_rate(self) -> float:
+        """Largest rate [1/s] of the axle friction's creep near ``phi_dot = 0``, the stiffest of the
+        model's laws: max over alpha of ``T_f |sin alpha| / (omega_f m_phi(alpha))`` (0: no friction;
+        1.21e4 on Table 1 at alpha 0.12, 1.07e4 on Table 3 at the default omega_f = 1e-2 rad/s).
+        Computed when first asked (220 us: a plant's default substeps need it, a re-seated model
+        in a radius profile does not)."""
         a = np.linspace(-1.5, 1.5, 3001)
-        self.friction_rate = float(np.max(self._Tf_max * np.abs(np.sin(a)) / (self.friction_velocity
-                                                                              * self.mass_phi(a))))
+        return float(np.max(self._Tf_max * np.abs(np.sin(a)) / (self.friction_velocity * self.mass_phi(a))))
 
     # -- the equations, once, for any math namespace (numpy arrays or Python floats) -------
     def _terms(self, ops, phid, a, ad):
