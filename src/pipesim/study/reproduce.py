@@ -315,7 +315,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, videos: bool = False, pr
     step_budget : int, optional
         Work budget of one run (default :data:`STEP_BUDGET`; sweep runs half of it).
     video_options : dict, optional
-        Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height).
+        Keyword options of :func:`pipesim.study.video.render_run` (fps, width, height, camera,
+        t_end); a study whose ``video_run`` is a validation step's result is filmed from its saved
+        folder over its recorded horizon (``t_end`` does not apply to it).
     resume : bool
         Keep the finished runs of a previous call into ``out_dir`` (module docstring), run the rest.
     workers, scheduler : int or None, str or None
