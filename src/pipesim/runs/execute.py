@@ -83,12 +83,14 @@ def build_loads(spec: RunSpec, params) -> list:
     return [ld for ld in loads if ld.name != "none"]
 
 
-def build_plant(spec: RunSpec, params=None):
-    """The run's plant (with its loads) from ``spec``; ``params`` defaults to :func:`build_params`."""
+def build_plant(spec: RunSpec, params=None, *, loads=None):
+    """The run's plant from ``spec``; ``params`` defaults to :func:`build_params`, ``loads`` (the
+    same objects a controller compensates) to :func:`build_loads`."""
     from pipesim.plants import make_plant
 
     params = build_params(spec) if params is None else params
-    return make_plant(spec.plant, params, model=spec.model, pipe=spec.pipe, loads=build_loads(spec, params),
+    loads = build_loads(spec, params) if loads is None else loads
+    return make_plant(spec.plant, params, model=spec.model, pipe=spec.pipe, loads=loads,
                       control_dt=spec.control_dt, gravity=spec.gravity, **dict(spec.plant_options))
 
 

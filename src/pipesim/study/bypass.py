@@ -80,22 +80,18 @@ def bypass_references(params, pipe, *, stator: str = "refuse"):
 
 def _plant(base, params, pipe, loads):
     """``(plant, deposits_in_plant, why_not, plant_spec)``: the base run's plant in ``pipe``, or in
-    ``pipe`` without its deposits if the plant refuses them; ``plant_spec`` is the base run's
-    description with the pipe the plant got (what ``pipesim video RUN_DIR`` rebuilds the plant from)."""
-    from pipesim.plants import make_plant
+    ``pipe`` without its deposits if the plant refuses them, built from ``plant_spec`` (the base
+    run's description with that pipe: what ``pipesim video RUN_DIR`` rebuilds the plant from)."""
+    from pipesim.runs.execute import build_plant
 
-    kw = dict(pipe=pipe, loads=loads, control_dt=base.control_dt, gravity=base.gravity, **dict(base.plant_options))
-    if base.plant == "analytic":
-        kw["model"] = base.model
+    spec = dataclasses.replace(base, pipe=pipe)
     try:
-        return make_plant(base.plant, params, **kw), True, "", dataclasses.replace(base, pipe=pipe)
+        return build_plant(spec, params, loads=loads), True, "", spec
     except ConfigError as exc:
         if "deposit" not in str(exc):
             raise
-        bare = dataclasses.replace(pipe, deposits=())
-        kw["pipe"] = bare
-        return (make_plant(base.plant, params, **kw), False, " ".join(str(exc).split()),
-                dataclasses.replace(base, pipe=bare))
+        spec = dataclasses.replace(base, pipe=dataclasses.replace(pipe, deposits=()))
+        return build_plant(spec, params, loads=loads), False, " ".join(str(exc).split()), spec
 
 
 def outcomes(result, params, pipe, reference, *, deposits_in_plant: bool) -> dict:

@@ -84,6 +84,7 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, s
     """Parts ``mujoco``, ``paper``, ``corrected`` (see module docstring); ``base`` gives params, pipe, gravity, dt."""
     from pipesim.dynamics import make_model
     from pipesim.plants import make_plant
+    from pipesim.runs.execute import build_plant
     from pipesim.simulate import simulate
     from pipesim.study.validation import ProfileAlphaReference, profile_alpha_ref, profile_steering
 
@@ -92,18 +93,19 @@ def steered_comparison(base, t_end: float, *, wall_limit: float | None = None, s
     x0 = np.array([0.0, STEERED_PHI_DOT0, profile_alpha_ref(0.0), 0.0])
     out = {}
     for part in STEPS["steered_comparison"].parts:
-        if part == "mujoco":
-            plant = make_plant("mujoco", params, pipe=base.pipe, gravity=base.gravity, control_dt=base.control_dt)
+        if part == "mujoco":   # the base run's MuJoCo plant without its loads or plant options
+            plant_spec = dataclasses.replace(
+                base, id=part, label="steered comparison: the T_m profile and one steering law", controller="steer",
+                drag="none", disturbance="none", plant_options={})
+            plant = build_plant(plant_spec, params)
             steering_model = cm
         else:
             plant = make_plant("analytic", params, model=part, pipe=base.pipe, gravity=base.gravity,
                                control_dt=base.control_dt)
             steering_model = plant.model
         meta = dict(metadata or {}, part=part)
-        if part == "mujoco":   # the plant it ran on, for pipesim video RUN_DIR (no loads, default options)
-            meta["plant_run"] = dataclasses.replace(
-                base, id=part, label="steered comparison: the T_m profile and one steering law", controller="steer",
-                drag="none", disturbance="none", plant_options={}).as_dict()
+        if part == "mujoco":   # the plant it ran on, for pipesim video RUN_DIR
+            meta["plant_run"] = plant_spec.as_dict()
         out[part] = simulate(plant, profile_steering(cm, steering_model), ProfileAlphaReference(), t_end=t_end,
                              wall_limit=wall_limit,
                              step_budget=step_budget, x0=x0, alpha_margin=base.alpha_margin, metadata=meta)
