@@ -16,6 +16,7 @@ LAYERS: dict[str, int] = {
     "errors": 0,
     "checks": 1, "extras": 1, "inputfiles": 1,
     "registry": 2,
+    "tyres": 2,
     "params": 3, "pipe": 3,
     "dynamics": 4, "loads": 4, "references": 4,
     "controllers": 5, "multibody": 5,

@@ -30,7 +30,7 @@ from pipesim.checks import as_float
 from pipesim.errors import ParameterError
 from pipesim.inputfiles import read_text
 
-__all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets"]
+__all__ = ["RobotParams", "load_params", "with_overrides", "builtin_param_sets", "STRING_FIELDS", "TYRE_FIELDS"]
 
 _INT_FIELDS = {"n_wheels"}
 _STRICTLY_POSITIVE = {
@@ -47,13 +47,23 @@ ACTUATOR_FIELDS = {
     "steer_motor_inertia": 0.0, "steer_gear_ratio": 1.0, "steer_stall_torque": 0.0, "steer_no_load_speed": 0.0,
     "contact_patch_radius": 0.0,
 }
+#: The tyre options (:mod:`pipesim.tyres`): at their defaults the wheels are MuJoCo's rigid
+#: friction, as a parameter set without them always was.
+TYRE_FIELDS = {
+    "tyre_law": "rigid", "wheel_material": "", "wall_material": "steel",
+    "lateral_creep": 0.0, "longitudinal_creep": 0.0, "spin_creep": 0.0, "relaxation_length": 0.0,
+    "spin_creep_scale": 1.0,
+}
+#: Fields whose values are text, not numbers.
+STRING_FIELDS = {"name", "description", "tyre_law", "wheel_material", "wall_material"}
 #: Fields a parameter file may leave out (the dataclass default holds).
-_OPTIONAL_FIELDS = {"leg_travel"} | set(ACTUATOR_FIELDS)
+_OPTIONAL_FIELDS = {"leg_travel"} | set(ACTUATOR_FIELDS) | set(TYRE_FIELDS)
 _NON_NEGATIVE = {
     "normal_force", "leg_travel", "axle_friction", "wall_friction", "rotor_damping", "steer_damping",
     "gravity", "fluid_density", "drag_coefficient", "drag_area",
     "rotor_motor_inertia", "rotor_stall_torque", "rotor_no_load_speed",
     "steer_motor_inertia", "steer_stall_torque", "steer_no_load_speed", "contact_patch_radius",
+    "lateral_creep", "longitudinal_creep", "spin_creep", "relaxation_length", "spin_creep_scale",
 }
 
 
@@ -127,17 +137,30 @@ class RobotParams:
     steer_no_load_speed: float = 0.0
     #: Radius of each wheel's contact patch [m] (0: point contact, no scrub torque).
     contact_patch_radius: float = 0.0
+    #: Wheel-wall contact law, ``"rigid"`` (MuJoCo's friction) or ``"creep"`` (a tyre), and the
+    #: tyre's materials and coefficients (0: derived from the materials); see :mod:`pipesim.tyres`.
+    tyre_law: str = "rigid"
+    wheel_material: str = ""
+    wall_material: str = "steel"
+    #: Creep coefficients [N per unit creepage] along the axle and the rolling direction.
+    lateral_creep: float = 0.0
+    longitudinal_creep: float = 0.0
+    #: Spin moment per unit spin creepage [N m^2]; relaxation length of the tread [m].
+    spin_creep: float = 0.0
+    relaxation_length: float = 0.0
+    #: Factor on the spin moment (derived or given); 0 removes it.
+    spin_creep_scale: float = 1.0
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        for f in ("name", "description", "source"):
+        for f in ("source", *sorted(STRING_FIELDS)):
             value = getattr(self, f)
             if not isinstance(value, str):
                 raise ParameterError(
                     f"parameter {f} must be a string, got {value!r} ({type(value).__name__}){self._where()}"
                 )
         for f in dataclasses.fields(self):
-            if f.name in ("name", "description", "source"):
+            if f.name == "source" or f.name in STRING_FIELDS:
                 continue
             value = getattr(self, f.name)
             if f.name in _INT_FIELDS:
@@ -178,6 +201,7 @@ class RobotParams:
                 f"contact_patch_radius {self.contact_patch_radius} must be smaller than wheel_radius "
                 f"r = {self.wheel_radius}{self._where()}"
             )
+        self._check_tyre()
         if self.n_wheels < 2:
             raise ParameterError(f"parameter n_wheels must be >= 2, got {self.n_wheels}{self._where()}")
         if self.wheel_radius >= self.pipe_radius:
@@ -202,6 +226,32 @@ class RobotParams:
                 "wheel inertia violates the triangle inequality: wheel_spin_inertia "
                 f"{self.wheel_spin_inertia} > 2 * wheel_diametral_inertia{self._where()}"
             )
+
+    def _check_tyre(self) -> None:
+        from pipesim.tyres import TYRE_LAWS, material
+
+        if self.tyre_law not in TYRE_LAWS:
+            raise ParameterError(f"parameter tyre_law must be one of {', '.join(TYRE_LAWS)}, got "
+                                 f"{self.tyre_law!r}{self._where()}")
+        try:
+            if self.wheel_material:
+                material(self.wheel_material)
+            material(self.wall_material, key="wall_material")
+        except ParameterError as exc:
+            raise ParameterError(f"{exc}{self._where()}") from None
+        if self.tyre_law == "rigid":
+            set_keys = [k for k in ("wheel_material", "lateral_creep", "longitudinal_creep", "spin_creep",
+                                    "relaxation_length") if getattr(self, k)]
+            if self.spin_creep_scale != 1.0:
+                set_keys.append("spin_creep_scale")
+            if set_keys:
+                raise ParameterError(f"parameter(s) {', '.join(set_keys)} apply to tyre_law 'creep' only, "
+                                     f"got tyre_law 'rigid'{self._where()}")
+        elif not self.wheel_material:
+            missing = [k for k in ("lateral_creep", "longitudinal_creep", "relaxation_length") if not getattr(self, k) > 0]
+            if missing:
+                raise ParameterError(f"tyre_law 'creep' needs a wheel_material or {', '.join(missing)} > 0"
+                                     f"{self._where()}")
 
     def _where(self) -> str:
         source = self.source if isinstance(self.source, str) else ""
@@ -333,7 +383,7 @@ class RobotParams:
         """All fields as a plain dict (for manifests and run keys). The actuator options are left
         out where they hold their defaults, so a parameter set without them keeps its run keys."""
         d = dataclasses.asdict(self)
-        for key, default in ACTUATOR_FIELDS.items():
+        for key, default in (ACTUATOR_FIELDS | TYRE_FIELDS).items():
             if d[key] == default:
                 del d[key]
         return d
@@ -368,7 +418,7 @@ def params_from_mapping(data: Mapping[str, Any], *, source: str = "") -> RobotPa
     values.setdefault("description", "")
     for key in names & set(values):
         v = values[key]
-        if key not in _INT_FIELDS and key not in ("name", "description") and isinstance(v, int) and not isinstance(v, bool):
+        if key not in _INT_FIELDS and key not in STRING_FIELDS and isinstance(v, int) and not isinstance(v, bool):
             values[key] = float(v)
     return RobotParams(**values, source=source)
 
@@ -403,7 +453,7 @@ def load_params(name_or_path: str | Path) -> RobotParams:
 
 
 def _parse_value(key: str, text: str) -> Any:
-    if key in ("name", "description"):
+    if key in STRING_FIELDS:
         return text
     try:
         if key in _INT_FIELDS:

@@ -422,11 +422,13 @@ def build_spec(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = float(contact.impratio)
     spec.option.noslip_iterations = int(contact.noslip_iterations)
-    from pipesim.multibody.native_walls import NUSERDATA, zone_block_size
+    from pipesim.multibody.native_walls import NUSERDATA, tyre_block_size, zone_block_size
     prof_z, prof_r = pipe.radius_profile_table(params)
     # configuration of the optional native wall callback, the radius profile (z..., rho...), then
-    # the friction zones
-    spec.nuserdata = NUSERDATA + 2 * len(prof_z) + zone_block_size(len(pipe.friction_zones))
+    # the friction zones, then the tyres
+    tyred = params.tyre_law == "creep"
+    spec.nuserdata = (NUSERDATA + 2 * len(prof_z) + zone_block_size(len(pipe.friction_zones))
+                      + tyre_block_size(2 * _N if tyred else 0))
 
     # ---- bodies: masses and inertias (see pipesim.dynamics.corrected) ------------------------
     rh = _STATOR_HULL_RADIUS_FRACTION * p.leg_length
@@ -483,6 +485,9 @@ def build_spec(
                 gm.condim = wall.condim = condim
             wall.solref = [contact.timeconst, contact.dampratio]
             wall.solimp = list(contact.solimp)
+            if tyred:   # the tyre's forces replace MuJoCo's friction: normal-only contacts
+                gm.condim = wall.condim = 1
+                _add_tyre(spec, f"{kind}_wheel_{k}", f"wall_{kind}_{k}", rad, axle_along_x=kind == "rotor")
         rod = spec.geom(f"rotor_leg_{k}_rod")
         rod.fromto = [0.0, 0.0, -0.6 * p.leg_length, 0.0, 0.0, 0.0]
         rod = spec.geom(f"stator_leg_{k}_rod")
@@ -568,6 +573,40 @@ def build_spec(
                                     meshname=f"friction_zone_{i}_shell", default=spec.find_default("pipe_visual"),
                                     rgba=list(ZONE_RGBA))
     return spec
+
+
+#: Tyre actuators of each wheel, in this order (the native callback's rows name them so).
+TYRE_DIRECTIONS = ("lat", "long", "spin")
+
+
+def tyre_gears(radius: float, *, axle_along_x: bool) -> dict[str, list[float]]:
+    """Gears of a wheel's three tyre actuators in its wall plane's frame (x = the leg's x, y = -the
+    leg's y, z = the inward normal): a translation ``d`` and a rotation ``r n_out x d``, so that the
+    actuator's velocity is the slip velocity of the wheel's material at the contact point
+    ``centre + r n_out`` along ``d`` and its force acts there; the spin gear turns about the normal.
+    Rotor wheels have their axle along the leg's x, stator wheels along its y."""
+    n_out = np.array([0.0, 0.0, -1.0])
+    x, y = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    axle, rolling = (x, y) if axle_along_x else (y, x)
+    gear = {d: np.concatenate([v, radius * np.cross(n_out, v)]) for d, v in (("lat", axle), ("long", rolling))}
+    gear["spin"] = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    return {k: [float(e) for e in v] for k, v in gear.items()}
+
+
+def _add_tyre(spec: mujoco.MjSpec, wheel: str, wall: str, radius: float, *, axle_along_x: bool) -> None:
+    """A wheel's tyre: a site at its centre, a frame site on its wall plane and the three tyre
+    actuators (affine bias only, set at every step by the native callback; :mod:`pipesim.tyres`)."""
+    spec.body(wheel).add_site(name=f"{wheel}_centre", pos=[0.0, 0.0, 0.0], size=[0.001, 0, 0], group=4)
+    spec.body(wall).add_site(name=f"{wall}_frame", pos=[0.0, 0.0, 0.0], size=[0.001, 0, 0], group=4)
+    for d, gear in tyre_gears(radius, axle_along_x=axle_along_x).items():
+        act = spec.add_actuator(name=f"{wheel}_tyre_{d}", trntype=mujoco.mjtTrn.mjTRN_SITE,
+                                target=f"{wheel}_centre", refsite=f"{wall}_frame", gear=gear)
+        act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        act.gainprm = [0.0] * 10
+        act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        act.biasprm = [0.0] * 10
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
 def build_model(params: RobotParams, **kwargs) -> mujoco.MjModel:

@@ -10,7 +10,8 @@ The callback is global to the process (MuJoCo has one ``mjcb_control``); it acts
 whose ``mjData.userdata`` starts with :data:`MAGIC` and has the enable flag set, which only
 :class:`~pipesim.plants.mujoco_plant.MujocoPlant` writes. Layout of ``userdata`` (``NUSERDATA``
 numbers, then the radius profile): ``[MAGIC, rho (the pipe radius of the model), rotor_dof, stator_wz_dof,
-enabled, leg_body x6, wheel_body x6, mocap_id x6, call_counter, n, z_1..z_n, rho_1..rho_n]``. With
+enabled, leg_body x6, wheel_body x6, mocap_id x6, call_counter, n, tyre block start (0: none),
+z_1..z_n, rho_1..rho_n]``. With
 ``n >= 2`` each plane sits at the local radius ``rho(z)`` of its wheel's axial position
 (piecewise linear, constant beyond the ends) and is tilted by the cone angle ``atan(d rho / dz)``
 about the tangential axis ``e_z x n``, as the Python update does (``-n``: not tilted).
@@ -24,6 +25,13 @@ where the leg axis meets the wall, i.e. the wheel's contact) for the next step's
 :func:`pipesim.pipe.zone_friction` computes it, and copies the six values to the ``mu`` slots
 (the recorded channels). The model is written through a cast of MuJoCo's ``const mjModel*``:
 the plant owns its model, and collision reads ``geom_friction`` afresh at every step.
+
+Tyres (:mod:`pipesim.tyres`, ``tyre_law = "creep"``): with a tyre block (:data:`TYRE_FIELDS`) the
+callback also sets, before every step, the bias of each wheel's three tyre actuators (the tread's
+Maxwell elements; the C source says how), also when the wall update is not enabled (a bench
+model without walls: :mod:`pipesim.multibody.tyre_bench`). MuJoCo calls ``mjcb_control`` after the
+velocity stage, so the actuators' velocities and the previous step's contact-sensor forces are
+there to read, and before actuation, so the bias it writes acts in this step.
 
 Inside ``mj_forward`` the callback sees the kinematics of the current state; the planes it
 writes serve the next step's collision, so each is placed at its leg axis turned about the pipe
@@ -53,12 +61,13 @@ import mujoco
 
 from pipesim.multibody.native_cache import NativeBuild, load_library
 
-__all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS", "ZONE_HEADER", "ZONE_ROW", "zone_block_size"]
+__all__ = ["install", "available", "MAGIC", "NUSERDATA", "OFFSETS", "ZONE_HEADER", "ZONE_ROW", "zone_block_size",
+           "TYRE_HEADER", "TYRE_ROW", "TYRE", "tyre_block_size"]
 
 MAGIC = 731415.9265
-NUSERDATA = 25
+NUSERDATA = 26
 OFFSETS = {"magic": 0, "radius": 1, "rotor_dof": 2, "wz_dof": 3, "enabled": 4, "legs": 5, "wheels": 11,
-           "mocap": 17, "counter": 23, "profile_n": 24, "profile": 25}
+           "mocap": 17, "counter": 23, "profile_n": 24, "tyres": 25, "profile": 26}
 #: Friction-zone block: n_zones, base mu, plane geoms (6), mu written (6), scrub factor; then
 #: ZONE_ROW per zone.
 ZONE_HEADER = 15
@@ -68,6 +77,25 @@ ZONE_ROW = 6
 def zone_block_size(n_zones: int) -> int:
     """Numbers of ``userdata`` the friction-zone block takes (0 without zones)."""
     return ZONE_HEADER + ZONE_ROW * n_zones if n_zones else 0
+
+
+#: Tyre block (its start in ``userdata[OFFSETS["tyres"]]``, 0: none): a header of TYRE_HEADER
+#: numbers ``[n_rows, time of the last call]``, then TYRE_ROW numbers per wheel, named by
+#: TYRE_FIELDS (configuration first, then the tread state, then what the last call applied).
+TYRE_HEADER = 2
+TYRE_FIELDS = (
+    "act_lat", "act_long", "act_spin", "site", "refsite", "rolling_axis", "normal_adr",
+    "c_lat", "c_long", "c_spin", "sigma", "f_ref", "mu", "pivot", "hertz",
+    "y_lat", "y_long", "y_spin", "den_force", "den_spin",
+    "f_lat", "f_long", "m_spin", "speed", "normal", "sliding",
+)
+TYRE_ROW = len(TYRE_FIELDS)
+TYRE = {name: i for i, name in enumerate(TYRE_FIELDS)}
+
+
+def tyre_block_size(n_rows: int) -> int:
+    """Numbers of ``userdata`` the tyre block takes (0 without tyres)."""
+    return TYRE_HEADER + TYRE_ROW * n_rows if n_rows else 0
 
 _SOURCE = r"""
 #include <math.h>
@@ -79,13 +107,13 @@ _SOURCE = r"""
 #define MAGIC %(magic)r
 #define NUSER %(nuser)d
 
-/* local radius and slope d rho / dz at z of the profile table u[24] = n, z at u + 25, rho at u + 25 + n */
+/* local radius and slope d rho / dz at z of the profile table u[24] = n, z at u + 26, rho at u + 26 + n */
 static void local_radius(const mjtNum* u, int nu, mjtNum z, mjtNum R, mjtNum* rho, mjtNum* slope) {
   int n = (int)u[24], tilt = n > 0;   /* a negative n: planes at the local radius, not tilted */
   if (n < 0) n = -n;
   *rho = R; *slope = 0.0;
-  if (n < 2 || 25 + 2 * n > nu) return;
-  const mjtNum* zs = u + 25; const mjtNum* rs = u + 25 + n;
+  if (n < 2 || 26 + 2 * n > nu) return;
+  const mjtNum* zs = u + 26; const mjtNum* rs = u + 26 + n;
   if (z < zs[0]) { *rho = rs[0]; return; }
   if (z >= zs[n - 1]) { *rho = rs[n - 1]; return; }
   int i = 0;
@@ -117,15 +145,107 @@ static mjtNum zone_mu(const mjtNum* zb, mjtNum z, mjtNum a, mjtNum rho) {
   return base;
 }
 
+/* Tyres (pipesim.tyres): per wheel a Maxwell element per direction, tread spring k = C / sigma
+   relaxing at V / sigma, realised through three affine-bias actuators (site transmission from the
+   wheel centre, refsite the wall plane, gear = the contact point's velocity along the direction),
+   whose bias force -k (y + h v+) / (1 + h V / sigma) MuJoCo's implicit integrator takes at the end
+   velocity v+. The update of y with v+ finishes at the next call (when v+ is known); past
+   Coulomb's circle (the moment: the pivoting bound) the force is the bound along the trial. */
+static void tyres(const mjModel* m, mjData* d, mjtNum* tb) {
+  int n = (int)tb[0];
+  mjtNum h = m->opt.timestep;
+  int finish = d->time != tb[1];     /* an mj_forward at the same time must not finish twice */
+  tb[1] = d->time;
+  for (int i = 0; i < n; i++) {
+    mjtNum* r = tb + %(th)d + %(tr)d * i;
+    int al = (int)r[%(act_lat)d], ao = (int)r[%(act_long)d], as = (int)r[%(act_spin)d];
+    mjtNum vl = d->actuator_velocity[al], vo = d->actuator_velocity[ao];
+    mjtNum vs = as >= 0 ? d->actuator_velocity[as] : 0.0;
+    if (finish) {
+      if (r[%(den_force)d] > 0) {
+        r[%(y_lat)d] = (r[%(y_lat)d] + h * vl) / r[%(den_force)d];
+        r[%(y_long)d] = (r[%(y_long)d] + h * vo) / r[%(den_force)d];
+      }
+      if (r[%(den_spin)d] > 0) r[%(y_spin)d] = (r[%(y_spin)d] + h * vs) / r[%(den_spin)d];
+    }
+    r[%(den_force)d] = r[%(den_spin)d] = 0.0;
+    mjtNum* bl = m->actuator_biasprm + mjNBIAS * al;
+    mjtNum* bo = m->actuator_biasprm + mjNBIAS * ao;
+    mjtNum* bs = as >= 0 ? m->actuator_biasprm + mjNBIAS * as : 0;
+    /* rolling speed V: the wheel centre's speed along the rolling direction (a refsite axis) */
+    /* (the library is not linked to MuJoCo: mj_objectVelocity by hand) v = v_com + w x (p - c) */
+    int site = (int)r[%(site)d], b = m->site_bodyid[site];
+    const mjtNum* cv = d->cvel + 6 * b;
+    const mjtNum* c = d->subtree_com + 3 * m->body_rootid[b];
+    const mjtNum* p = d->site_xpos + 3 * site;
+    mjtNum dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+    mjtNum v0 = cv[3] + cv[1] * dz - cv[2] * dy, v1 = cv[4] + cv[2] * dx - cv[0] * dz;
+    mjtNum v2 = cv[5] + cv[0] * dy - cv[1] * dx;
+    const mjtNum* F = d->site_xmat + 9 * (int)r[%(refsite)d];
+    int ax = (int)r[%(rolling_axis)d];
+    mjtNum V = fabs(v0 * F[ax] + v1 * F[3 + ax] + v2 * F[6 + ax]);
+    mjtNum fn = d->sensordata[(int)r[%(normal_adr)d]];   /* the last step's normal force */
+    r[%(speed)d] = V; r[%(normal)d] = fn;
+    if (!(fn > 0)) {   /* off the wall: no force, the tread relaxes */
+      bl[0] = bl[2] = bo[0] = bo[2] = 0.0;
+      if (bs) bs[0] = bs[2] = 0.0;
+      r[%(y_lat)d] = r[%(y_long)d] = r[%(y_spin)d] = 0.0;
+      r[%(f_lat)d] = r[%(f_long)d] = r[%(m_spin)d] = 0.0; r[%(sliding)d] = 0.0;
+      continue;
+    }
+    mjtNum s = r[%(hertz)d] > 0 ? cbrt(fn / r[%(f_ref)d]) : 1.0;
+    mjtNum sig = r[%(sigma)d] * s;
+    mjtNum kl = r[%(c_lat)d] * s * s / sig, ko = r[%(c_long)d] * s * s / sig;
+    mjtNum ks = r[%(c_spin)d] * s * s * s * s / sig;
+    mjtNum den = 1.0 + h * V / sig;
+    mjtNum fl = -kl * (r[%(y_lat)d] + h * vl) / den, fo = -ko * (r[%(y_long)d] + h * vo) / den;
+    mjtNum lim = r[%(mu)d] * fn, mag = sqrt(fl * fl + fo * fo);
+    int sliding = 0;
+    if (mag <= lim) {
+      bl[0] = -kl * r[%(y_lat)d] / den; bl[2] = -kl * h / den;
+      bo[0] = -ko * r[%(y_long)d] / den; bo[2] = -ko * h / den;
+      r[%(den_force)d] = den;
+    } else {
+      fl *= lim / mag; fo *= lim / mag; sliding = 1;
+      bl[0] = fl; bl[2] = 0.0;
+      bo[0] = fo; bo[2] = 0.0;
+      r[%(y_lat)d] = -fl / kl; r[%(y_long)d] = -fo / ko;
+    }
+    r[%(f_lat)d] = fl; r[%(f_long)d] = fo;
+    if (bs && ks > 0) {
+      mjtNum ms = -ks * (r[%(y_spin)d] + h * vs) / den, mlim = r[%(mu)d] * fn * r[%(pivot)d] * s;
+      if (fabs(ms) <= mlim) {
+        bs[0] = -ks * r[%(y_spin)d] / den; bs[2] = -ks * h / den;
+        r[%(den_spin)d] = den;
+      } else {
+        ms = ms > 0 ? mlim : -mlim; sliding |= 2;
+        bs[0] = ms; bs[2] = 0.0;
+        r[%(y_spin)d] = -ms / ks;
+      }
+      r[%(m_spin)d] = ms;
+    } else if (bs) {
+      bs[0] = bs[2] = 0.0;
+      r[%(m_spin)d] = 0.0;
+    }
+    r[%(sliding)d] = sliding;
+  }
+}
+
 void pipesim_wall_callback(const mjModel* m, mjData* d) {
   if (m->nuserdata < NUSER) return;
   mjtNum* u = d->userdata;
-  if (u[0] != MAGIC || u[4] == 0) return;
+  if (u[0] != MAGIC) return;
+  int ta = (int)u[25];
+  if (ta >= NUSER && ta + 2 <= m->nuserdata && u[ta] > 0
+      && ta + %(th)d + %(tr)d * (int)u[ta] <= m->nuserdata) tyres(m, d, u + ta);
+  if (u[4] == 0) return;
   mjtNum R = u[1];
   mjtNum dt = m->opt.timestep;
   int rd = (int)u[2], wd = (int)u[3];
   int np_ = (int)u[24]; if (np_ < 0) np_ = -np_;
-  mjtNum* zb = (NUSER + 2 * np_ + 15 <= m->nuserdata && u[NUSER + 2 * np_] > 0) ? u + NUSER + 2 * np_ : 0;
+  /* the zone block follows the profile; a tyre block there instead means no zones */
+  mjtNum* zb = (NUSER + 2 * np_ + 15 <= m->nuserdata && u[NUSER + 2 * np_] > 0 && ta != NUSER + 2 * np_)
+               ? u + NUSER + 2 * np_ : 0;
   /* semi-implicit Euler advances positions with the NEW velocity, v + dt a; qacc still holds
      the previous step's acceleration here (it is recomputed after the control callback) */
   mjtNum wz = d->qvel[wd] + dt * d->qacc[wd];
@@ -179,7 +299,7 @@ def _build_description() -> NativeBuild:
     include = Path(mujoco.__file__).parent / "include"
     if not (include / "mujoco" / "mujoco.h").is_file():
         raise RuntimeError(f"MuJoCo headers not found under {include}")
-    src = _SOURCE % {"magic": MAGIC, "nuser": NUSERDATA}
+    src = _SOURCE % {"magic": MAGIC, "nuser": NUSERDATA, "th": TYRE_HEADER, "tr": TYRE_ROW, **TYRE}
     return NativeBuild(name="pipewall", source=src, compiler=cc, flags=("-O2", "-shared", "-fPIC", f"-I{include}"),
                        libs=("-lm",), depends_on=(f"mujoco {mujoco.__version__}",))
 

@@ -56,7 +56,9 @@ Failure detection (after every control interval; each raises
   ``slip_abs + slip_rel * |R tan(alpha) phi_dot|`` (default 5 mm/s + 10 %) for longer than
   ``slip_time`` (default 20 ms; a short excess during a torque step is soft-contact creep), or
   above ten times that limit at once; a wheel that loses the wall while the slip is beyond its
-  limit is reported as the slip;
+  limit is reported as the slip. With tyres (``tyre_law = "creep"``, :mod:`pipesim.tyres`) only
+  while a wheel's tread is also at Coulomb's bound: below it the residual is creep and the
+  tread's elastic motion;
 * ``"unstable"``: a wheel lost the wall (or the robot slipped) after the whirl of steady screw
   motion (``docs/stability.md``) had grown: the stator's transverse amplitude (offset and tilt
   times the ring spacing, sampled every 5 ms) beyond ``whirl_amplitude`` while the rotor turns
@@ -86,6 +88,7 @@ from pipesim.multibody.mjcf import (
     model_radius_profile, rolling_qvel, wall_poses,
 )
 from pipesim.params import RobotParams
+from pipesim.tyres import tyre_of
 from pipesim.pipe import Pipe, zone_friction_scalar
 from pipesim.plants.base import Plant
 from pipesim.plants.mujoco_channels import MujocoChannelRecorder, current_channels
@@ -278,6 +281,14 @@ class MujocoPlant(Plant):
                 raise ConfigError(f"wall_update='native' is unavailable: {why}")
             wall_update = "native" if ok else "step"
             self.native_unavailable_reason = "" if ok else why
+        if params.tyre_law == "creep":
+            from pipesim.multibody import native_walls
+
+            ok, why = native_walls.available()
+            if not ok:
+                raise ConfigError(f"tyre_law 'creep' of parameter set {params.name!r} needs the native callback "
+                                  f"(pipesim.multibody.native_walls), which is unavailable: {why}")
+        self.tyre = tyre_of(params)
         self.wall_update = wall_update
         self.load_update = load_update
         self._native_interval = wall_update == "native" and load_update == "interval"
@@ -436,7 +447,9 @@ class MujocoPlant(Plant):
 
     def _configure_native(self) -> None:
         """Write the native callback's configuration into ``data.userdata`` (enabled only in native mode)."""
-        from pipesim.multibody.native_walls import MAGIC, NUSERDATA, OFFSETS, ZONE_HEADER
+        from pipesim.multibody.native_walls import (MAGIC, NUSERDATA, OFFSETS, TYRE, TYRE_HEADER, TYRE_ROW,
+                                                    ZONE_HEADER, tyre_block_size, zone_block_size)
+        from pipesim.multibody.tyre_bench import WALL_NAMES, WHEEL_NAMES, tyre_rows
 
         if self.model.nuserdata < NUSERDATA:
             raise ConfigError(f"model has nuserdata = {self.model.nuserdata}, the wall callback needs {NUSERDATA}")
@@ -465,7 +478,19 @@ class MujocoPlant(Plant):
             rows = np.array(self._zones, dtype=float).ravel()
             ud[zb + ZONE_HEADER: zb + ZONE_HEADER + rows.size] = rows
             self._zone_mu_adr = zb + 8      # the six coefficients last written (recorded)
+        self._tyre_adr = None
+        if self.tyre is not None:
+            self._tyre_adr = zb + zone_block_size(len(self._zones))
+            ud[OFFSETS["tyres"]] = self._tyre_adr
+            ud[self._tyre_adr: self._tyre_adr + tyre_block_size(6)] = tyre_rows(
+                self.model, self.params, wheels=WHEEL_NAMES, walls=WALL_NAMES)
         self._ud_config = ud         # written into data.userdata by reset (mj_resetData clears it)
+        # with tyres, the screw slip fails a run only while a wheel's tread is at Coulomb's bound:
+        # below it the kinematic residual is creep and the tread's elastic motion, not slip
+        self._tyre_sliding = None
+        if self._tyre_adr is not None:
+            first = self._tyre_adr + TYRE_HEADER + TYRE["sliding"]
+            self._tyre_sliding = self.data.userdata[first: first + 6 * TYRE_ROW: TYRE_ROW]
         self._ud = memoryview(self.data.userdata)
         self._counter = OFFSETS["counter"]
 
@@ -782,7 +807,8 @@ class MujocoPlant(Plant):
             countdown = self._whirl_countdown = self._whirl_countdown - 1
             if countdown <= 0:
                 self._sample_whirl()
-            if abs(slip) > self.slip_abs + self.slip_rel * abs(screw):
+            if abs(slip) > self.slip_abs + self.slip_rel * abs(screw) and (
+                    self._tyre_sliding is None or self._tyre_sliding.any()):
                 self._slipping(slip, screw)
             elif self._slip_since is not None:
                 self._slip_since = None
@@ -1074,7 +1100,8 @@ class MujocoPlant(Plant):
             "wall_update": self.wall_update, "wall_normal": self.wall_normal, "load_update": self.load_update,
             "contact": {"timeconst": c.timeconst, "dampratio": c.dampratio, "impratio": c.impratio,
                         "noslip_iterations": c.noslip_iterations, "equality_timeconst": c.equality_timeconst},
-            "actuator_limits": self.model.actuator_forcerange.tolist() if self._act_limited else None,
+            "actuator_limits": self.model.actuator_forcerange[:2].tolist() if self._act_limited else None,
+            "tyre": self.tyre.describe() if self.tyre is not None else {"law": "rigid"},
             **({"motor_limits": {**self._motor.describe(), "saturated_intervals": list(self.saturated)}}
                if self._motor is not None else {}),
             "failure_thresholds": {"lost_wall_fraction": self.lost_wall_fraction, "slip_abs": self.slip_abs,

@@ -236,7 +236,7 @@ class RunSpec:
 
     def _check_set(self, lab: _Where) -> dict[str, Any]:
         """``set`` checked against the parameter set's fields; the resolved values returned."""
-        from pipesim.params import RobotParams, with_overrides
+        from pipesim.params import STRING_FIELDS, RobotParams, with_overrides
 
         try:
             base = _load_params(self.params)
@@ -248,7 +248,7 @@ class RunSpec:
         for key, v in self.set.items():
             if key not in fields:
                 raise ConfigError(f"{lab('set')}: parameter {key!r} is unknown; parameters: {', '.join(fields)}")
-            if key in ("name", "description"):
+            if key in STRING_FIELDS:
                 check_str(v, f"{lab('set')}: {key}")
             elif not isinstance(v, str):  # strings are the command line's, parsed by with_overrides
                 check_number(v, f"{lab('set')}: {key}")

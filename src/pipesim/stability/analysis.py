@@ -34,7 +34,7 @@ from pipesim.errors import ConfigError
 from pipesim.params import RobotParams
 from pipesim.stability.held import OperatingPoint
 
-__all__ = ["StabilityResult", "stability", "sweep_speed", "check_pipe", "PLANTS"]
+__all__ = ["StabilityResult", "stability", "sweep_speed", "check_pipe", "PLANTS", "tyre_creep_coefficients"]
 
 PLANTS = ("mujoco", "model", "kane")
 
@@ -73,8 +73,10 @@ def _creep_coefficients(params: RobotParams, point: OperatingPoint, creep):
     if creep is None:
         return None
     if isinstance(creep, str):
+        if creep == "tyre":
+            return tyre_creep_coefficients(params, point.omega, point.alpha)
         if creep != "mujoco":
-            raise ConfigError(f"creep must be a number of N s/m or 'mujoco', got {creep!r}")
+            raise ConfigError(f"creep must be a number of N s/m, 'mujoco' or 'tyre', got {creep!r}")
         from pipesim.stability.held import HeldScrew
 
         held = HeldScrew(params, point)
@@ -84,6 +86,26 @@ def _creep_coefficients(params: RobotParams, point: OperatingPoint, creep):
     if not (math.isfinite(c) and c > 0):
         raise ConfigError(f"creep must be a finite number > 0 N s/m, got {creep!r}")
     return c
+
+
+def tyre_creep_coefficients(params: RobotParams, omega: float, alpha: float) -> np.ndarray:
+    """The parameter set's tyre (:mod:`pipesim.tyres`) as the six viscous lateral creep coefficients
+    [N s/m] of steady screw motion at ``omega`` [rad/s], ``alpha`` [rad]: ``C_i / V_i`` with the
+    rolling speeds ``V = R omega / cos(alpha)`` (rotor wheels, Eq. 2) and ``R |tan(alpha)| omega``
+    (stator wheels, rolling at ``z_dot``); the tread's relaxation, the longitudinal creep and the
+    spin moment are not in the models that take it."""
+    from pipesim.tyres import tyre_of
+
+    if params.tyre_law != "creep":
+        raise ConfigError(f"creep 'tyre' needs a parameter set with tyre_law 'creep', got {params.name!r} "
+                          f"with tyre_law {params.tyre_law!r}")
+    R = params.pipe_radius
+    v_rotor, v_stator = R * omega / math.cos(alpha), R * abs(math.tan(alpha)) * omega
+    if not (v_rotor > 0 and v_stator > 0):
+        raise ConfigError(f"creep 'tyre' needs rolling wheels: omega > 0 and alpha != 0, got omega {omega}, alpha {alpha}")
+    c_r = tyre_of(params, wheel_radius=params.wheel_radius).lateral / v_rotor
+    c_s = tyre_of(params, wheel_radius=params.stator_wheel_radius).lateral / v_stator
+    return np.array([c_r] * 3 + [c_s] * 3)
 
 
 def _options_of(plant: str) -> tuple[str, ...]:
@@ -144,9 +166,9 @@ def _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon, creep,
         if plant == "mujoco":
             raise ConfigError(f"{func}(creep=...) applies to plant model or kane (MuJoCo has its own contact "
                               f"creep), got creep={creep!r} with plant 'mujoco'")
-        if not (creep == "mujoco" if isinstance(creep, str) else
+        if not (creep in ("mujoco", "tyre") if isinstance(creep, str) else
                 isinstance(creep, (int, float, np.integer, np.floating)) and not isinstance(creep, (bool, np.bool_))):
-            raise ConfigError(f"{func}(creep=...) must be a number of N s/m > 0 or 'mujoco', got {creep!r} "
+            raise ConfigError(f"{func}(creep=...) must be a number of N s/m > 0, 'mujoco' or 'tyre', got {creep!r} "
                               f"({type(creep).__name__})")
         if not isinstance(creep, str):
             check_number(creep, f"{func}(creep=...)", positive=True)
@@ -168,7 +190,18 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
     omega, alpha, pipe, gravity, horizon = _check_arguments(params, omega, alpha, plant, pipe, gravity, horizon,
                                                             creep, options)
     point = OperatingPoint(omega, alpha, pipe, gravity)
-    if plant == "mujoco":
+    if creep is None and plant != "mujoco" and params.tyre_law == "creep":
+        creep = "tyre"          # the parameter set's tyre, as the MuJoCo plant has it
+    if plant == "mujoco" and params.tyre_law == "creep":
+        # the tread's deflections are state beside qpos and qvel: no Floquet; the rate of runs
+        from pipesim.stability.measured import measure_rate
+
+        g = measure_rate(params, point)
+        rates, kinds = np.array([complex(g.rate)]), ["offset/tilt (measured)"]
+        s = g.rate
+        om = omega
+        extra = {"measured": True, "window": g.window, "residual": g.residual}
+    elif plant == "mujoco":
         from pipesim.stability.mujoco_linear import floquet
 
         fl = floquet(params, point, **options)

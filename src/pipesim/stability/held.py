@@ -133,7 +133,7 @@ class HeldScrew:
             settle = min(0.3, max(0.05, 2.0 / w))
         self.plant.reset(np.array([0.0, w, a, 0.0]))
         self.plant._set_friction(a)          # Eq. 13 axle friction for the held alpha (constant)
-        self.data.ctrl[:] = self._ctrl
+        self.data.ctrl[:2] = self._ctrl
         start = self.transverse()
         self.advance(int(round(settle / self.dt)))
         amp = self.amplitude(start)
@@ -151,7 +151,7 @@ class HeldScrew:
     def advance(self, n: int) -> None:
         """``n`` physics steps (the plant's wall update moves the planes)."""
         pl, m, d = self.plant, self.model, self.data
-        d.ctrl[:] = self._ctrl
+        d.ctrl[:2] = self._ctrl
         if pl.wall_update == "native":
             mujoco.mj_step(m, d, n)
         else:
@@ -176,7 +176,7 @@ class HeldScrew:
             d.qacc_warmstart[:] = warm
         if time is not None:
             d.time = time
-        d.ctrl[:] = self._ctrl
+        d.ctrl[:2] = self._ctrl
         self.plant._stale = True
         self.plant._place_walls(0.0)
 

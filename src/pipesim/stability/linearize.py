@@ -342,7 +342,7 @@ def _linearize_mujoco(params, point, *, eps, settle, tolerance, plant_options, t
         d.qpos[:] = q
         d.qvel[:] = v
         d.qacc_warmstart[:] = w0
-        d.ctrl[:] = u
+        d.ctrl[:2] = u
         pl._set_friction(float(q[ix.input_qpos]))
         pl._stale = True
         pl._place_walls(0.0)
@@ -606,7 +606,7 @@ def step_response(params: RobotParams, lin: Linearization, du, duration: float) 
         d.qpos[:] = q0
         d.qvel[:] = v0
         d.qacc_warmstart[:] = w0
-        d.ctrl[:] = u
+        d.ctrl[:2] = u
         out = np.empty((n + 1, 4))
         out[0] = d.qpos[ix.rotor_qpos], d.qvel[ix.rotor_dof], d.qpos[ix.input_qpos], d.qvel[ix.input_dof]
         for k in range(n):

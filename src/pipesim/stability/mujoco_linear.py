@@ -217,6 +217,12 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     the zero-gravity orbit has 1.9e-5); the residual reached is ``FloquetResult.residual`` (the
     result is refused above 1e-3).
     """
+    if params.tyre_law == "creep":
+        from pipesim.errors import ConfigError
+
+        raise ConfigError(f"floquet perturbs qpos and qvel only, and a tyre's tread deflections (parameter set "
+                          f"{params.name!r}, tyre_law 'creep') are state too: measure the rate in runs "
+                          "(pipesim.stability.measured.measure_rate, which stability(plant='mujoco') uses)")
     import time
 
     from pipesim.checks import check_instance
