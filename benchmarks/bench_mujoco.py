@@ -49,7 +49,7 @@ import time  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pipesim.params import load_params  # noqa: E402
+from pipesim.params import load_params, with_overrides  # noqa: E402
 from pipesim.plants.mujoco_plant import MujocoPlant  # noqa: E402
 
 T_END = 4.0
@@ -57,6 +57,8 @@ T_OPEN = 0.5    # the uncontrolled steering stays near alpha = 0 that long (it d
 OPEN_LOOP_X0 = np.array([0.0, 2.0, 0.0, 0.0])
 OPEN_LOOP_U = (0.05, 0.0)
 CONFIGS = ("open loop", "smc", "fl", "lqr")
+#: The closed loops again with the wheels on tyres (pipesim.tyres: urethane on the steel pipe).
+TYRE = {"tyre_law": "creep", "wheel_material": "urethane"}
 
 
 class _Recorder:
@@ -83,7 +85,8 @@ class _Recorder:
         if self.start is None:
             pre = np.empty(mujoco.mj_stateSize(m, self.PRE))
             mujoco.mj_getState(m, d, pre, self.PRE)
-            self.start = (pre, d.qacc.copy())
+            # sensordata too: a tyre's law reads the last step's contact forces from it (not state)
+            self.start = (pre, d.qacc.copy(), d.sensordata.copy())
         self.states.append((float(d.time), *self._plant.state_tuple()))
         self._plant.step(u)
         body, rotor, inp = self.where
@@ -111,7 +114,7 @@ def replay(plant: MujocoPlant, rec: _Recorder, clock, law=None, reference=None) 
     """
     m, d, n = plant.model, plant.data, plant.nstep
     body, rotor, inp = rec.where
-    pre, qacc = rec.start
+    pre, qacc, sensordata = rec.start
     ctrl, xfrc, qfrc, fl = (memoryview(a) for a in (d.ctrl, d.xfrc_applied.reshape(-1), d.qfrc_applied,
                                                    m.dof_frictionloss))
     xa = 6 * body + 2
@@ -125,6 +128,7 @@ def replay(plant: MujocoPlant, rec: _Recorder, clock, law=None, reference=None) 
     for step, lw in ((mujoco.mj_step, law), (_no_step, _no_law)):
         mujoco.mj_setState(m, d, pre, _Recorder.PRE)
         d.qacc[:] = qacc
+        d.sensordata[:] = sensordata
         t0 = clock()
         for (c0, c1, fz, q_phi, q_alpha, f), t, x, r in rows:
             lw(t, x, r)
@@ -301,6 +305,8 @@ def main() -> None:
         return
     setups = {"open loop": (MujocoPlant(p, pipe="vertical"), None, None)}
     setups.update({c: closed_loop_setup(p, c) for c in CONFIGS[1:]})
+    p_tyre = with_overrides(p, TYRE)
+    setups.update({f"{c} tyre": closed_loop_setup(p_tyre, c) for c in CONFIGS[1:]})
     rest = MujocoPlant(p, pipe="vertical", check_failures=False)
 
     # each configuration's trajectory, recorded once (untimed)
@@ -368,6 +374,15 @@ def main() -> None:
           "this Python controller every interval)")
     for name in CONFIGS[1:]:
         print(f"  {name}: {results[name][0].summary_line()}")
+        print(f"  {name} tyre: {results[name + ' tyre'][0].summary_line()}")
+    print("tyres against MuJoCo's rigid friction (urethane tread; the trajectories differ, so per physics step "
+          "of each run's own trajectory):")
+    for name in CONFIGS[1:]:
+        per = {k: best[(k, "wall")] / (len(recs[k].inputs) * nstep) for k in (name, name + " tyre")}
+        rep = {k: best[(k, "replay")] / (len(recs[k].inputs) * nstep) for k in (name, name + " tyre")}
+        print(f"  {name}: run {per[name + ' tyre'] * 1e6:.2f} against {per[name] * 1e6:.2f} us per step, "
+              f"tyre/rigid {per[name + ' tyre'] / per[name]:.3f}; bare mj_step replay "
+              f"{rep[name + ' tyre'] / rep[name]:.3f}")
     if args.breakdown:
         n_int = len(recs["smc"].inputs)
         run = best[("smc", "wall")]

@@ -229,3 +229,61 @@ def test_holding_on_tyres_creeps_less_than_a_hundredth_of_a_millimetre_per_secon
 
     r = holding_creep(params, alpha, t_end=2.0)
     assert abs(r["z_dot"]) < 1e-5, r
+
+
+# ---- stability of steady screw motion on tyres: MuJoCo against the 3-D model ---------------------
+
+#: The 3-D model has no spin moment: both without it.
+T3U_NO_SPIN = with_overrides(T3U, {"spin_creep_scale": 0.0})
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+@pytest.mark.parametrize("omega, alpha", [(2.0, 0.3), (10.0, 0.3), (10.0, 0.8)])
+def test_whirl_exponents_on_tyres_agree_with_the_3d_model(omega, alpha):
+    """Table 3, urethane tread, horizontal, zero gravity: MuJoCo's Floquet exponents (the tread's
+    deflections among the states) against Kane's 3-D model with the same lateral creep C / V,
+    within 5 % in the leading exponent (measured 0.4 %, 1.1 %, 2.1 %). Both decay: the tread makes
+    the robot stable where rigid wheels whirl (docs/tyres.md)."""
+    from pipesim.stability.analysis import stability
+
+    k = stability(T3U_NO_SPIN, omega, alpha, plant="kane")
+    f = stability(T3U_NO_SPIN, omega, alpha, plant="mujoco")
+    assert k.largest_growth < 0 and f.largest_growth < 0
+    assert f.largest_growth == pytest.approx(k.largest_growth, rel=0.05)
+    lead = f.rates[np.argmax(f.rates.real)]
+    assert abs(lead.imag) == pytest.approx(abs(k.rates[np.argmax(k.rates.real)].imag), abs=0.05 * abs(lead))
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+@pytest.mark.parametrize("lateral_creep, verdict", [(3000.0, "unstable"), (300.0, "stable")])
+def test_a_creep_coefficient_past_the_threshold_makes_both_whirl(lateral_creep, verdict):
+    """k / C = 1 (C = 3000 N, below the creep model's 2.35 1/m threshold) whirls on both plants at
+    10 rad/s, alpha 0.3 (measured +2.90 / +3.02 1/s); k / C = 10 decays on both (-5.30 / -5.02)."""
+    from pipesim.stability.analysis import stability
+
+    p = with_overrides(T3U_NO_SPIN, {"lateral_creep": lateral_creep})
+    assert stability(p, 10.0, 0.3, plant="kane").verdict == verdict
+    assert stability(p, 10.0, 0.3, plant="mujoco").verdict == verdict
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+def test_at_high_speed_the_leg_normal_wall_is_what_separates_mujoco_from_the_3d_model():
+    """Table 3, urethane, alpha 0.3, 100 rad/s: the leading mode is the stator on its leg springs
+    (about 55 rad/s), lightly damped. The 3-D model (a true cylinder) gives -1.65 1/s; MuJoCo with
+    its default wall planes normal to each leg -8.4, and with planes normal to the pipe wall -4.5
+    (measured): the wall's geometry, not the tyre, carries most of the difference (docs/tyres.md)."""
+    from pipesim.stability.analysis import stability
+    from pipesim.stability.held import OperatingPoint
+    from pipesim.stability.mujoco_linear import floquet
+
+    kane = stability(T3U_NO_SPIN, 100.0, 0.3, plant="kane").largest_growth
+    rate = {}
+    for normal in ("leg", "pipe"):
+        f = floquet(T3U_NO_SPIN, OperatingPoint(100.0, 0.3), shoot=1,
+                    plant_options={"wall_normal": normal, "wall_update": "step"})
+        rate[normal] = f.largest_growth()
+    assert rate["leg"] < rate["pipe"] < kane < 0
+    assert abs(rate["pipe"] - kane) < 0.5 * abs(rate["leg"] - kane)

@@ -167,17 +167,22 @@ static void tyres(const mjModel* m, mjData* d, mjtNum* tb) {
         r[%(y_long)d] = (r[%(y_long)d] + h * vo) / r[%(den_force)d];
       }
       if (r[%(den_spin)d] > 0) r[%(y_spin)d] = (r[%(y_spin)d] + h * vs) / r[%(den_spin)d];
+      /* a relaxing tread decays geometrically: flush it to zero before it turns subnormal (slow) */
+      for (int j = %(y_lat)d; j <= %(y_spin)d; j++) if (fabs(r[j]) < 1e-200) r[j] = 0.0;
     }
     r[%(den_force)d] = r[%(den_spin)d] = 0.0;
     mjtNum* bl = m->actuator_biasprm + mjNBIAS * al;
     mjtNum* bo = m->actuator_biasprm + mjNBIAS * ao;
     mjtNum* bs = as >= 0 ? m->actuator_biasprm + mjNBIAS * as : 0;
-    /* rolling speed V: the wheel centre's speed along the rolling direction (a refsite axis) */
-    /* (the library is not linked to MuJoCo: mj_objectVelocity by hand) v = v_com + w x (p - c) */
-    int site = (int)r[%(site)d], b = m->site_bodyid[site];
+    /* rolling speed V: the speed of the contact point along the rolling direction (a refsite axis),
+       the point at the refsite (the wall plane's origin, on the leg axis) moving with the wheel's
+       carrier (its parent body: the leg, not the spinning wheel). For a rotor wheel that is
+       R phi_dot, not the wheel centre's b phi_dot. (The library is not linked to MuJoCo:
+       mj_objectVelocity by hand, v = v_com + w x (p - c).) */
+    int site = (int)r[%(site)d], b = m->body_parentid[m->site_bodyid[site]];
     const mjtNum* cv = d->cvel + 6 * b;
     const mjtNum* c = d->subtree_com + 3 * m->body_rootid[b];
-    const mjtNum* p = d->site_xpos + 3 * site;
+    const mjtNum* p = d->site_xpos + 3 * (int)r[%(refsite)d];
     mjtNum dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
     mjtNum v0 = cv[3] + cv[1] * dz - cv[2] * dy, v1 = cv[4] + cv[2] * dx - cv[0] * dz;
     mjtNum v2 = cv[5] + cv[0] * dy - cv[1] * dx;
@@ -223,9 +228,9 @@ static void tyres(const mjModel* m, mjData* d, mjtNum* tb) {
         r[%(y_spin)d] = -ms / ks;
       }
       r[%(m_spin)d] = ms;
-    } else if (bs) {
-      bs[0] = bs[2] = 0.0;
-      r[%(m_spin)d] = 0.0;
+    } else {   /* no spin moment: no spin tread either */
+      if (bs) bs[0] = bs[2] = 0.0;
+      r[%(m_spin)d] = r[%(y_spin)d] = 0.0;
     }
     r[%(sliding)d] = sliding;
   }

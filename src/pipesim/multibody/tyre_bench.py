@@ -105,8 +105,9 @@ class TyreBench:
         wb = spec.worldbody
         wb.add_geom(name="wall", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1], condim=1,
                     solref=[0.001, 1.0])
-        # the wall's frame turns with the wheel's heading (a mocap body, moved before each step), as
-        # the robot's wall planes follow their legs: its x is the axle, y the rolling direction
+        # the wall's frame sits under the wheel and turns with its heading (a mocap body, moved
+        # before each step), as the robot's wall planes follow their legs: x the axle, y the rolling
+        # direction; its origin is the contact point, whose speed is the rolling speed
         wb.add_body(name="wall_frame_body", mocap=True).add_site(name="wall_frame", pos=[0, 0, 0])
         car = wb.add_body(name="carriage", pos=[0, 0, self.r])
         car.mass, car.inertia = 0.5, [1e-4, 1e-4, 1e-4]
@@ -160,6 +161,7 @@ class TyreBench:
         wheel's heading (yaw angle ``theta``), so the imposed speeds are the wheel frame's."""
         m, d, dof, act = self.model, self.data, self._dof, self._act
         yaw_q = int(m.joint("bench_yaw").qposadr[0])
+        x_q = int(m.joint("bench_x").qposadr[0])          # bench_y follows it
         M = np.zeros((m.nv, m.nv))
         # while the wheel turns, the x/y servos' targets turn and their implicit forces are not
         # steady: the lateral and longitudinal reactions are then not read (NaN), the moment is
@@ -174,6 +176,7 @@ class TyreBench:
                 d.ctrl[act["drive_y"]] = follow[0] * s + follow[1] * c
             h0 = 0.5 * d.qpos[yaw_q]
             d.mocap_quat[0] = [math.cos(h0), 0.0, 0.0, math.sin(h0)]
+            d.mocap_pos[0] = [d.qpos[x_q], d.qpos[x_q + 1], 0.0]    # under the wheel: the contact point
             mujoco.mj_step(m, d)
             th = d.qpos[yaw_q]
             c, s = math.cos(th), math.sin(th)

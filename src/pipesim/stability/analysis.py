@@ -192,16 +192,7 @@ def stability(params: RobotParams, omega: float, alpha: float, *, plant: str = "
     point = OperatingPoint(omega, alpha, pipe, gravity)
     if creep is None and plant != "mujoco" and params.tyre_law == "creep":
         creep = "tyre"          # the parameter set's tyre, as the MuJoCo plant has it
-    if plant == "mujoco" and params.tyre_law == "creep":
-        # the tread's deflections are state beside qpos and qvel: no Floquet; the rate of runs
-        from pipesim.stability.measured import measure_rate
-
-        g = measure_rate(params, point)
-        rates, kinds = np.array([complex(g.rate)]), ["offset/tilt (measured)"]
-        s = g.rate
-        om = omega
-        extra = {"measured": True, "window": g.window, "residual": g.residual}
-    elif plant == "mujoco":
+    if plant == "mujoco":
         from pipesim.stability.mujoco_linear import floquet
 
         fl = floquet(params, point, **options)

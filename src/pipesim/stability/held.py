@@ -180,6 +180,41 @@ class HeldScrew:
         self.plant._stale = True
         self.plant._place_walls(0.0)
 
+    # ---- a tyre's tread (pipesim.tyres): state beside qpos, qvel --------------------------------
+    def tread_slots(self) -> np.ndarray:
+        """``userdata`` indices of the tread deflections (lateral, longitudinal, spin of each wheel,
+        rotor wheels 0..2 then stator wheels; empty without a tyre)."""
+        adr = self.plant._tyre_adr
+        if adr is None:
+            return np.zeros(0, dtype=int)
+        from pipesim.multibody.native_walls import TYRE, TYRE_HEADER, TYRE_ROW
+
+        return np.array([adr + TYRE_HEADER + TYRE_ROW * k + TYRE[f] for k in range(6)
+                         for f in ("y_lat", "y_long", "y_spin")], dtype=int)
+
+    def tread_labels(self) -> list[str]:
+        """Labels of :meth:`tread_slots`, ``y:<wheel>:<direction>``."""
+        if self.plant._tyre_adr is None:
+            return []
+        wheels = [f"rotor_wheel_{k}" for k in range(3)] + [f"stator_wheel_{k}" for k in range(3)]
+        return [f"y:{w}:{f}" for w in wheels for f in ("lat", "long", "spin")]
+
+    def tread(self) -> np.ndarray:
+        """The tread deflections (as they wait for the next step to finish them) [m, m, rad]."""
+        return self.data.userdata[self.tread_slots()].copy()
+
+    def tread_snapshot(self) -> tuple[np.ndarray, np.ndarray]:
+        """The whole ``userdata`` and ``sensordata`` (the law reads the last step's contact forces)."""
+        return self.data.userdata.copy(), self.data.sensordata.copy()
+
+    def restore_tread(self, snapshot: tuple[np.ndarray, np.ndarray], tread: np.ndarray) -> None:
+        """``userdata`` and ``sensordata`` of ``snapshot``, the deflections replaced by ``tread``."""
+        ud, sd = snapshot
+        self.data.userdata[:] = ud
+        self.data.sensordata[:] = sd
+        self.data.userdata[self.tread_slots()] = tread
+        self.plant._counter_end = self.data.userdata[self.plant._counter]
+
     def creep_coefficients(self) -> np.ndarray:
         """MuJoCo's viscous creep of each wheel's friction [N s/m] (6,: rotor wheels 0..2, stator
         wheels 0..2) at the current state: ``B / R`` of the contact's first friction row.

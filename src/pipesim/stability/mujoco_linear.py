@@ -101,15 +101,21 @@ def _tangent_labels(m: mujoco.MjModel) -> list[str]:
     return [f"q:{n}" for n in names] + [f"v:{n}" for n in names]
 
 
-def _leg_permutation(m: mujoco.MjModel) -> np.ndarray:
-    """Index array ``perm`` (2 nv,) with ``(P x)[perm[i]] = x[i]``: rotor leg k's dofs -> leg k+1's."""
+def _leg_permutation(m: mujoco.MjModel, ny: int = 0) -> np.ndarray:
+    """Index array ``perm`` (2 nv + ny,) with ``(P x)[perm[i]] = x[i]``: rotor leg k's dofs -> leg
+    k+1's; with a tyre's ``ny`` tread states (three per wheel, rotor wheels first) wheel k's too."""
     nv = m.nv
-    perm = np.arange(2 * nv)
+    perm = np.arange(2 * nv + ny)
     for kind in ("rotor_leg_{}_slide", "rotor_leg_{}_steer", "rotor_wheel_{}_spin"):
         dofs = [int(m.joint(kind.format(k)).dofadr[0]) for k in range(3)]
         for k in range(3):
             for off in (0, nv):
                 perm[dofs[k] + off] = dofs[(k + 1) % 3] + off
+    if ny:
+        per = ny // 6
+        for k in range(3):
+            for j in range(per):
+                perm[2 * nv + per * k + j] = 2 * nv + per * ((k + 1) % 3) + j
     return perm
 
 
@@ -119,7 +125,7 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
     ``vec`` is in scaled coordinates (see :func:`floquet`). Groups: ``offset/tilt`` (stator x,
     y, rotations about x, y), ``leg`` (the six leg slides), ``steer`` (steering joints),
     ``speed`` (rotor and axial rates), ``spin`` (wheel spin rates), ``roll`` (stator rotation
-    about the axis), chosen by the largest share of ``|vec|^2`` without the spin rates, except
+    about the axis), ``tread`` (a tyre's tread deflections), chosen by the largest share of ``|vec|^2`` without the spin rates, except
     that a mode with more than a tenth of it in offset/tilt is ``offset/tilt``; ``neutral`` if
     the rate's magnitude is below 1e-6 1/s.
     """
@@ -139,6 +145,8 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
             g = "leg"
         elif n.endswith("_steer"):
             g = "steer"
+        elif lab.startswith("y:"):
+            g = "tread"
         else:
             g = "other"
         groups[g] = groups.get(g, 0.0) + wi
@@ -149,7 +157,11 @@ def classify(labels: list[str], vec: np.ndarray, rate: complex) -> str:
     # entries in any mode): a mode is "spin" only if they carry most of it
     if groups.get("spin", 0.0) > 0.9 * total:
         return "spin"
+    # a tyre's tread deflections follow every slip (in their 1 um units, large): likewise
+    if groups.get("tread", 0.0) > 0.9 * total:
+        return "tread"
     groups.pop("spin", None)
+    groups.pop("tread", None)
     rest = sum(groups.values())
     # the leg slides follow any offset or tilt (the wheels stay on the wall), and carry most of
     # a whirl in these units: a mode with a tenth of its weight in offset/tilt is named by it
@@ -166,6 +178,9 @@ def _scales(labels: list[str], period: float) -> np.ndarray:
         n = lab[2:]
         if n.endswith("_spin"):
             s.append(1e-2 if lab.startswith("q:") else 1.0)
+            continue
+        if lab.startswith("y:"):   # tread deflections: a tenth of a tyre's at 1 N (1e-5 m, 1e-3 rad)
+            s.append(1e-3 if lab.endswith(":spin") else 1e-6)
             continue
         ang = not (n.endswith(":x") or n.endswith(":y") or n.endswith(":z") or n.endswith("_slide"))
         base = 1e-2 if ang else 1e-3
@@ -217,12 +232,6 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     the zero-gravity orbit has 1.9e-5); the residual reached is ``FloquetResult.residual`` (the
     result is refused above 1e-3).
     """
-    if params.tyre_law == "creep":
-        from pipesim.errors import ConfigError
-
-        raise ConfigError(f"floquet perturbs qpos and qvel only, and a tyre's tread deflections (parameter set "
-                          f"{params.name!r}, tyre_law 'creep') are state too: measure the rate in runs "
-                          "(pipesim.stability.measured.measure_rate, which stability(plant='mujoco') uses)")
     import time
 
     from pipesim.checks import check_instance
@@ -242,9 +251,13 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     held.start(settle, max_offset=math.inf if shoot else 1e-6)
     q0, v0, w0, t0 = held.get_state()
     nv = m.nv
-    labels = _tangent_labels(m)
+    # a tyre's tread deflections are state beside qpos, qvel (held.tread: their userdata slots,
+    # rotor wheels first); the rest of its block and the last contact forces are restored as saved
+    tread0 = held.tread_snapshot()
+    ny = len(held.tread_slots())
+    labels = _tangent_labels(m) + held.tread_labels()
     scale = _scales(labels, n * dt)
-    perm = _leg_permutation(m)
+    perm = _leg_permutation(m, ny)
     keep = np.array([i for i, lab in enumerate(labels) if not _is_cyclic(lab)])
     # the stator's roll creeps where gravity acts along the pipe (the stator wheels hold the
     # screw's reaction torque through soft friction: 0.44 mrad/s on Table 3 at 0.5 rad incline):
@@ -252,26 +265,33 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     roll = labels.index("q:stator_free:rz")
     judged = np.array([i for i in keep if i != roll])
 
-    def period(q, v):
+    y0 = held.tread() if ny else np.zeros(0)
+
+    def period(q, v, y=None):
         held.set_state(q, v, w0, t0)
+        if ny:
+            held.restore_tread(tread0, y0 if y is None else y)
         held.advance(n)
-        return d.qpos.copy(), d.qvel.copy()
+        return d.qpos.copy(), d.qvel.copy(), (held.tread() if ny else np.zeros(0))
+
+    nx = 2 * nv + ny
 
     def monodromy(q0, v0):
-        qref, vref = period(q0, v0)
+        qref, vref, yref = period(q0, v0)
 
         def run(dx):
             q = q0.copy()
             mujoco.mj_integratePos(m, q, dx[:nv], 1.0)
-            qn, vn = period(q, v0 + dx[nv:])
-            out = np.empty(2 * nv)
+            qn, vn, yn = period(q, v0 + dx[nv:2 * nv], y0 + dx[2 * nv:])
+            out = np.empty(nx)
             mujoco.mj_differentiatePos(m, out[:nv], 1.0, qref, qn)
-            out[nv:] = vn - vref
+            out[nv:2 * nv] = vn - vref
+            out[2 * nv:] = yn - yref
             return out
 
-        jac = np.empty((2 * nv, 2 * nv))
-        for i in range(2 * nv):
-            dx = np.zeros(2 * nv)
+        jac = np.empty((nx, nx))
+        for i in range(nx):
+            dx = np.zeros(nx)
             h = _fd_step(labels[i], scale[i], eps)
             dx[i] = h
             plus = run(dx)
@@ -283,9 +303,9 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
 
     def residual(q0, v0, qn, vn):
         qp, vp = _permuted(m, qn, vn)
-        r = np.empty(2 * nv)
+        r = np.zeros(nx)      # the tread's rows: none (its steady deflection is not shot at)
         mujoco.mj_differentiatePos(m, r[:nv], 1.0, q0, qp)
-        r[nv:] = vp - v0
+        r[nv:2 * nv] = vp - v0
         return r
 
     mono, qn, vn = monodromy(q0, v0)
@@ -299,11 +319,11 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
         # (M - I) is singular along neutral directions (the stator's roll): least squares,
         # singular values below 1e-3 dropped (a mode that changes by < 0.1 % a period)
         step = np.linalg.lstsq(Mk - np.eye(len(keep)), -r, rcond=1e-3)[0]
-        dx = np.zeros(2 * nv)
+        dx = np.zeros(nx)
         dx[keep] = step * sk
         q0 = q0.copy()
         mujoco.mj_integratePos(m, q0, dx[:nv], 1.0)
-        v0 = v0 + dx[nv:]
+        v0 = v0 + dx[nv:2 * nv]
         mono, qn, vn = monodromy(q0, v0)
         res = float(np.abs(residual(q0, v0, qn, vn)[judged] / scale[judged]).max())
     roll_drift = float(residual(q0, v0, qn, vn)[roll]) / (n * dt)
@@ -316,10 +336,14 @@ def floquet(params: RobotParams, point: OperatingPoint, *, eps: float = 1e-3, se
     red = (mono[np.ix_(keep, keep)] * scale[keep][None, :]) / scale[keep][:, None]
     mu, vec = np.linalg.eig(red)
     T = n * dt
+    # the tread relaxes within a few steps: its multipliers are ~0 (rates below -1e4 1/s or -inf)
+    mu = np.where(np.abs(mu) > 1e-300, mu, 1e-300)
     rates = np.log(mu.astype(complex)) / T
     kept = [labels[i] for i in keep]
     kinds = [classify(kept, vec[:, i], rates[i]) for i in range(len(keep))]
     held.set_state(q0, v0, w0, t0)
+    if ny:
+        held.restore_tread(tread0, y0)
     return FloquetResult(point=pt, omega=omega, period=T, steps=n, rates=rates, vectors=vec, kinds=kinds,
                          labels=kept, seconds=time.perf_counter() - t_start, monodromy=mono,
                          residual=res, offset=held.transverse(), roll_drift=roll_drift)
