@@ -131,6 +131,10 @@ def _profile_radius(zs, rs, z: float) -> float:
     return rs[i] + (rs[i + 1] - rs[i]) * (z - zs[i]) / (zs[i + 1] - zs[i])
 
 
+#: Least settle [s] of a plant on tyres (MujocoPlant.reset): the treads' quasi-static relaxation.
+TYRE_SETTLE_TIME = 0.25
+
+
 class MujocoPlant(Plant):
     """MuJoCo plant of the robot in its pipe.
 
@@ -172,7 +176,8 @@ class MujocoPlant(Plant):
         Failure thresholds (module docstring); ``whirl_amplitude`` [m] defaults to 4 % of the
         legs' preload compression ``F_N / k``.
     settle_time : float
-        Duration of the leg settling in :meth:`reset` [s].
+        Duration of the leg settling in :meth:`reset` [s] (on tyres at least
+        :data:`TYRE_SETTLE_TIME`, gravity on and the rotor held: the treads take the load).
     whirl_seed : float, optional
         The stator's offset [m] from the pipe axis (along world x, no tilt) that :meth:`reset`
         starts every run from, after the settle: the seed an unstable whirl grows from, which sets
@@ -576,18 +581,33 @@ class MujocoPlant(Plant):
         pose()
         self.plugin.clear(d)
         d.ctrl[:] = 0.0
-        # settle the legs: axial gravity off, zero velocity
+        # settle the legs: axial gravity off, zero velocity. On tyres the treads carry the load
+        # elastically: they are settled under the whole gravity, the rotor held by the static
+        # holding torque and the velocities zeroed every step (a quasi-static relaxation, e^-1 in
+        # about 100 steps), so the run starts with the treads preloaded as a robot standing in the
+        # pipe has them, not with its weight dropped onto unloaded springs (which overshoot them
+        # past Coulomb's bound at high alpha)
         g = m.opt.gravity.copy()
-        m.opt.gravity[:] = (g[0], g[1], 0.0)
+        tyred = self.tyre is not None and not _settle_only
+        if not tyred:
+            m.opt.gravity[:] = (g[0], g[1], 0.0)
         self._set_friction(alpha)
         mujoco.mj_forward(m, d)
         self._stale = False
         nsettle = int(round(self.settle_time / self.timestep))
+        if tyred:
+            nsettle = max(nsettle, int(round(TYRE_SETTLE_TIME / self.timestep)))
+            # a generalized force, whatever the rotor's actuator is (a held screw's is a servo)
+            d.qfrc_applied[self._rotor_dof] += self._holding_torque(alpha)
         for _ in range(nsettle):
             self._place_walls(0.0)
             mujoco.mj_step(m, d)
+            if tyred:   # the callback finishes the treads' update with the step's end velocity ...
+                mujoco.mj_forward(m, d)
             self._stale = True
-            d.qvel[:] = 0.0
+            d.qvel[:] = 0.0   # ... before the velocities go
+        if tyred:
+            d.qfrc_applied[self._rotor_dof] = 0.0
         m.opt.gravity[:] = g
         if _settle_only:
             return
@@ -614,6 +634,11 @@ class MujocoPlant(Plant):
         self.whirl_growth = math.nan   # [1/s] fitted when a run ends as "unstable"
         self._whirl_countdown = self._whirl_every
         self._failed = None
+
+    def _holding_torque(self, alpha: float) -> float:
+        """``T_m`` [N m] that holds the robot still at ``alpha`` against gravity (the corrected
+        model's ``h_phi`` at rest; Eq. 13's dry friction is static there)."""
+        return float(self.analytic.terms_scalar(0.0, alpha, 0.0)[2])
 
     # ------------------------------------------------------------------------------------------
     def _set_friction(self, alpha: float) -> None:
