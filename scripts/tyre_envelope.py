@@ -108,24 +108,34 @@ def run(out: Path, t_end: float) -> None:
                           f"{row['screw_z_dot']:.4g} m/s ({row['cpu']:.1f} s)", flush=True)
 
 
-def figure(out: Path, fig_path: Path) -> None:
+def figure(out: Path, fig_path: Path, rigid: Path = Path("docs/envelope.csv")) -> None:
+    """Top row: the tyres' holds (this CSV); bottom row: the rigid wheels' 5 s holds of
+    docs/envelope.csv (Table 3, the same speeds; its alpha grid)."""
     with out.open() as f:
         rows = list(csv.DictReader(f))
+    with rigid.open() as f:
+        rig = [r for r in csv.DictReader(f) if r["params"] == "table3" and float(r["omega"]) in SPEEDS]
     pipes = list(dict.fromkeys(r["pipe"] for r in rows))
-    fig, axes = plt.subplots(1, len(pipes), figsize=(4.2 * len(pipes), 3.6), sharey=True)
-    for ax, pipe in zip(np.atleast_1d(axes), pipes):
-        for r in (r for r in rows if r["pipe"] == pipe):
-            ok = r["on_wall"] == "True"
-            ax.plot(float(r["omega"]), float(r["alpha"]), "o" if ok else "x", color="tab:green" if ok else "tab:red",
-                    ms=8)
-            if not ok:
-                ax.annotate(f"{r['cause']} {float(r['failure_time']):.2g} s", (float(r["omega"]), float(r["alpha"])),
-                            fontsize=6, xytext=(3, 3), textcoords="offset points")
-        ax.set_xscale("log")
-        ax.set_title(f"Table 3, urethane tyres, {pipe}")
-        ax.set_xlabel("rotor speed [rad/s]")
-    np.atleast_1d(axes)[0].set_ylabel("alpha [rad]")
-    fig.suptitle(f"holds of {rows[0]['t_end']} s: o on the wall to the end, x failed (cause, time)")
+    fig, axes = plt.subplots(2, len(pipes), figsize=(4.4 * len(pipes), 6.6), sharey=True, sharex=True)
+    for col, pipe in enumerate(pipes):
+        for row_i, (data, label) in enumerate(((rows, f"urethane tyres, {rows[0]['t_end']} s holds"),
+                                               (rig, "rigid wheels, 5 s holds"))):
+            ax = axes[row_i, col]
+            for r in (r for r in data if r["pipe"] == pipe):
+                ok = r["on_wall"] == "True"
+                w, a = float(r["omega"]), float(r["alpha"])
+                ax.plot(w, a, "o" if ok else "x", color="tab:green" if ok else "tab:red", ms=7)
+                if not ok:
+                    ax.annotate(f"{r['cause'][:4]} {float(r['failure_time']):.2g}", (w, a), fontsize=6,
+                                xytext=(2, 4), textcoords="offset points")
+            ax.set_xscale("log")
+            ax.set_title(f"Table 3, {pipe}: {label}", fontsize=9)
+            if row_i == 1:
+                ax.set_xlabel("rotor speed [rad/s]")
+            if col == 0:
+                ax.set_ylabel("alpha [rad]")
+    fig.suptitle("o: on the wall to the end; x: failed (cause: lost_wall, unstable (the whirl), slip; time [s])",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(fig_path, dpi=120)
     print(f"wrote {fig_path}")
