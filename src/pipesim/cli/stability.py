@@ -65,8 +65,9 @@ def register(sub) -> None:
     a("--plant", default="mujoco",
       help="mujoco | model (rolling kinematics) | kane (dynamic 3-D model) (default mujoco); a sweep runs "
            "mujoco and the model plant (model unless kane is asked for)")
-    a("--creep", default=None, metavar="C|mujoco",
-      help="model, kane: add a viscous lateral creep per wheel [N s/m], or MuJoCo's own (mujoco); default none")
+    a("--creep", default=None, metavar="C|mujoco|tyre",
+      help="model, kane: add a viscous lateral creep per wheel [N s/m], MuJoCo's own (mujoco) or the parameter "
+           "set's tyre, C / V (tyre); default the set's tyre where it has one (tyre_law creep), else none")
     a("--horizon", default="5", help="horizon of the verdict [s] (default 5)")
     a("--sweep-speed", default=None, metavar="A:B:N", help="sweep N speeds from A to B, write a table and figure")
     a("--out", default=None, help="with --sweep-speed: folder of the sweep's stability.csv/png (default "
@@ -89,7 +90,7 @@ def _cmd_stability(args) -> int:
     check_pipe(args.pipe, params, (args.plant,) if args.sweep_speed is None else ("mujoco", sweep_model), "--pipe")
     creep = None
     if args.creep is not None:
-        creep = "mujoco" if args.creep == "mujoco" else number(args.creep, "--creep", positive=True)
+        creep = args.creep if args.creep in ("mujoco", "tyre") else number(args.creep, "--creep", positive=True)
         if args.plant == "mujoco" and args.sweep_speed is None:
             raise ConfigError("--creep applies to --plant model or kane (MuJoCo has its own contact creep), "
                               "got --plant mujoco")
@@ -111,10 +112,12 @@ def _cmd_stability(args) -> int:
                 raise
             print(f"pipesim: stability: {exc}", file=sys.stderr)
             return 1
-        label = r.plant if r.plant == "mujoco" else (
-            ("model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
-            if r.plant == "model" else
-            ("kane (3-D dynamics, no slip)" if creep is None else f"kane (3-D dynamics, lateral creep {args.creep})"))
+        if creep is None and params.tyre_law == "creep":
+            creep, args.creep = "tyre", "tyre"      # what stability() takes by default: the set's tyre
+        label = (f"mujoco ({'tyres' if params.tyre_law == 'creep' else 'rigid wheels'})" if r.plant == "mujoco" else
+                 ("model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
+                 if r.plant == "model" else
+                 ("kane (3-D dynamics, no slip)" if creep is None else f"kane (3-D dynamics, lateral creep {args.creep})"))
         print(f"plant {label}, params {params.name}, pipe {args.pipe}, gravity {'on' if args.gravity else 'off'}, "
               f"rotor speed {r.omega:.6g} rad/s, alpha {alpha:g} rad")
         if r.plant == "mujoco" and args.gravity:

@@ -179,8 +179,8 @@ def _scales(labels: list[str], period: float) -> np.ndarray:
         if n.endswith("_spin"):
             s.append(1e-2 if lab.startswith("q:") else 1.0)
             continue
-        if lab.startswith("y:"):   # tread deflections: a tenth of a tyre's at 1 N (1e-5 m, 1e-3 rad)
-            s.append(1e-3 if lab.endswith(":spin") else 1e-6)
+        if lab.startswith("y:"):   # tread deflections: a tyre's at about 10 N (1e-4 m; spin 1e-2 rad)
+            s.append(1e-2 if lab.endswith(":spin") else 1e-4)
             continue
         ang = not (n.endswith(":x") or n.endswith(":y") or n.endswith(":z") or n.endswith("_slide"))
         base = 1e-2 if ang else 1e-3
