@@ -287,3 +287,19 @@ def test_at_high_speed_the_leg_normal_wall_is_what_separates_mujoco_from_the_3d_
         rate[normal] = f.largest_growth()
     assert rate["leg"] < rate["pipe"] < kane < 0
     assert abs(rate["pipe"] - kane) < 0.5 * abs(rate["leg"] - kane)
+
+
+@pytest.mark.mujoco
+@pytest.mark.slow
+def test_the_free_oscillation_on_tyres_loses_energy_to_the_time_step_not_to_the_tyres():
+    """Table 3, urethane, 20 rad/s, alpha 0.6, no friction or damping, a 0.01 N m/rad steering
+    spring, 2 s (the experiment that lost 99.7 % on MuJoCo's friction). On tyres the energy lost
+    is first order in the physics step (measured 19.5 % at 0.5 ms, 9.7 % at 0.25 ms, 3.9 % at 0.1 ms,
+    the same with the implicit and discrete integrators), while the tyres' forces do 0.1 % of the
+    start energy in work: the loss is the discretisation's, not the tyre law's (docs/tyres.md)."""
+    from pipesim.study.holding import oscillation_energy
+
+    a = oscillation_energy(T3U, timestep=5e-4)
+    b = oscillation_energy(T3U, timestep=2.5e-4)
+    assert 0.4 < b["lost"] / a["lost"] < 0.6
+    assert abs(a["tyre_work"]) < 0.01 * (a["energy0"] - a["energy1"])

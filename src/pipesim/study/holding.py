@@ -5,6 +5,10 @@ energy of a free coast.
   torque ``M g R tan(alpha)``, ``alpha`` held by :class:`~pipesim.controllers.SteeringHold`;
   the axial creep speed fitted over the second half of the hold, split into the part the
   rotor's turning explains (``R tan(alpha) phi_dot``) and the lateral slip of the wheels.
+* :func:`oscillation_energy`: the free alpha-phi oscillation (no friction, no damping, a soft
+  steering spring) on a plant with tyres, physics step by physics step: the energy lost against
+  the work of the tyres' forces (``F v`` of the tread actuators, at the step's end velocity, as
+  the implicit step applies them) and of the legs' dampers and every constraint row.
 * :func:`coast_energy`: Eq. 13's axle friction, ``K_f`` and the steering damping off, zero
   gravity, the rotor coasting at ``omega`` with ``alpha`` held; the kinetic energy (MuJoCo's
   ``mj_energyVel``) against the stator's transverse amplitude (the whirl of steady screw
@@ -26,7 +30,7 @@ from pipesim.controllers import SteeringHold
 from pipesim.params import RobotParams, with_overrides
 from pipesim.plants.mujoco_plant import MujocoPlant
 
-__all__ = ["holding_creep", "coast_energy"]
+__all__ = ["holding_creep", "coast_energy", "oscillation_energy"]
 
 _STEER_OMEGA = 200.0   # bandwidth of the steering hold [rad/s] (as the slip test's)
 
@@ -101,3 +105,67 @@ def coast_energy(params: RobotParams, omega: float, alpha: float, *, t_end: floa
     t, energy, amp, fmin, w = (np.array(c) for c in zip(*rows))
     return {"t": t, "energy": energy, "amplitude": amp, "min_normal_force": fmin, "friction_work": w,
             "energy0": e0}
+
+
+def oscillation_energy(params: RobotParams, omega: float = 20.0, alpha: float = 0.6, *, spring: float = 0.01,
+                       t_end: float = 2.0, timestep: float | None = None, pipe="horizontal") -> dict:
+    """The free alpha-phi oscillation at ``omega`` [rad/s] from ``alpha`` [rad]: Eq. 13's friction,
+    ``K_f`` and the steering damping off, zero gravity, ``T_s = -spring (alpha - alpha_0)`` [N m/rad],
+    ``T_m = 0``, ``t_end`` s of physics steps (the native callback moves the walls). Returns the
+    energy at the start and the end [J] (kinetic, the joints' springs, the steering spring, the
+    treads' springs), the work of the tyres' forces, of the legs' dampers and of the constraint rows
+    [J] (negative: dissipated) and ``residual`` = energy change less that work [J]."""
+    from pipesim.multibody.native_walls import TYRE, TYRE_HEADER, TYRE_ROW
+    from pipesim.tyres import tyre_of
+
+    p = with_overrides(params, {"axle_friction": 0.0, "rotor_damping": 0.0, "steer_damping": 0.0})
+    opts = {} if timestep is None else {"timestep": timestep}
+    plant = MujocoPlant(p, pipe=pipe, gravity=False, check_failures=False, **opts)
+    if plant.wall_update != "native":
+        raise RuntimeError("oscillation_energy steps MuJoCo itself: it needs the native wall callback")
+    m, d = plant.model, plant.data
+    m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+    plant.reset(np.array([0.0, omega, alpha, 0.0]))
+    iq = plant.idx.input_qpos
+    wheels = [f"{r}_wheel_{k}" for r in ("rotor", "stator") for k in range(3)]
+    tyre = plant.tyre is not None
+    ids = np.array([m.actuator(f"{w}_tyre_{x}").id for w in wheels for x in ("lat", "long", "spin")]) if tyre else []
+    legs = np.concatenate([plant.idx.rotor_slide_dof, plant.idx.stator_slide_dof])
+    c_leg = m.dof_damping[legs].copy()
+    rows = [plant._tyre_adr + TYRE_HEADER + TYRE_ROW * i for i in range(6)] if tyre else []
+
+    def tread_energy() -> float:
+        e = 0.0
+        for a in rows:
+            r = d.userdata[a: a + TYRE_ROW]
+            fn = r[TYRE["normal"]]
+            if fn > 0:
+                s = (fn / r[TYRE["f_ref"]]) ** (1.0 / 3.0) if r[TYRE["hertz"]] else 1.0
+                sig = r[TYRE["sigma"]] * s
+                for c, y in ((r[TYRE["c_lat"]] * s * s, r[TYRE["y_lat"]]), (r[TYRE["c_long"]] * s * s, r[TYRE["y_long"]]),
+                             (r[TYRE["c_spin"]] * s**4, r[TYRE["y_spin"]])):
+                    e += 0.5 * c / sig * y * y
+        return e
+
+    def energy() -> float:
+        mujoco.mj_forward(m, d)     # (the callback finishes the treads' last update here)
+        return float(d.energy[0] + d.energy[1]) + 0.5 * spring * (d.qpos[iq] - alpha) ** 2 + tread_energy()
+
+    e0 = energy()
+    h = m.opt.timestep
+    w_tyre = w_leg = w_efc = 0.0
+    for _ in range(int(round(t_end / h))):
+        d.ctrl[0], d.ctrl[1] = 0.0, -spring * (d.qpos[iq] - alpha)
+        mujoco.mj_step(m, d)
+        if tyre:   # the bias the callback set for the step just taken, before mj_forward sets the next
+            b0, b2 = m.actuator_biasprm[ids, 0].copy(), m.actuator_biasprm[ids, 2].copy()
+        mujoco.mj_forward(m, d)       # velocities (and constraint forces) of the state reached
+        if tyre:
+            v = d.actuator_velocity[ids]
+            w_tyre += h * float(np.dot(b0 + b2 * v, v))
+        w_leg -= h * float(np.sum(c_leg * d.qvel[legs] ** 2))
+        w_efc += h * float(np.dot(d.efc_force, d.efc_vel))
+    e1 = energy()
+    return {"energy0": e0, "energy1": e1, "lost": (e0 - e1) / e0, "tyre_work": w_tyre, "leg_work": w_leg,
+            "constraint_work": w_efc, "residual": (e1 - e0) - (w_tyre + w_leg + w_efc), "timestep": h,
+            "alpha_end": float(d.qpos[iq]), "tyre": tyre_of(p) is not None}
