@@ -147,10 +147,15 @@ class AnalyticModel(ABC):
             u = u - q_ext
         return u
 
+    def _screw_speed(self, ops, phid, a):
+        """``z_dot`` [m/s] of the screw at ``phi_dot``, ``alpha`` (floats with :mod:`math`, arrays with
+        numpy): Eq. 1, ``R tan(alpha) phi_dot``; a model with tyres adds their creep."""
+        return self.params.pipe_radius * ops.tan(a) * phid
+
     def axial_velocity(self, x: np.ndarray) -> np.ndarray:
-        """``z_dot = R tan(alpha) phi_dot`` [m/s] (Eq. 1), shape ``(...)``."""
+        """``z_dot`` [m/s] of the screw (:meth:`_screw_speed`; Eq. 1 without tyres), shape ``(...)``."""
         x = np.asarray(x, dtype=float)
-        return self.params.pipe_radius * np.tan(x[..., 2]) * x[..., 1]
+        return self._screw_speed(np, x[..., 1], x[..., 2])
 
     def axial_force_to_generalized(self, x: np.ndarray, force: np.ndarray | float) -> np.ndarray:
         """See :func:`axial_generalized_force`."""

@@ -56,6 +56,25 @@ stands nearer dry friction. The elliptic friction cone
 shares the bound with the wheel's tangential forces, which this model ignores (exact where the
 wheels carry no axial load, e.g. zero gravity).
 
+Tyres (``tyre_law = "creep"``, :mod:`pipesim.tyres`): the rotor wheels creep along their axles
+under the axial load. Quasi-steady and linear (Kalker's ``F = -C_y v_slip / V``, ``V = R |phi'| /
+cos(a)``), with the load taken as its static part ``Q = M g_ax`` (gravity along the pipe; the
+robot's own axial inertia and the drag left out of the creep), each wheel carries ``Q / (Gamma
+cos a)`` along its axle and slips at ``v = Q V / (Gamma C_y cos a)``, so the screw advances less
+than Eq. 1::
+
+    z_dot = R tan(a) phi' - q sec^3(a) |phi'|,    q = R M g_ax / (Gamma C_y)
+
+(``|phi'|`` as ``phi' tanh(phi' / omega_f)``, the axle friction's regularisation). The wall's
+force still turns the rotor through the lever ``R tan(a)`` (its direction is the axle's), so the
+gravity term is unchanged while the translating mass enters through the advance:
+``M_e R^2 tan^2 a`` becomes ``M_e R tan(a) (R tan(a) - q sec^3 a sgn(phi'))`` in ``m_phi`` and
+``M_e R^2 tan a sec^2 a`` becomes ``M_e R tan(a) (R sec^2 a - 3 q sin(a) sec^4(a) sgn(phi'))`` in
+``C``; the power ``R tan(a) Q phi'`` less ``Q z_dot`` is the creep's dissipation. Not in it: the
+tread's relaxation (fast: ``sigma / V``), the stator wheels' creep under the reaction torque (the
+stator rolls back about 0.4 % of ``phi'``), the longitudinal creep (free wheels carry almost no
+longitudinal force) and the spin moment on the steering.
+
 Axle friction follows Eq. 13 in magnitude, ``T_f = Gamma b mu F_N |sin(alpha)|``, but opposes
 the rotor's motion, ``T_f tanh(phi_dot / omega_f)``; the paper's constant-sign torque would
 turn a resting rotor.
@@ -127,6 +146,13 @@ class CorrectedModel(AnalyticModel):
         self._gId, self._gIs, self._g2Id = g * self._Id, g * self._Is, 2.0 * g * self._Id
         self._MeR2 = self._Me * self._R**2
         self._Kf, self._cs = p.rotor_damping, p.steer_damping
+        # tyres (pipesim.tyres): the rotor wheels' steady lateral creep under the axial load
+        # M g_ax, q = R M g_ax / (Gamma C_y) [m] (module docstring, "Tyres"); 0 without
+        self._creep = 0.0
+        if p.tyre_law == "creep":
+            from pipesim.tyres import tyre_of
+
+            self._creep = self._R * self._M * self.axial_gravity / (self._gamma * tyre_of(p).lateral)
 
     @functools.cached_property
     def friction_rate(self) -> float:
@@ -147,8 +173,15 @@ class CorrectedModel(AnalyticModel):
         rho, gIs, MeR2 = self._rho, self._gIs, self._MeR2   # Gamma I_s, M_e R^2
         c = co - rho * sec                       # axle rate per unit phi_dot
         dc = -s - rho * sec * t                  # dc/dalpha
-        m_phi = self._I0 + self._gId * s * s + gIs * c * c + MeR2 * t * t
-        coriolis = gIs * c * (dc - s) + self._g2Id * s * co + MeR2 * t * sec * sec
+        if self._creep:     # the screw advances lam = R tan(a) - q sec^3(a) sgn(phid) per radian
+            q = self._creep * ops.tanh(phid / self.friction_velocity)
+            R = self._R
+            m_phi = self._I0 + self._gId * s * s + gIs * c * c + self._Me * R * t * (R * t - q * sec**3)
+            coriolis = (gIs * c * (dc - s) + self._g2Id * s * co
+                        + self._Me * R * t * (R * sec * sec - 3.0 * q * s * sec**4))
+        else:
+            m_phi = self._I0 + self._gId * s * s + gIs * c * c + MeR2 * t * t
+            coriolis = gIs * c * (dc - s) + self._g2Id * s * co + MeR2 * t * sec * sec
         friction = self._Tf_max * abs(s) * ops.tanh(phid / self.friction_velocity)
         h_phi = coriolis * ad * phid + self._R * t * self._M * self.axial_gravity + self._Kf * phid + friction
         h_alpha = -self._gamma * phid * phid * s * (self._Id * co - self._Is * c) + self._cs * ad
@@ -157,6 +190,13 @@ class CorrectedModel(AnalyticModel):
             h_alpha = h_alpha + self._scrub * (ops.minimum(ops.maximum(v, -1.0), 1.0) if ops is np
                                                else min(max(v, -1.0), 1.0))
         return m_phi, h_phi, h_alpha
+
+    def _screw_speed(self, ops, phid, a):
+        """``z_dot`` [m/s]: Eq. 1, less the tyres' creep ``q sec^3(a) |phi_dot|`` (module docstring)."""
+        zd = self._R * ops.tan(a) * phid
+        if self._creep:
+            zd = zd - self._creep * phid * ops.tanh(phid / self.friction_velocity) / ops.cos(a) ** 3
+        return zd
 
     # -- pieces, each (...,) ----------------------------------------------------------------
     def axle_rate_factor(self, alpha: np.ndarray) -> np.ndarray:

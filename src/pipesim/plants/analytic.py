@@ -152,6 +152,7 @@ class AnalyticPlant(Plant):
         self._R = model.params.pipe_radius
         # the model's equations once for floats and arrays: (m_phi, h_phi, h_alpha); m_alpha constant
         self._model_terms = model._terms
+        self._screw = model._screw_speed     # z' (Eq. 1, with the tyres' creep where the model has it)
         self._m_alpha = float(model.mass(np.zeros(4))[1])
         self._sload = scalar_load_fn(self.loads, model)
         self._aload = array_load_fn(self.loads, model)
@@ -270,6 +271,7 @@ class AnalyticPlant(Plant):
         self.model = model
         self._R = model.params.pipe_radius
         self._model_terms = model._terms
+        self._screw = model._screw_speed     # z' (Eq. 1, with the tyres' creep where the model has it)
         self._m_alpha = float(model.mass(np.zeros(4))[1])
         self._sload = scalar_load_fn(self.loads, model)
         self._load_fns = {math: self._sload, np: self._aload} if self._sload is not None else None
@@ -333,7 +335,7 @@ class AnalyticPlant(Plant):
             if self._aload is not None:
                 # m_phi only scales the direct generalized forces, not the axial force: pass 0
                 f = f + self._aload(self._t, phid, a, ad, 0.0)[2]
-            return {"z": z.copy(), "z_dot": self._R * np.tan(a) * phid, "drag_force": f}
+            return {"z": z.copy(), "z_dot": self._screw(np, phid, a), "drag_force": f}
         _, z, zd, f = self.sample()
         return {"z": z, "z_dot": zd, "drag_force": f}
 
@@ -342,7 +344,7 @@ class AnalyticPlant(Plant):
         if self._batch:
             raise ConfigError("sample() reads a single run; a batch has state and channels()")
         y = self._y
-        zd = self._R * math.tan(y[2]) * y[1]
+        zd = self._screw(math, y[1], y[2])
         f = 0.0
         if self._sload is not None:
             # m_phi only scales the direct generalized forces, not the axial force: pass 0
@@ -495,7 +497,7 @@ class AnalyticPlant(Plant):
             qp, qa, _ = self._load_fns[ops](t, phid, a, ad, m_phi)
             r0 = r0 + qp
             r1 = r1 + qa
-        return r0 / m_phi, r1 / self._m_alpha, self._R * ops.tan(a) * phid
+        return r0 / m_phi, r1 / self._m_alpha, self._screw(ops, phid, a)
 
     def _deriv_law(self, t, phi, phid, a, ad, law):
         """:meth:`_deriv` with the input of the feedback law ``law(t, x)`` at the stage's state."""
