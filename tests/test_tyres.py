@@ -273,7 +273,7 @@ def test_a_creep_coefficient_past_the_threshold_makes_both_whirl(lateral_creep, 
 def test_at_high_speed_the_leg_normal_wall_is_what_separates_mujoco_from_the_3d_model():
     """Table 3, urethane, alpha 0.3, 100 rad/s: the leading mode is the stator on its leg springs
     (about 55 rad/s), lightly damped. The 3-D model (a true cylinder) gives -1.65 1/s; MuJoCo with
-    its default wall planes normal to each leg -8.4, and with planes normal to the pipe wall -4.5
+    its default wall planes normal to each leg -8.25, and with planes normal to the pipe wall -4.07
     (measured): the wall's geometry, not the tyre, carries most of the difference (docs/tyres.md)."""
     from pipesim.stability.analysis import stability
     from pipesim.stability.held import OperatingPoint

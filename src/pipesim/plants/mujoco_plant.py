@@ -713,11 +713,25 @@ class MujocoPlant(Plant):
             h = np.sqrt(u)
             np.multiply(h, _SQRT_HALF, out=self._mquat_wx)
             np.multiply(np.conjugate(h), -_SQRT_HALF, out=self._mquat_yz)
+            if self.tyre is not None:
+                self._align_planes_with_axles(u)
             if self._profile is not None:
                 self._mpos[:, 2] = np.take(self._xpos[:, 2], self._wheel_bodies)
                 self._profile_walls()
         if self._zones:
             self._zone_friction()
+
+    def _align_planes_with_axles(self, u: np.ndarray) -> None:
+        """On tyres the wall plane's frame is the tyre's (x along the axle: :func:`pipesim.multibody.mjcf.
+        tyre_gears`): turn each pipe-normal plane (x the pipe axis, y ``e_psi``) about its normal to
+        the leg's x axis projected on the wall, ``beta = atan2(x_leg . e_psi, x_leg . e_z)`` (``u``:
+        the planes' ``e_r`` as complex numbers)."""
+        self._xmat.take(self._leg_bodies, axis=0, out=self._mbuf)
+        lx, ly, lz = self._mbuf[:, 0], self._mbuf[:, 3], self._mbuf[:, 6]     # the legs' x axes
+        beta = np.arctan2(-u.imag * lx + u.real * ly, lz)
+        c, sn = np.cos(0.5 * beta), np.sin(0.5 * beta)
+        w, x, y, z = self._mquat.T.copy()
+        self._mquat[:] = np.stack([w * c - z * sn, x * c + y * sn, y * c - x * sn, z * c + w * sn], axis=1)
 
     def _zone_friction(self) -> None:
         """Each wall plane's sliding friction from the friction zone under its anchor point (where
