@@ -13,7 +13,9 @@ Writes, into ``--out`` (default ``docs/``):
 * ``tyres_gentle.csv``: the gentle corner (pipesim.study.validation.dynamics_comparison) on
   rigid wheels, on tyres, and on tyres without the spin moment;
 * ``tyres_adams.csv``: the ADAMS study's SMC and FL runs (Eq. 61, Eq. 60 drag at 4 m/s) on the
-  three.
+  three;
+* ``tyres_features.csv``: SMC, FL and LQR over a 3 mm deposit (rotor-wheel path, stator-wheel line)
+  and through 1 mm reducers (slope 0.05, 0.01) on the three.
 
 Run: ``PYTHONPATH=src python scripts/tyre_study.py [--out DIR]`` (about 2 minutes).
 """
@@ -158,13 +160,61 @@ def adams() -> list[dict]:
     return rows
 
 
+def features() -> list[dict]:
+    """SMC, FL and LQR (each on the corrected model with the plant's tyre) climbing a vertical pipe on
+    ``phi_d = 5 t``, ``alpha_d = 0.4`` for 3 s over one pipe feature: a 3 mm cap on rotor wheel 0's
+    path (placed where the model's own screw puts that wheel: with tyres the creep shortens the
+    pitch), a 3 mm cap on stator wheel 0's line, and 1 mm reducers of slope 0.05 and 0.01 (walls
+    tilted, the plant's default); Table 3 on rigid wheels, tyres, tyres without the spin moment, and
+    table3_actuated on rigid wheels and tyres."""
+    from pipesim.controllers import make_controller
+    from pipesim.dynamics import make_model
+    from pipesim.pipe import Pipe
+    from pipesim.plants.mujoco_plant import MujocoPlant
+    from pipesim.references import PolynomialReference
+    from pipesim.simulate import simulate
+
+    ref = PolynomialReference(phi=(5.0, 0.0), alpha=(0.4,))
+    rows = []
+    sets = [("table3", name, over) for name, over in VARIANTS.items()]
+    # the actuated set (motors' reflected inertias, a steering drive); its contact patch is the
+    # rigid law's scrub, which a tyre replaces with its own spin moment
+    sets += [("table3_actuated", "rigid", {}),
+             ("table3_actuated", "tyre", {**URETHANE, "contact_patch_radius": 0.0})]
+    for table, name, over in sets:
+        p = with_overrides(load_params(table), over)
+        model = make_model("corrected", p, pipe="vertical")
+        lam = float(model.axial_velocity(np.array([0.0, 5.0, 0.4, 0.0]))) / 5.0     # advance per radian
+        z_dep = 0.30
+        theta = (z_dep - p.ring_spacing) / lam
+        cap = {"height": 0.003, "length": 0.015, "width": 0.25, "shape": "cap"}
+        R = p.pipe_radius
+        pipes = {
+            "deposit on a rotor-wheel path": {"inclination": "vertical", "deposits": [{"z": z_dep, "angle": theta, **cap}]},
+            "deposit on a stator-wheel line": {"inclination": "vertical", "deposits": [{"z": 0.15, "angle": 0.0, **cap}]},
+            "1 mm reducer, slope 0.05": {"inclination": "vertical", "radius_profile": [[0.25, R], [0.27, R - 0.001]]},
+            "1 mm reducer, slope 0.01": {"inclination": "vertical", "radius_profile": [[0.25, R], [0.35, R - 0.001]]},
+        }
+        for feature, pipe_table in pipes.items():
+            for ctrl in ("smc", "fl", "lqr"):
+                plant = MujocoPlant(p, pipe=Pipe.parse(pipe_table))
+                c = make_controller(ctrl, model=make_model("corrected", p, pipe="vertical"))
+                res = simulate(plant, c, ref, t_end=3.0)
+                rows.append({"params": table, "wheels": name, "feature": feature, "controller": ctrl,
+                             "outcome": res.status if hasattr(res, "status") else "",
+                             "summary": res.summary_line(), "z_end_m": f"{float(res.channels['z'][-1]):.4f}"
+                             if hasattr(res, "channels") and "z" in res.channels else ""})
+                print(rows[-1], flush=True)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("docs"))
     ap.add_argument("--only", nargs="*", default=None, help="coefficients bench holding stability gentle adams")
     args = ap.parse_args()
     parts = {"coefficients": coefficients, "bench": bench, "holding": holding, "stability": stability_rows,
-             "gentle": gentle, "adams": adams}
+             "gentle": gentle, "adams": adams, "features": features}
     for name, fn in parts.items():
         if args.only is None or name in args.only:
             _write(args.out / f"tyres_{name}.csv", fn())

@@ -112,6 +112,8 @@ def test_steady_law_is_linear_then_coulomb():
     ({"tyre_law": "creep", "wheel_material": "urethane", "wall_material": "glass"}, "wall_material must be one of"),
     ({"tyre_law": "creep", "lateral_creep": 100.0, "longitudinal_creep": 100.0}, "relaxation_length > 0"),
     ({"tyre_law": "creep", "wheel_material": "urethane", "lateral_creep": -1.0}, "lateral_creep must be >= 0"),
+    ({"tyre_law": "creep", "wheel_material": "urethane", "contact_patch_radius": 1e-3},
+     "contact_patch_radius applies to tyre_law 'rigid'"),
 ])
 def test_bad_tyre_keys_are_refused_by_name(changes, match):
     with pytest.raises(ParameterError, match=match):

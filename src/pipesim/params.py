@@ -247,6 +247,10 @@ class RobotParams:
             if set_keys:
                 raise ParameterError(f"parameter(s) {', '.join(set_keys)} apply to tyre_law 'creep' only, "
                                      f"got tyre_law 'rigid'{self._where()}")
+        elif self.contact_patch_radius > 0:
+            raise ParameterError(f"contact_patch_radius applies to tyre_law 'rigid' (MuJoCo's torsional friction); "
+                                 f"a tyre's spin moment is its own, got contact_patch_radius "
+                                 f"{self.contact_patch_radius} with tyre_law 'creep'{self._where()}")
         elif not self.wheel_material:
             missing = [k for k in ("lateral_creep", "longitudinal_creep", "relaxation_length") if not getattr(self, k) > 0]
             if missing:
