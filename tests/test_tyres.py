@@ -293,18 +293,24 @@ def test_at_high_speed_the_leg_normal_wall_is_what_separates_mujoco_from_the_3d_
 
 @pytest.mark.mujoco
 @pytest.mark.slow
-def test_the_free_oscillation_on_tyres_loses_energy_to_the_time_step_not_to_the_tyres():
+def test_the_free_oscillation_loses_to_the_tyres_what_their_law_dissipates():
     """Table 3, urethane, 20 rad/s, alpha 0.6, no friction or damping, a 0.01 N m/rad steering
-    spring, 2 s (the experiment that lost 99.7 % on MuJoCo's friction). On tyres the energy lost
-    is first order in the physics step (measured 19.5 % at 0.5 ms, 9.7 % at 0.25 ms, 3.9 % at 0.1 ms,
-    the same with the implicit and discrete integrators), while the tyres' forces do 0.1 % of the
-    start energy in work: the loss is the discretisation's, not the tyre law's (docs/tyres.md)."""
+    spring, 2 s (the experiment that loses nearly everything to MuJoCo's soft friction). Without
+    the spin moment the steering swing grows until the wheels slide and 92 % of the energy goes,
+    and the tyres' forces do that work to 0.1 % (measured; the issue's bound is 2 %). With the spin
+    moment the tread holds the steering: 0.065 % goes, 78 % of it into the treads and the rest into
+    the constraint rows (the soft normal contacts), and the balance closes to 1.1 %."""
     from pipesim.study.holding import oscillation_energy
 
-    a = oscillation_energy(T3U, timestep=5e-4)
-    b = oscillation_energy(T3U, timestep=2.5e-4)
-    assert 0.4 < b["lost"] / a["lost"] < 0.6
-    assert abs(a["tyre_work"]) < 0.01 * (a["energy0"] - a["energy1"])
+    free = oscillation_energy(with_overrides(T3U, {"spin_creep_scale": 0.0}))
+    lost = free["energy0"] - free["energy1"]
+    assert free["lost"] > 0.5
+    assert -free["tyre_work"] == pytest.approx(lost, rel=0.02)
+    held = oscillation_energy(T3U)
+    lost = held["energy0"] - held["energy1"]
+    assert 0 < held["lost"] < 0.01
+    assert abs(held["residual"]) < 0.02 * lost
+    assert -held["tyre_work"] > 0.5 * lost
 
 
 @pytest.mark.mujoco

@@ -6,9 +6,11 @@ energy of a free coast.
   the axial creep speed fitted over the second half of the hold, split into the part the
   rotor's turning explains (``R tan(alpha) phi_dot``) and the lateral slip of the wheels.
 * :func:`oscillation_energy`: the free alpha-phi oscillation (no friction, no damping, a soft
-  steering spring) on a plant with tyres, physics step by physics step: the energy lost against
-  the work of the tyres' forces (``F v`` of the tread actuators, at the step's end velocity, as
-  the implicit step applies them) and of the legs' dampers and every constraint row.
+  steering spring) physics step by physics step: the energy lost against the work of the tyres'
+  forces (the tread actuators' force as the implicit step applies it, over the step's mean
+  velocity), of the legs' dampers and of every constraint row. Nothing runs between the steps: an
+  ``mj_forward`` there would run the native callback, which leaves the wall planes a step ahead
+  of the wheels (the plant's own ``step`` puts them back; a bare loop must not call it).
 * :func:`coast_energy`: Eq. 13's axle friction, ``K_f`` and the steering damping off, zero
   gravity, the rotor coasting at ``omega`` with ``alpha`` held; the kinetic energy (MuJoCo's
   ``mj_energyVel``) against the stator's transverse amplitude (the whirl of steady screw
@@ -154,15 +156,20 @@ def oscillation_energy(params: RobotParams, omega: float = 20.0, alpha: float = 
     e0 = energy()
     h = m.opt.timestep
     w_tyre = w_leg = w_efc = 0.0
+    moment = np.zeros((m.nu, m.nv))
+    # no mj_forward between the steps (it would run the callback and recompute qacc, and so change
+    # the run): the work is taken from each step's own arrays, the actuator velocity at the step's
+    # end as its moment (from the step's start) times the new qvel
     for _ in range(int(round(t_end / h))):
         d.ctrl[0], d.ctrl[1] = 0.0, -spring * (d.qpos[iq] - alpha)
         mujoco.mj_step(m, d)
-        if tyre:   # the bias the callback set for the step just taken, before mj_forward sets the next
-            b0, b2 = m.actuator_biasprm[ids, 0].copy(), m.actuator_biasprm[ids, 2].copy()
-        mujoco.mj_forward(m, d)       # velocities (and constraint forces) of the state reached
         if tyre:
-            v = d.actuator_velocity[ids]
-            w_tyre += h * float(np.dot(b0 + b2 * v, v))
+            b0, b2 = m.actuator_biasprm[ids, 0], m.actuator_biasprm[ids, 2]
+            mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+            v_end = moment[ids] @ d.qvel
+            v_start = d.actuator_velocity[ids]
+            # the force as the implicit step applied it (at the end velocity) over the step's mean velocity
+            w_tyre += h * float(np.dot(b0 + b2 * v_end, 0.5 * (v_start + v_end)))
         w_leg -= h * float(np.sum(c_leg * d.qvel[legs] ** 2))
         w_efc += h * float(np.dot(d.efc_force, d.efc_vel))
     e1 = energy()
