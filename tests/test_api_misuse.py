@@ -105,7 +105,7 @@ MISUSE = [
      ["Result.save(overwrite=...)", "true or false", "'no' (str)"]),
     # parameters
     ("load_params a number", lambda: load_params(5), ParameterError,
-     ["load_params(name_or_path=...)", "table1, table3, table3_actuated", "TOML file", "5 (int)"]),
+     ["load_params(name_or_path=...)", "table1, table1_tyre, table3, table3_actuated, table3_tyre", "TOML file", "5 (int)"]),
     ("load_params None", lambda: load_params(None), ParameterError, ["load_params(name_or_path=...)", "None"]),
     ("with_overrides unknown key", lambda: with_overrides(P, {"nope": 1}), ParameterError,
      ["unknown parameter 'nope'", "known:", "normal_force"]),

@@ -74,7 +74,7 @@ def test_run_paper_model_continuous_and_lqr_options(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--params", "table9"], r"params must be one of table1, table3, table3_actuated or a TOML file, got 'table9'"),
+    (["--params", "table9"], r"params must be one of table1, table1_tyre, table3, table3_actuated, table3_tyre or a TOML file, got 'table9'"),
     (["--set", "normal_force"], r"--set expects KEY=VALUE, got 'normal_force'"),
     (["--set", "normal_force=abc"], r"--set normal_force=... expects a number, got 'abc'"),
     (["--set", "rotor_mass=0"], r"parameter rotor_mass must be > 0, got 0.0"),

@@ -159,7 +159,7 @@ def test_unknown_override_and_bad_value_refused():
 
 
 def test_missing_file_refused():
-    with pytest.raises(ParameterError, match="params must be one of table1, table3, table3_actuated or a TOML file, got 'nope.toml'"):
+    with pytest.raises(ParameterError, match="params must be one of table1, table1_tyre, table3, table3_actuated, table3_tyre or a TOML file, got 'nope.toml'"):
         load_params("nope.toml")
 
 

@@ -336,3 +336,39 @@ def test_steady_climb_on_tyres_advances_as_the_corrected_models_creep_says(alpha
     eq1 = T3.pipe_radius * math.tan(alpha) * phid
     assert z_dot == pytest.approx(predicted, rel=0.05)
     assert abs(z_dot - eq1) > 0.15 * eq1
+
+
+# ---- parameter sets on tyres: a set with a base --------------------------------------------------
+
+def test_the_shipped_tyre_sets_are_the_tables_but_for_the_wheels():
+    import dataclasses
+
+    for table in ("table1", "table3"):
+        a, b = load_params(table), load_params(f"{table}_tyre")
+        differ = {f.name for f in dataclasses.fields(a) if f.compare and getattr(a, f.name) != getattr(b, f.name)}
+        assert differ == {"name", "description", "tyre_law", "wheel_material"}, differ
+        assert tyre_of(b).wheel_material == "urethane"
+
+
+def test_a_parameter_file_can_start_from_another_set(tmp_path):
+    (tmp_path / "mine.toml").write_text('base = "table3"\nname = "mine"\nnormal_force = 20.0\n', encoding="utf-8")
+    (tmp_path / "mine_tyre.toml").write_text('base = "mine.toml"\nname = "mine_tyre"\ntyre_law = "creep"\n'
+                                             'wheel_material = "rubber"\n', encoding="utf-8")
+    p = load_params(tmp_path / "mine_tyre.toml")
+    assert (p.name, p.normal_force, p.wheel_material, p.leg_length) == ("mine_tyre", 20.0, "rubber", T3.leg_length)
+    (tmp_path / "loop_a.toml").write_text('base = "loop_b.toml"\nname = "a"\n', encoding="utf-8")
+    (tmp_path / "loop_b.toml").write_text('base = "loop_a.toml"\nname = "b"\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="chain of bases"):
+        load_params(tmp_path / "loop_a.toml")
+    (tmp_path / "bad.toml").write_text('base = "table3"\nname = "bad"\nwheel_radiuss = 0.02\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="unknown parameter.*wheel_radiuss"):
+        load_params(tmp_path / "bad.toml")
+    (tmp_path / "noname.toml").write_text('base = "table3"\nnormal_force = 20.0\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="missing parameter name"):
+        load_params(tmp_path / "noname.toml")
+    (tmp_path / "badval.toml").write_text('base = "table3"\nname = "x"\nnormal_force = "lots"\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="normal_force must be a number"):
+        load_params(tmp_path / "badval.toml")
+    (tmp_path / "nobase.toml").write_text('base = "table9"\nname = "x"\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match="table9"):
+        load_params(tmp_path / "nobase.toml")

@@ -427,8 +427,12 @@ def params_from_mapping(data: Mapping[str, Any], *, source: str = "") -> RobotPa
     return RobotParams(**values, source=source)
 
 
-def load_params(name_or_path: str | Path) -> RobotParams:
-    """Load a parameter set by built-in name (``"table1"``, ``"table3"``) or from a TOML file."""
+def load_params(name_or_path: str | Path, *, _chain: tuple[str, ...] = ()) -> RobotParams:
+    """Load a parameter set by built-in name (``"table1"``, ``"table3"``) or from a TOML file.
+
+    A file may start from another set, ``base = "table3"`` (a built-in name, or a file's path
+    relative to this file's folder), and give only what differs: its ``name``, ``description`` and
+    every key it writes replace the base's (``table3_tyre`` is Table 3 on urethane tyres)."""
     text_source: str
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise ParameterError(
@@ -453,7 +457,34 @@ def load_params(name_or_path: str | Path) -> RobotParams:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"cannot parse parameter file {text_source}: {exc}") from None
-    return params_from_mapping(data, source=text_source)
+    if "base" not in data:
+        return params_from_mapping(data, source=text_source)
+    base = data.pop("base")
+    if not isinstance(base, str) or not base:
+        raise ParameterError(f"base in {text_source} must name a parameter set (a built-in name or a TOML file), "
+                             f"got {base!r}")
+    if base not in builtin_param_sets() and not Path(base).is_absolute() and not text_source.startswith("built-in"):
+        base = str(Path(text_source).parent / base)
+    if base in _chain or text_source in _chain or len(_chain) > 8:
+        raise ParameterError(f"base in {text_source}: the chain of bases {' -> '.join((*_chain, text_source, base))} "
+                             "does not end in a set without one")
+    start = load_params(base, _chain=(*_chain, text_source))
+    names = _field_names() - {"source"}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} in {text_source}; known: base, "
+                             f"{', '.join(sorted(names))}")
+    if "name" not in data:
+        raise ParameterError(f"missing parameter name in {text_source} (a set with a base names itself)")
+    values = {k: (float(v) if isinstance(v, int) and not isinstance(v, bool) and k not in _INT_FIELDS
+                  and k not in STRING_FIELDS else v) for k, v in data.items()}
+    values.setdefault("description", f"{start.description} ({text_source} on top)")
+    try:
+        return dataclasses.replace(start, **values, source=text_source)
+    except ParameterError:
+        raise
+    except TypeError as exc:      # a value of the wrong kind reaches __post_init__'s checks first
+        raise ParameterError(f"{text_source}: {exc}") from None
 
 
 def _parse_value(key: str, text: str) -> Any:
