@@ -262,7 +262,8 @@ def test_whirl_exponents_on_tyres_agree_with_the_3d_model(omega, alpha):
 @pytest.mark.parametrize("lateral_creep, verdict", [(3000.0, "unstable"), (300.0, "stable")])
 def test_a_creep_coefficient_past_the_threshold_makes_both_whirl(lateral_creep, verdict):
     """k / C = 1 (C = 3000 N, below the creep model's 2.35 1/m threshold) whirls on both plants at
-    10 rad/s, alpha 0.3 (measured +2.90 / +3.02 1/s); k / C = 10 decays on both (-5.30 / -5.02)."""
+    10 rad/s, alpha 0.3 (measured: 3-D model +2.903, MuJoCo +2.886 1/s); k / C = 10 decays on both
+    (-5.299 / -5.418)."""
     from pipesim.stability.analysis import stability
 
     p = with_overrides(T3U_NO_SPIN, {"lateral_creep": lateral_creep})
