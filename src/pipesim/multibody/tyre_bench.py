@@ -222,19 +222,15 @@ class TyreBench:
         """The standing wheel pushed along its axle by ``side_force`` [N] (the lateral servo off, the
         others holding zero speed): ``creep_speed`` is its mean lateral speed over the last ``window`` s."""
         self._reset(normal_force)
-        m, d, act = self.model, self.data, self._act
-        m.actuator_gainprm[act["drive_x"], 0] = 0.0
-        saved = m.actuator_biasprm[act["drive_x"]].copy()
-        m.actuator_biasprm[act["drive_x"], :3] = [side_force, 0.0, 0.0]
+        m, act = self.model, self._act
+        i = act["drive_x"]
+        gain, bias = m.actuator_gainprm[i].copy(), m.actuator_biasprm[i].copy()
+        m.actuator_gainprm[i, 0] = 0.0                    # the lateral servo becomes a constant force
+        m.actuator_biasprm[i, :3] = [side_force, 0.0, 0.0]
         try:
             return self._read(window, int(round(duration / m.opt.timestep)))
         finally:
-            m.actuator_biasprm[act["drive_x"]] = saved
-            m.actuator_gainprm[act["drive_x"], 0] = self._gain_x
-
-    @property
-    def _gain_x(self) -> float:
-        return float(-self.model.actuator_biasprm[self._act["drive_y"], 2])
+            m.actuator_gainprm[i], m.actuator_biasprm[i] = gain, bias
 
 
 def bench_of(params, *, ring: str = "rotor", **kwargs) -> TyreBench:
