@@ -225,6 +225,8 @@ class CorrectedModel(AnalyticModel):
     def describe(self) -> dict:
         d = super().describe()
         d["friction_velocity"] = self.friction_velocity
+        if self.params.tyre_law == "creep":   # the screw's creep q [m] (module docstring, "Tyres")
+            d["tyre_creep_q_m"] = self._creep
         if self._scrub:
             d["scrub_velocity"] = self.scrub_velocity
         return d
