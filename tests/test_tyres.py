@@ -241,12 +241,20 @@ T3U_NO_SPIN = with_overrides(T3U, {"spin_creep_scale": 0.0})
 
 @pytest.mark.mujoco
 @pytest.mark.slow
-@pytest.mark.parametrize("omega, alpha", [(2.0, 0.3), (10.0, 0.3), (10.0, 0.8)])
+@pytest.mark.parametrize("omega, alpha", [
+    (2.0, 0.3), (10.0, 0.3), (2.0, 0.8), (10.0, 0.8),
+    pytest.param(40.0, 0.3, marks=pytest.mark.xfail(strict=True, reason=(
+        "measured -17.84 against the 3-D model's -14.53 1/s (23 %): the stator's leg-spring mode, "
+        "where MuJoCo's leg-normal wall planes part from the true cylinder (docs/tyres.md)"))),
+    pytest.param(40.0, 0.8, marks=pytest.mark.xfail(strict=True, reason=(
+        "measured -7.68 against -7.13 1/s (7.7 %), the same mode (docs/tyres.md)"))),
+])
 def test_whirl_exponents_on_tyres_agree_with_the_3d_model(omega, alpha):
     """Table 3, urethane tread, horizontal, zero gravity: MuJoCo's Floquet exponents (the tread's
     deflections among the states) against Kane's 3-D model with the same lateral creep C / V,
-    within 5 % in the leading exponent (measured 0.4 %, 1.1 %, 2.1 %). Both decay: the tread makes
-    the robot stable where rigid wheels whirl (docs/tyres.md)."""
+    within 5 % in the leading exponent (measured 0.4 %, 1.1 %, 3.2 %, 3.0 %). Both decay: the tread
+    makes the robot stable where rigid wheels whirl. At 40 rad/s they part (xfail, strict: it fails
+    the suite once it passes)."""
     from pipesim.stability.analysis import stability
 
     k = stability(T3U_NO_SPIN, omega, alpha, plant="kane")
