@@ -306,7 +306,7 @@ def test_the_free_oscillation_loses_to_the_tyres_what_their_law_dissipates():
     """Table 3, urethane, 20 rad/s, alpha 0.6, no friction or damping, a 0.01 N m/rad steering
     spring, 2 s (the experiment that loses nearly everything to MuJoCo's soft friction). Without
     the spin moment the steering swing grows until the wheels slide and 92 % of the energy goes,
-    and the tyres' forces do that work to 0.1 % (measured; the issue's bound is 2 %). With the spin
+    and the tyres' forces do that work to 0.1 % (measured; bound 2 %). With the spin
     moment the tread holds the steering: 0.065 % goes, 78 % of it into the treads and the rest into
     the constraint rows (the soft normal contacts), and the balance closes to 1.1 %."""
     from pipesim.study.holding import oscillation_energy
