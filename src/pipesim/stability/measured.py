@@ -22,46 +22,19 @@ import numpy as np
 from pipesim.params import RobotParams
 from pipesim.stability.held import HeldScrew, OperatingPoint
 
-__all__ = ["GrowthMeasurement", "measure_growth", "measure_rate", "fit_modes"]
+__all__ = ["GrowthMeasurement", "measure_growth"]
 
 
 @dataclass
 class GrowthMeasurement:
     """``rate`` [1/s] fitted over ``window`` [s]; ``t``, ``amplitude`` the sampled series [s], [m];
-    ``residual`` the RMS of the fit in ``log a`` (small for a single dominant mode); ``offset``
-    the stator's complex offset ``x + i y`` [m] at ``t``; ``modes`` the exponents [1/s] that
-    :func:`fit_modes` finds in it over the window, largest real part first."""
+    ``residual`` the RMS of the fit in ``log a`` (small for a single dominant mode)."""
 
     rate: float
     window: tuple
     t: np.ndarray
     amplitude: np.ndarray
     residual: float
-    offset: np.ndarray | None = None
-    modes: np.ndarray | None = None
-
-
-def fit_modes(t: np.ndarray, z: np.ndarray, n_modes: int = 6, *, keep: float = 1e-3) -> np.ndarray:
-    """Exponents ``s`` [1/s] of ``z(t) ~ sum_j c_j exp(s_j t)`` (complex samples ``z`` at the evenly
-    spaced times ``t``), by the matrix pencil method (Hua and Sarkar, IEEE Trans. ASSP 38, 1990):
-    the ``n_modes`` largest singular directions of the Hankel matrix, the pencil's eigenvalues
-    ``exp(s dt)``. Modes whose amplitude is below ``keep`` of the largest are dropped; the rest are
-    returned by decreasing real part. For decaying whirls, whose amplitude fits (:func:`measure_growth`)
-    mix modes of close rates."""
-    z = np.asarray(z, dtype=complex)
-    n = z.size
-    dt = float(t[1] - t[0])
-    L = n // 3
-    Y = np.lib.stride_tricks.sliding_window_view(z, L + 1)          # (n - L, L + 1)
-    _, sv, vh = np.linalg.svd(Y, full_matrices=False)
-    m = min(n_modes, int((sv > sv[0] * 1e-10).sum()))
-    V = vh[:m].conj().T                                            # (L + 1, m)
-    lam = np.linalg.eigvals(np.linalg.pinv(V[:-1]) @ V[1:])
-    s = np.log(lam) / dt
-    E = np.exp(np.outer(t - t[0], s))
-    amp = np.abs(np.linalg.lstsq(E, z, rcond=None)[0])
-    s = s[amp >= keep * amp.max()]
-    return s[np.argsort(-s.real)]
 
 
 def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float | None = None,
@@ -91,7 +64,7 @@ def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float 
     held.set_state(q, v, w, t0)
     L = params.ring_spacing
     n_sample = max(1, int(round(sample_dt / held.dt)))
-    ts, amp, zs = [], [], []
+    ts, amp = [], []
     t_rel = 0.0
     while t_rel < t_end - 1e-12:
         held.advance(n_sample)
@@ -100,7 +73,6 @@ def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float 
         a = float(np.sqrt(x * x + y * y + (L * rx) ** 2 + (L * ry) ** 2))
         ts.append(t_rel)
         amp.append(a)
-        zs.append(complex(x, y))
         if not np.isfinite(a) or (t_rel > skip and a > a_max):
             break
     ts, amp = np.array(ts), np.array(amp)
@@ -111,27 +83,8 @@ def measure_growth(params: RobotParams, point: OperatingPoint, *, offset: float 
     tt, la = ts[sel], np.log(amp[sel])
     coef = np.polyfit(tt, la, 1)
     resid = float(np.sqrt(np.mean((np.polyval(coef, tt) - la) ** 2)))
-    zs = np.array(zs)
-    try:
-        modes = fit_modes(tt, zs[sel])
-    except np.linalg.LinAlgError:
-        modes = None
     return GrowthMeasurement(rate=float(coef[0]), window=(float(tt[0]), float(tt[-1])), t=ts, amplitude=amp,
-                             residual=resid, offset=zs, modes=modes)
-
-
-def measure_rate(params: RobotParams, point: OperatingPoint, **held_options) -> GrowthMeasurement:
-    """The whirl's rate [1/s] whether it grows or decays: a first short run (kick ``1e-5`` m, fit
-    over 0.1-0.5 s) gives its sign and size ``r``; a growing one is then measured as
-    :func:`measure_growth` does by default, a decaying one from a ``1e-5`` m kick over
-    ``0.15 s + min(5 / |r|, 4 s)`` (five e-folds, above the solver's noise). For plants whose state
-    is more than ``qpos, qvel`` (a tyre's tread: :mod:`pipesim.tyres`), where the Floquet
-    linearisation does not apply."""
-    first = measure_growth(params, point, offset=1e-5, skip=0.1, t_end=0.5, a_max=1e-3, **held_options)
-    if first.rate > 0:
-        return measure_growth(params, point, **held_options)
-    return measure_growth(params, point, offset=1e-5, skip=0.15, t_end=0.15 + min(5.0 / abs(first.rate), 4.0),
-                          a_max=1e-3, **held_options)
+                             residual=resid)
 
 
 def plant_hold(params: RobotParams, omega: float, alpha: float, *, pipe="horizontal", gravity: bool = False,
