@@ -94,6 +94,8 @@ def _cmd_stability(args) -> int:
         if args.plant == "mujoco" and args.sweep_speed is None:
             raise ConfigError("--creep applies to --plant model or kane (MuJoCo has its own contact creep), "
                               "got --plant mujoco")
+    if creep is None and params.tyre_law == "creep":
+        creep, args.creep = "tyre", "tyre"      # the models take the set's tyre, as stability() does
     if args.gravity and (args.plant if args.sweep_speed is None else sweep_model) == "model":
         raise ConfigError("--gravity does not apply to the rolling model (plant model: its exponents do not depend on "
                           "gravity); use --plant kane" + (" for the sweep's model curve" if args.sweep_speed else
@@ -112,8 +114,6 @@ def _cmd_stability(args) -> int:
                 raise
             print(f"pipesim: stability: {exc}", file=sys.stderr)
             return 1
-        if creep is None and params.tyre_law == "creep":
-            creep, args.creep = "tyre", "tyre"      # what stability() takes by default: the set's tyre
         label = (f"mujoco ({'tyres' if params.tyre_law == 'creep' else 'rigid wheels'})" if r.plant == "mujoco" else
                  ("model (rolling, no slip)" if creep is None else f"model (rolling + creep {args.creep})")
                  if r.plant == "model" else
